@@ -1,0 +1,18 @@
+//! The module catalogue: what each module type looks like and how it moves.
+//!
+//! The catalogue is data (RON), not code: the default one, the paper's
+//! hardware, is embedded in the binary and `--catalog FILE` replaces it.
+
+mod model;
+
+pub use model::{Body, Catalog, Centre, Joint, JointKind, ModuleType, Part, Place, Shape};
+
+/// The default catalogue text (the paper's hardware), embedded at build time.
+pub const DEFAULT_RON: &str = include_str!("default.ron");
+
+/// The name under which the embedded catalogue is reported in diagnostics.
+pub const DEFAULT_NAME: &str = "<default catalogue>";
+
+mod load;
+
+pub use load::{default_catalog, load};

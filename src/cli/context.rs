@@ -1,0 +1,137 @@
+//! What every subcommand needs: the catalogue in force, the output format,
+//! file reading with exit-code-aware failures, and diagnostic printing.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use crate::catalog::{self, Catalog};
+use crate::diag::{Report, Source};
+use crate::exit;
+use crate::kinematics::Chain;
+use crate::scheme::Scheme;
+
+use super::args::{Cli, Color, Format};
+
+/// Why a command stopped early, mapped onto the documented exit codes.
+#[derive(Debug)]
+pub enum Failure {
+    /// Usage error or unreadable file (exit 2).
+    Usage(String),
+    /// Input found wrong, with located diagnostics (exit 1).
+    Invalid(Box<Report>),
+    /// Input found wrong, plain message (exit 1).
+    Wrong(String),
+}
+
+pub struct Context {
+    pub format: Format,
+    pub color: bool,
+    catalog_path: Option<PathBuf>,
+}
+
+impl Context {
+    pub fn new(cli: &Cli) -> Context {
+        let color = match cli.color {
+            Color::Always => true,
+            Color::Never => false,
+            Color::Auto => std::env::var_os("NO_COLOR").is_none() && std::io::stderr().is_terminal(),
+        };
+        Context { format: cli.format, color, catalog_path: cli.catalog.clone() }
+    }
+
+    pub fn json(&self) -> bool {
+        self.format == Format::Json
+    }
+
+    /// Reads a file (or stdin for `-`) as UTF-8 text.
+    pub fn read(&self, path: &Path) -> Result<Source, Failure> {
+        let name = path.display().to_string();
+        if name == "-" {
+            let mut text = String::new();
+            std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+                .map_err(|e| Failure::Usage(format!("cannot read stdin: {e}")))?;
+            return Ok(Source::new("<stdin>", text));
+        }
+        let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            Failure::Usage(format!("{name} is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+        })?;
+        Ok(Source::new(name, text))
+    }
+
+    /// The catalogue in force.
+    pub fn catalog(&self) -> Result<Catalog, Failure> {
+        match &self.catalog_path {
+            None => Ok(catalog::default_catalog()),
+            Some(p) => catalog::load(&self.read(p)?).map_err(|r| Failure::Invalid(Box::new(r))),
+        }
+    }
+
+    /// Loads and validates a scheme, and compiles it into a chain.
+    pub fn scheme(&self, path: &Path) -> Result<(Catalog, Scheme, Chain), Failure> {
+        let catalog = self.catalog()?;
+        let source = self.read(path)?;
+        let scheme = crate::scheme::load(&source, &catalog).map_err(|r| Failure::Invalid(Box::new(r)))?;
+        let chain = Chain::build(&catalog, &scheme).map_err(|e| Failure::Wrong(format!("{}: {e}", source.name)))?;
+        Ok((catalog, scheme, chain))
+    }
+
+    /// Prints diagnostics to stderr (human) or as a JSON array (stdout).
+    pub fn print_report(&self, report: &Report) {
+        if self.json() {
+            println!("{}", serde_json::to_string_pretty(&report.to_json()).expect("diagnostics serialize"));
+        } else {
+            eprint!("{}", report.render(self.color));
+        }
+    }
+
+    /// Prints a failure and returns its exit code.
+    pub fn report_failure(&self, f: Failure) -> u8 {
+        match f {
+            Failure::Usage(m) => {
+                eprintln!("error: {m}");
+                exit::USAGE
+            }
+            Failure::Invalid(r) => {
+                self.print_report(&r);
+                exit::INVALID
+            }
+            Failure::Wrong(m) => {
+                if self.json() {
+                    println!("{}", serde_json::json!({ "error": m }));
+                }
+                eprintln!("error: {m}");
+                exit::INVALID
+            }
+        }
+    }
+
+    /// Parses joint values given by the user (deg / mm) and checks them
+    /// against the chain: count and limits. Returns internal values.
+    pub fn joints(&self, chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
+        let Some(text) = text else { return Ok(chain.home()) };
+        let user = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
+        if user.len() != chain.dof() {
+            return Err(Failure::Wrong(format!(
+                "--joints has {} values, the scheme has {} joints ({})",
+                user.len(),
+                chain.dof(),
+                chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        let q = chain.from_user(&user);
+        if let Some((i, _)) = chain.out_of_limits(&q) {
+            let j = &chain.joints[i];
+            return Err(Failure::Wrong(format!(
+                "joint J{} = {} {} is outside its limits {}..{} {}",
+                i + 1,
+                user[i],
+                j.unit(),
+                j.to_user(j.min),
+                j.to_user(j.max),
+                j.unit()
+            )));
+        }
+        Ok(q)
+    }
+}

@@ -1,0 +1,43 @@
+//! The command line: clap definitions, dispatch and output. Each
+//! subcommand lives in its own file and only parses, calls the library and
+//! prints; data goes to stdout, diagnostics to stderr.
+
+mod args;
+mod catalog;
+mod context;
+mod fk;
+mod generate;
+mod scheme;
+
+use std::io::Write;
+
+use clap::Parser;
+
+pub use args::{Cli, Command};
+pub use context::{Context, Failure};
+
+use crate::exit;
+
+/// Runs the command line and returns the exit code.
+pub fn main() -> u8 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { exit::USAGE } else { exit::OK };
+        }
+    };
+    let ctx = Context::new(&cli);
+    let result = match &cli.command {
+        Command::Catalog => catalog::run(&ctx),
+        Command::Scheme(cmd) => scheme::run(&ctx, cmd),
+        Command::Fk(a) => fk::run(&ctx, a),
+        Command::Generate(cmd) => generate::run(cmd),
+    };
+    let code = match result {
+        Ok(code) => code,
+        Err(f) => ctx.report_failure(f),
+    };
+    let _ = std::io::stdout().flush();
+    code
+}

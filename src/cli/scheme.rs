@@ -1,0 +1,164 @@
+//! `modarm scheme ...`: validate, encode, decode, show, urdf.
+
+use serde_json::json;
+
+use crate::exit;
+use crate::scheme::matrix::Matrix;
+use crate::scheme::Scheme;
+
+use super::args::SchemeCommand;
+use super::{Context, Failure};
+
+pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
+    match cmd {
+        SchemeCommand::Validate { files } => validate(ctx, files),
+        SchemeCommand::Encode { file } => {
+            let (_, scheme, _) = ctx.scheme(file)?;
+            let m = Matrix::of(&scheme);
+            if ctx.json() {
+                println!("{}", json!({ "name": scheme.name, "matrix": m.rows() }));
+            } else {
+                print!("{m}");
+            }
+            Ok(exit::OK)
+        }
+        SchemeCommand::Decode { file, name } => {
+            let source = ctx.read(file)?;
+            let matrix = crate::scheme::decode(&source).map_err(|r| Failure::Invalid(Box::new(r)))?;
+            let scheme = Scheme::from_modules(name.clone(), matrix.columns);
+            if ctx.json() {
+                println!("{}", serde_json::to_string_pretty(&scheme).expect("json"));
+            } else {
+                print!("{}", crate::scheme::to_ron(&scheme));
+            }
+            Ok(exit::OK)
+        }
+        SchemeCommand::Show { file } => show(ctx, file),
+        SchemeCommand::Urdf { file, output } => {
+            let (catalog, scheme, chain) = ctx.scheme(file)?;
+            let text = crate::scheme::urdf::export(&catalog, &scheme, &chain);
+            match output {
+                Some(path) => crate::fsutil::write_atomic(path, text.as_bytes())
+                    .map_err(|e| Failure::Usage(format!("cannot write {}: {e}", path.display())))?,
+                None => print!("{text}"),
+            }
+            Ok(exit::OK)
+        }
+    }
+}
+
+fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> {
+    let catalog = ctx.catalog()?;
+    let mut code = exit::OK;
+    let mut docs = Vec::new();
+    for file in files {
+        let source = match ctx.read(file) {
+            Ok(s) => s,
+            Err(Failure::Usage(m)) => {
+                eprintln!("error: {m}");
+                docs.push(json!({ "file": file.display().to_string(), "ok": false, "error": m }));
+                code = code.max(exit::USAGE);
+                continue;
+            }
+            Err(other) => return Err(other),
+        };
+        match crate::scheme::load(&source, &catalog) {
+            Ok(scheme) => {
+                if !ctx.json() {
+                    println!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
+                }
+                docs.push(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
+            }
+            Err(report) => {
+                if ctx.json() {
+                    docs.push(json!({ "file": source.name, "ok": false, "diagnostics": report.to_json() }));
+                } else {
+                    eprint!("{}", report.render(ctx.color));
+                    let n = report.items.len();
+                    println!("invalid {} ({n} problem{})", source.name, if n == 1 { "" } else { "s" });
+                }
+                code = code.max(exit::INVALID);
+            }
+        }
+    }
+    if ctx.json() {
+        println!("{}", serde_json::to_string_pretty(&docs).expect("json"));
+    }
+    Ok(code)
+}
+
+fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
+    let (catalog, scheme, chain) = ctx.scheme(file)?;
+    let type_name = |t: u8| catalog.module(t).map_or("?", |m| m.name.as_str()).to_string();
+    if ctx.json() {
+        let modules: Vec<_> = scheme
+            .modules
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let joint = chain.modules[i + 1].joint.map(|j| {
+                    let info = &chain.joints[j];
+                    json!({
+                        "joint": j + 1,
+                        "min": info.to_user(info.min),
+                        "max": info.to_user(info.max),
+                        "unit": info.unit(),
+                        "max_speed": info.to_user(info.max_speed),
+                        "address": info.address,
+                        "home": info.to_user(info.home),
+                    })
+                });
+                json!({
+                    "module": i + 1, "type": m.kind, "name": type_name(m.kind),
+                    "place": m.place, "orientation": m.orientation, "joint": joint,
+                })
+            })
+            .collect();
+        let doc = json!({
+            "name": scheme.name, "dof": chain.dof(), "modules": modules,
+            "matrix": Matrix::of(&scheme).rows(),
+        });
+        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+        return Ok(exit::OK);
+    }
+    println!("scheme {} ({} modules, {} joints)", scheme.name, scheme.modules.len(), chain.dof());
+    if !scheme.description.is_empty() {
+        println!("{}", scheme.description);
+    }
+    println!();
+    println!(
+        "{:>3}  {:<10} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
+        "#", "type", "place", "orient", "joint", "limits", "speed", "address", "home"
+    );
+    for (i, m) in scheme.modules.iter().enumerate() {
+        let name = format!("{} {}", m.kind, type_name(m.kind));
+        match chain.modules[i + 1].joint {
+            Some(j) => {
+                let info = &chain.joints[j];
+                println!(
+                    "{:>3}  {:<10} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
+                    i + 1,
+                    name,
+                    m.place,
+                    m.orientation,
+                    format!("J{}", j + 1),
+                    format!("{}..{} {}", info.to_user(info.min), info.to_user(info.max), info.unit()),
+                    format!("{}/s", info.to_user(info.max_speed)),
+                    info.address,
+                    info.to_user(info.home)
+                );
+            }
+            None => println!("{:>3}  {:<10} {:>5} {:>6}  {:<5}", i + 1, name, m.place, m.orientation, "-"),
+        }
+    }
+    println!();
+    println!("matrix:");
+    for line in Matrix::of(&scheme).to_string().lines() {
+        println!("  {line}");
+    }
+    println!(
+        "tool: place {} offset ({} {} {}) mm",
+        scheme.tool.place, scheme.tool.offset[0], scheme.tool.offset[1], scheme.tool.offset[2]
+    );
+    Ok(exit::OK)
+}

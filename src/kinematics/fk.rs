@@ -1,0 +1,90 @@
+//! Forward kinematics (paper eq. 1): compose per-module transforms from the
+//! base out. Nothing here allocates: outputs go into caller-owned buffers.
+
+use nalgebra::Point3;
+
+use crate::catalog::{JointKind, Part};
+
+use super::chain::Chain;
+use super::pose::{post_rotate_x, post_translate_x, Iso};
+
+/// Every module's fixed (mounting) and moving frame, and the tool frame,
+/// in world coordinates. Index 0 is the base.
+#[derive(Debug, Clone)]
+pub struct Frames {
+    pub fixed: Vec<Iso>,
+    pub moving: Vec<Iso>,
+    pub tool: Iso,
+}
+
+impl Frames {
+    /// Buffers sized for `chain`; reuse them across calls.
+    pub fn new(chain: &Chain) -> Frames {
+        let n = chain.module_count();
+        Frames { fixed: vec![Iso::identity(); n], moving: vec![Iso::identity(); n], tool: Iso::identity() }
+    }
+
+    /// The frame that carries `part` of module `module`.
+    #[inline]
+    pub fn part(&self, module: usize, part: Part) -> &Iso {
+        match part {
+            Part::Fixed => &self.fixed[module],
+            Part::Moving => &self.moving[module],
+        }
+    }
+}
+
+impl Chain {
+    /// The tool frame in world coordinates for joint values `q` (rad / mm).
+    #[inline]
+    pub fn fk_tool(&self, q: &[f64]) -> Iso {
+        debug_assert_eq!(q.len(), self.kinds.len());
+        let mut t = self.segs[0];
+        for (i, kind) in self.kinds.iter().enumerate() {
+            apply_joint(&mut t, *kind, q[i]);
+            t *= self.segs[i + 1];
+        }
+        t
+    }
+
+    /// Every module frame and the tool frame for joint values `q`.
+    pub fn fk_all(&self, q: &[f64], out: &mut Frames) {
+        debug_assert_eq!(q.len(), self.joints.len());
+        let mut prev = Iso::identity();
+        out.fixed[0] = prev;
+        out.moving[0] = prev;
+        for (i, link) in self.modules.iter().enumerate().skip(1) {
+            let fixed = prev * link.mount;
+            let moving = match link.joint {
+                Some(j) => {
+                    let mut m = fixed * link.axis;
+                    apply_joint(&mut m, self.joints[j].kind, q[j]);
+                    m * link.axis_inv
+                }
+                None => fixed,
+            };
+            out.fixed[i] = fixed;
+            out.moving[i] = moving;
+            prev = moving;
+        }
+        out.tool = prev * self.tool;
+    }
+
+    /// World position of centre point `k` of [`Chain::centres`].
+    #[inline]
+    pub fn centre(&self, frames: &Frames, k: usize) -> Point3<f64> {
+        let c = &self.centres[k];
+        frames.part(c.module, c.part) * c.at
+    }
+}
+
+#[inline]
+fn apply_joint(t: &mut Iso, kind: JointKind, v: f64) {
+    match kind {
+        JointKind::Revolute => {
+            let (s, c) = v.sin_cos();
+            post_rotate_x(t, s, c);
+        }
+        JointKind::Prismatic => post_translate_x(t, v),
+    }
+}

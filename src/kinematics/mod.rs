@@ -1,0 +1,11 @@
+//! Kinematics: the compiled chain of a scheme and forward kinematics
+//! (paper eq. 1). Radians stay inside; joint values at the interfaces are
+//! degrees (revolute) and mm (prismatic).
+
+mod chain;
+mod fk;
+pub mod pose;
+
+pub use chain::{BuildError, Chain, JointInfo, ModuleLink};
+pub use fk::Frames;
+pub use pose::{Iso, Pose};

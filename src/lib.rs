@@ -1,0 +1,13 @@
+//! modarm: a toolchain for manipulators assembled from identical modules
+//! (Kartashev 2004). The library does all the work; the `modarm` binary
+//! only parses arguments, calls in here and prints.
+
+pub mod catalog;
+pub mod cli;
+pub mod diag;
+pub mod exit;
+pub mod fsutil;
+pub mod kinematics;
+mod ron_file;
+pub mod ron_tree;
+pub mod scheme;

@@ -1,0 +1,142 @@
+//! Loading a scheme: RON (modules as a list, or as the 3-row `matrix`),
+//! typed reading with located errors, then every realisability rule, each
+//! problem pointed at its text.
+
+use serde::Deserialize;
+
+use crate::catalog::Catalog;
+use crate::diag::{Diagnostic, Report, Source};
+use crate::ron_tree;
+
+use super::matrix::Matrix;
+use super::validate::{self, FieldPath, Seg};
+use super::{CollisionSettings, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
+
+/// The file form: `modules` or `matrix` (exactly one of them).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Scheme")]
+struct SchemeFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    modules: Option<Vec<ModuleRef>>,
+    #[serde(default)]
+    matrix: Option<[Vec<u8>; 3]>,
+    #[serde(default)]
+    joints: Vec<JointOverride>,
+    #[serde(default)]
+    tool: Tool,
+    #[serde(default)]
+    home: Vec<f64>,
+    #[serde(default)]
+    collision: CollisionSettings,
+    #[serde(default)]
+    obstacles: Vec<Obstacle>,
+}
+
+/// Parses a scheme: syntax, fields and types, and the modules/matrix
+/// choice. No realisability rules (see [`load`]).
+pub fn parse(source: &Source) -> Result<Scheme, Report> {
+    let file: SchemeFile = crate::ron_file::parse(source)?;
+    let tree = ron_tree::parse(&source.text);
+    let at = |path: &FieldPath| tree.as_ref().map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
+    let modules = match (file.modules, file.matrix) {
+        (Some(m), None) => m,
+        (None, Some([types, places, orients])) => {
+            if types.len() != places.len() || types.len() != orients.len() {
+                let d = Diagnostic::error("E0203", format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()))
+                    .at(at(&FieldPath::field("matrix")))
+                    .label("rows of different lengths")
+                    .help("every row has one entry per module");
+                return Err(Report::new(source.clone(), vec![d]));
+            }
+            (0..types.len()).map(|c| ModuleRef { kind: types[c], place: places[c], orientation: orients[c] }).collect()
+        }
+        (Some(_), Some(_)) => {
+            let d = Diagnostic::error("E0107", "both `modules` and `matrix` are given")
+                .at(at(&FieldPath::field("matrix")))
+                .label("second description of the modules")
+                .help("describe the modules once: as `modules: [...]` or as `matrix: [[types], [places], [orientations]]`");
+            return Err(Report::new(source.clone(), vec![d]));
+        }
+        (None, None) => {
+            let d = Diagnostic::error("E0103", "missing field `modules`")
+                .at(0..source.text.len().min(1))
+                .help("add `modules: [(type: 1, place: 1, orientation: 1), ...]` or `matrix: [[..], [..], [..]]`");
+            return Err(Report::new(source.clone(), vec![d]));
+        }
+    };
+    Ok(Scheme {
+        name: file.name,
+        description: file.description,
+        modules,
+        joints: file.joints,
+        tool: file.tool,
+        home: file.home,
+        collision: file.collision,
+        obstacles: file.obstacles,
+    })
+}
+
+/// Parses and validates a scheme; every violation is reported at once.
+pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
+    let scheme = parse(source)?;
+    let problems = validate::check(&scheme, catalog);
+    if problems.is_empty() {
+        return Ok(scheme);
+    }
+    Err(located(source, problems))
+}
+
+/// Turns field-path problems into diagnostics with spans.
+pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
+    let tree = ron_tree::parse(&source.text);
+    let uses_matrix = tree.as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
+    let items = problems
+        .into_iter()
+        .map(|p| {
+            let path = if uses_matrix { matrix_path(&p.path) } else { p.path.clone() };
+            let span = tree.as_ref().map(|t| t.locate(&path).span.clone()).unwrap_or(0..0);
+            Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
+        })
+        .collect();
+    Report::new(source.clone(), items)
+}
+
+/// `modules[i].type|place|orientation` -> `matrix[row][i]`.
+fn matrix_path(path: &FieldPath) -> FieldPath {
+    match path.0.as_slice() {
+        [Seg::Field("modules"), Seg::Index(i), Seg::Field(f), ..] => {
+            let row = match *f {
+                "type" => 0,
+                "place" => 1,
+                _ => 2,
+            };
+            FieldPath::field("matrix").i(row).i(*i)
+        }
+        [Seg::Field("modules"), Seg::Index(i)] => FieldPath::field("matrix").i(0).i(*i),
+        [Seg::Field("modules"), ..] => FieldPath::field("matrix"),
+        _ => path.clone(),
+    }
+}
+
+/// Reads the 3-row matrix text of `scheme decode`.
+pub fn decode(source: &Source) -> Result<Matrix, Report> {
+    Matrix::parse(&source.text).map_err(|errs| {
+        let items = errs
+            .into_iter()
+            .map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help))
+            .collect();
+        Report::new(source.clone(), items)
+    })
+}
+
+/// The scheme as RON text, as `decode` prints it.
+pub fn to_ron(scheme: &Scheme) -> String {
+    let config = ron::ser::PrettyConfig::new().depth_limit(2).struct_names(true);
+    let mut s = ron::ser::to_string_pretty(scheme, config).expect("schemes always serialize");
+    s.push('\n');
+    s
+}
+

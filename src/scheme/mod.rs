@@ -1,0 +1,10 @@
+//! Schemes: what the user assembled, as a RON file or its 3-row matrix.
+
+mod load;
+pub mod matrix;
+mod model;
+pub mod urdf;
+pub mod validate;
+
+pub use load::{decode, load, located, parse, to_ron};
+pub use model::{CollisionSettings, JointOverride, ModuleRef, Obstacle, Scheme, Tool};

@@ -1,0 +1,146 @@
+//! The scheme data model. Units: mm, degrees.
+
+use serde::{Deserialize, Serialize};
+
+use crate::catalog::Shape;
+
+/// A manipulator assembled from catalogue modules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scheme {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// The modules from the base out (the base itself is implicit).
+    pub modules: Vec<ModuleRef>,
+    /// Per-joint overrides of limits and bus address.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub joints: Vec<JointOverride>,
+    #[serde(default)]
+    pub tool: Tool,
+    /// Home pose: one value per actuated joint (deg or mm); empty = all zero.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub home: Vec<f64>,
+    #[serde(default)]
+    pub collision: CollisionSettings,
+    /// The work cell: shapes in world coordinates.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// One column of the scheme matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModuleRef {
+    /// Module type number (row 1).
+    #[serde(rename = "type")]
+    pub kind: u8,
+    /// Attachment place on the previous module (row 2).
+    pub place: u8,
+    /// Orientation 1..4: turn about the place normal by (o-1)*90 deg (row 3).
+    pub orientation: u8,
+}
+
+/// Overrides for the n-th actuated joint (1-based, J1 nearest the base).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointOverride {
+    pub joint: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    /// TMCL bus address 1..8 (default: the joint number).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub address: Option<u8>,
+}
+
+/// The tool frame: a place on the last module plus an offset in that
+/// place's frame (z = the face's outward normal).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tool {
+    #[serde(default = "one")]
+    pub place: u8,
+    /// Offset of the tool point (mm), e.g. (0, 0, 80) for an 80 mm gripper.
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// Extra rotation of the tool frame, roll-pitch-yaw (deg).
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub rpy: [f64; 3],
+}
+
+/// Collision settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionSettings {
+    /// The paper's check: module centres closer than this (mm) collide.
+    #[serde(default = "default_min_centre")]
+    pub min_centre_distance: f64,
+    /// Shapes closer than this (mm) collide.
+    #[serde(default = "default_clearance")]
+    pub clearance: f64,
+    /// Extra module pairs (by module number, base = 0) allowed to touch.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub allowed: Vec<(usize, usize)>,
+}
+
+/// A shape of the work cell, in world coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub name: String,
+    pub shape: Shape,
+}
+
+fn one() -> u8 {
+    1
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| *x == 0.0)
+}
+
+fn default_min_centre() -> f64 {
+    70.0
+}
+
+fn default_clearance() -> f64 {
+    2.0
+}
+
+impl Default for Tool {
+    fn default() -> Self {
+        Tool {
+            place: 1,
+            offset: [0.0; 3],
+            rpy: [0.0; 3],
+        }
+    }
+}
+
+impl Default for CollisionSettings {
+    fn default() -> Self {
+        CollisionSettings {
+            min_centre_distance: default_min_centre(),
+            clearance: default_clearance(),
+            allowed: Vec::new(),
+        }
+    }
+}
+
+impl Scheme {
+    /// A scheme with the given modules and every other setting at its default.
+    pub fn from_modules(name: impl Into<String>, modules: Vec<ModuleRef>) -> Scheme {
+        Scheme {
+            name: name.into(),
+            description: String::new(),
+            modules,
+            joints: Vec::new(),
+            tool: Tool::default(),
+            home: Vec::new(),
+            collision: CollisionSettings::default(),
+            obstacles: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,280 @@
+//! Realisability rules for a scheme (DESIGN.md "A scheme is realisable only
+//! if"). Every violation is collected, each tied to the field path it is
+//! about, so the loader can point at it in the file.
+
+use crate::catalog::{Catalog, ModuleType, Shape};
+
+use super::Scheme;
+
+/// The most drives one TMCL bus carries (the paper's 8 controllers).
+pub const MAX_ACTUATED: usize = 8;
+
+/// One step of a path into the scheme's RON tree.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Seg {
+    Field(&'static str),
+    Index(usize),
+}
+
+/// A field path such as `modules[2].place`.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct FieldPath(pub Vec<Seg>);
+
+impl FieldPath {
+    pub fn field(name: &'static str) -> FieldPath {
+        FieldPath(vec![Seg::Field(name)])
+    }
+
+    pub fn f(mut self, name: &'static str) -> FieldPath {
+        self.0.push(Seg::Field(name));
+        self
+    }
+
+    pub fn i(mut self, index: usize) -> FieldPath {
+        self.0.push(Seg::Index(index));
+        self
+    }
+}
+
+impl std::fmt::Display for FieldPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (k, s) in self.0.iter().enumerate() {
+            match s {
+                Seg::Field(n) if k == 0 => write!(f, "{n}")?,
+                Seg::Field(n) => write!(f, ".{n}")?,
+                Seg::Index(i) => write!(f, "[{i}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One violated rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub code: &'static str,
+    pub message: String,
+    pub path: FieldPath,
+    /// What would be valid.
+    pub help: String,
+}
+
+fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
+    Problem { code, message, path, help }
+}
+
+fn list(ids: &[u8]) -> String {
+    ids.iter().map(u8::to_string).collect::<Vec<_>>().join(", ")
+}
+
+/// Every rule that needs no geometry. Geometric rules (overlap and floor at
+/// home) are checked by the loader once the scheme compiles.
+pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let modules = FieldPath::field("modules");
+    if scheme.modules.is_empty() {
+        out.push(problem("E0314", modules.clone(), "the scheme has no modules".into(), "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into()));
+        return out;
+    }
+
+    // Module types, places, orientations, linear-first, drive count.
+    let mut parent: Option<&ModuleType> = Some(&catalog.base);
+    let mut actuated: Vec<(usize, &ModuleType)> = Vec::new();
+    let mut last_type: Option<&ModuleType> = None;
+    for (i, m) in scheme.modules.iter().enumerate() {
+        let at = modules.clone().i(i);
+        let ty = catalog.modules.iter().find(|t| t.id == m.kind);
+        match ty {
+            None => out.push(problem(
+                "E0301",
+                at.clone().f("type"),
+                format!("module {}: unknown module type {}", i + 1, m.kind),
+                format!("the catalogue has types {}", catalog.modules.iter().map(|t| format!("{} ({})", t.id, t.name)).collect::<Vec<_>>().join(", ")),
+            )),
+            Some(t) => {
+                if t.first_only && i > 0 {
+                    out.push(problem(
+                        "E0304",
+                        at.clone().f("type"),
+                        format!("module {}: a {} module may only be the first module", i + 1, t.name),
+                        "move it to the base (module 1) or remove it".into(),
+                    ));
+                }
+                if t.joint.is_some() {
+                    actuated.push((i, t));
+                }
+            }
+        }
+        if let Some(p) = parent {
+            if p.place(m.place).is_none() {
+                let parent_name = if i == 0 { "the base".to_string() } else { format!("module {} ({})", i, p.name) };
+                out.push(problem(
+                    "E0302",
+                    at.clone().f("place"),
+                    format!("module {}: {parent_name} has no place {}", i + 1, m.place),
+                    format!("valid places on {parent_name}: {}", list(&p.place_ids())),
+                ));
+            }
+        }
+        if !(1..=4).contains(&m.orientation) {
+            out.push(problem(
+                "E0303",
+                at.clone().f("orientation"),
+                format!("module {}: orientation {} is not one of the 4 directions", i + 1, m.orientation),
+                "orientation is 1, 2, 3 or 4 (a turn of 0, 90, 180 or 270 deg about the place normal)".into(),
+            ));
+        }
+        parent = ty;
+        last_type = ty;
+    }
+    if actuated.len() > MAX_ACTUATED {
+        let (i, _) = actuated[MAX_ACTUATED];
+        out.push(problem(
+            "E0305",
+            modules.clone().i(i).f("type"),
+            format!("{} actuated modules, but one bus drives at most {MAX_ACTUATED}", actuated.len()),
+            format!("remove {} rotation or linear modules (module {} is the first one too many)", actuated.len() - MAX_ACTUATED, i + 1),
+        ));
+    }
+    let dof = actuated.len();
+
+    // Per-joint overrides: joint numbers, limits, addresses.
+    let joints = FieldPath::field("joints");
+    let mut addresses: Vec<(u8, usize, FieldPath)> = Vec::new();
+    let mut seen_joints: Vec<usize> = Vec::new();
+    for (k, o) in scheme.joints.iter().enumerate() {
+        let at = joints.clone().i(k);
+        if o.joint < 1 || o.joint > dof {
+            out.push(problem(
+                "E0306",
+                at.clone().f("joint"),
+                format!("joint {} does not exist", o.joint),
+                format!("the scheme has joints 1..{dof}"),
+            ));
+            continue;
+        }
+        if seen_joints.contains(&o.joint) {
+            out.push(problem("E0318", at.clone().f("joint"), format!("joint {} is overridden twice", o.joint), "merge the two entries".into()));
+        }
+        seen_joints.push(o.joint);
+        let (_, ty) = actuated[o.joint - 1];
+        let j = ty.joint.as_ref().expect("actuated modules have joints");
+        let unit = match j.kind {
+            crate::catalog::JointKind::Revolute => "deg",
+            crate::catalog::JointKind::Prismatic => "mm",
+        };
+        let range = format!("{}..{} {unit}", j.min, j.max);
+        if let Some(min) = o.min {
+            if !(min >= j.min && min <= j.max) {
+                out.push(problem("E0309", at.clone().f("min"), format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+            }
+        }
+        if let Some(max) = o.max {
+            if !(max >= j.min && max <= j.max) {
+                out.push(problem("E0309", at.clone().f("max"), format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+            }
+        }
+        let (min, max) = (o.min.unwrap_or(j.min), o.max.unwrap_or(j.max));
+        if !(min < max) {
+            out.push(problem("E0310", at.clone().f(if o.max.is_some() { "max" } else { "min" }), format!("joint {}: limits {min}..{max} {unit} are empty", o.joint), "min must be below max".into()));
+        }
+        if let Some(a) = o.address {
+            if !(1..=8).contains(&a) {
+                out.push(problem("E0307", at.clone().f("address"), format!("joint {}: bus address {a} is not in 1..8", o.joint), "TMCL drives on the bus use addresses 1..8".into()));
+            }
+        }
+    }
+    for jn in 1..=dof {
+        let ov = scheme.joints.iter().enumerate().find(|(_, o)| o.joint == jn);
+        let (addr, path) = match ov {
+            Some((k, o)) if o.address.is_some() => (o.address.unwrap_or(0), joints.clone().i(k).f("address")),
+            Some((k, _)) => (jn as u8, joints.clone().i(k).f("joint")),
+            None => (jn as u8, modules.clone().i(actuated[jn - 1].0)),
+        };
+        if let Some((_, other, _)) = addresses.iter().find(|(a, _, _)| *a == addr) {
+            out.push(problem(
+                "E0308",
+                path.clone(),
+                format!("joints {other} and {jn} both use bus address {addr}"),
+                format!("give every joint its own address 1..8 (joint {jn} defaults to address {jn})"),
+            ));
+        }
+        addresses.push((addr, jn, path));
+    }
+
+    // Home pose.
+    if !scheme.home.is_empty() {
+        if scheme.home.len() != dof {
+            out.push(problem("E0311", FieldPath::field("home"), format!("home has {} values, the scheme has {dof} joints", scheme.home.len()), format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros")));
+        } else {
+            for (jn0, v) in scheme.home.iter().enumerate() {
+                if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
+                    if !(*v >= min && *v <= max) {
+                        out.push(problem("E0312", FieldPath::field("home").i(jn0), format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1), format!("choose a value in {min}..{max} {unit}")));
+                    }
+                }
+            }
+        }
+    } else {
+        for jn0 in 0..dof {
+            if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
+                if !(0.0 >= min && 0.0 <= max) {
+                    out.push(problem("E0312", modules.clone().i(actuated[jn0].0), format!("joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}", jn0 + 1), "add `home: [...]` with one value per joint".into()));
+                }
+            }
+        }
+    }
+
+    // Tool.
+    if let Some(last) = last_type {
+        if last.place(scheme.tool.place).is_none() {
+            out.push(problem(
+                "E0313",
+                FieldPath::field("tool").f("place"),
+                format!("the last module ({}) has no place {} for the tool", last.name, scheme.tool.place),
+                format!("valid places: {}", list(&last.place_ids())),
+            ));
+        }
+    }
+
+    // Collision settings and the work cell.
+    let col = FieldPath::field("collision");
+    if !(scheme.collision.min_centre_distance >= 0.0) {
+        out.push(problem("E0317", col.clone().f("min_centre_distance"), "min_centre_distance must not be negative".into(), "a distance in mm, e.g. 70".into()));
+    }
+    if !(scheme.collision.clearance >= 0.0) {
+        out.push(problem("E0317", col.clone().f("clearance"), "clearance must not be negative".into(), "a distance in mm, e.g. 2".into()));
+    }
+    let n = scheme.modules.len();
+    for (k, (a, b)) in scheme.collision.allowed.iter().enumerate() {
+        if *a > n || *b > n || a == b {
+            out.push(problem("E0319", col.clone().f("allowed").i(k), format!("allowed pair ({a}, {b}) does not name two modules"), format!("module numbers are 0 (base) ..{n}")));
+        }
+    }
+    for (k, o) in scheme.obstacles.iter().enumerate() {
+        if !shape_ok(&o.shape) {
+            out.push(problem("E0320", FieldPath::field("obstacles").i(k).f("shape"), format!("obstacle `{}` has a non-positive size or radius", o.name), "sizes and radii are positive mm".into()));
+        }
+    }
+    out
+}
+
+/// The effective limits (user units) of joint `jn0` (0-based).
+fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Option<(f64, f64, &'static str)> {
+    let (_, ty) = actuated.get(jn0)?;
+    let j = ty.joint.as_ref()?;
+    let ov = scheme.joints.iter().find(|o| o.joint == jn0 + 1);
+    let unit = match j.kind {
+        crate::catalog::JointKind::Revolute => "deg",
+        crate::catalog::JointKind::Prismatic => "mm",
+    };
+    Some((ov.and_then(|o| o.min).unwrap_or(j.min), ov.and_then(|o| o.max).unwrap_or(j.max), unit))
+}
+
+fn shape_ok(s: &Shape) -> bool {
+    match s {
+        Shape::Box { size, .. } => size.iter().all(|v| *v > 0.0),
+        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => *radius > 0.0 && from != to,
+        Shape::Sphere { radius, .. } => *radius > 0.0,
+    }
+}
