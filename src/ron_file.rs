@@ -8,6 +8,7 @@ use crate::diag::{Diagnostic, Report, Source};
 /// Parses `source` as a `T`; any failure is a located diagnostic.
 pub fn parse<T: DeserializeOwned>(source: &Source) -> Result<T, Report> {
     ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str::<T>(&source.text)
         .map_err(|e| Report::new(source.clone(), vec![diagnostic(source, &e)]))
 }

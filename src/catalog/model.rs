@@ -14,7 +14,7 @@ pub struct Catalog {
 /// One module type, described in its mounting frame M (origin at the centre
 /// of the face it is bolted to, z away from that face).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Module")]
 pub struct ModuleType {
     /// Type number: row 1 of the scheme matrix.
     pub id: u8,
