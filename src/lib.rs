@@ -2,6 +2,7 @@
 //! (Kartashev 2004). The library does all the work; the `modarm` binary
 //! only parses arguments, calls in here and prints.
 
+pub mod bus;
 pub mod catalog;
 pub mod cli;
 pub mod diag;
