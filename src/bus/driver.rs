@@ -160,6 +160,11 @@ impl<T: Transport> Driver<T> {
                 self.stats.bad_replies += 1;
                 return Ok(Attempt::Retry(format!("version reply to host {host}, expected {HOST_ADDRESS}")));
             }
+            // No checksum here: the "NNNNVnnn" shape is the only check.
+            if !plausible_version(&buf[1..]) {
+                self.stats.bad_replies += 1;
+                return Ok(Attempt::Retry(format!("damaged version reply `{text}`")));
+            }
             return Ok(Attempt::Good(Answer::Version(text)));
         }
         let reply = match Reply::decode(&buf) {
@@ -254,6 +259,11 @@ impl<T: Transport> Driver<T> {
     pub fn input(&mut self, address: u8, port: u8) -> Result<bool, BusError> {
         Ok(self.value(Command::get_io(address, port, 0))? != 0)
     }
+}
+
+/// Trinamic version strings are 4 digits (module), `V`, 3 digits.
+fn plausible_version(b: &[u8]) -> bool {
+    b.len() == 8 && b[..4].iter().all(u8::is_ascii_digit) && b[4] == b'V' && b[5..].iter().all(u8::is_ascii_digit)
 }
 
 fn cmd_text(cmd: &Command) -> String {

@@ -1,0 +1,480 @@
+//! TMCL stepper drives in software, for running every hardware path with no
+//! hardware. [`Bank`] is the drives' logic (a pure function of frames and
+//! time, usable in memory); [`serve`] puts a bank on a pseudo-terminal.
+//!
+//! Each drive moves towards its target with a trapezoidal profile at its
+//! max speed (axis parameter 4, counts/s) and max acceleration (5,
+//! counts/s²) in real time, and reports "position reached" (8), actual
+//! position (1) and actual speed (3) truthfully. MST stops at once. Frames
+//! to unknown addresses get no answer; a damaged frame whose first byte is
+//! one of our addresses is answered with status 1.
+//!
+//! Fault syntax (`--fault SPEC`, repeatable):
+//! - `drop:K`         every K-th reply is not sent
+//! - `corrupt:K`      every K-th reply has a damaged byte (bad checksum)
+//! - `delay:MS[:K]`   every K-th reply (default every one) is sent MS ms late
+//! - `silent:A:T`     drive A stops answering T seconds after the first
+//!                    frame addressed to it (it keeps executing its last move)
+//! - `stall:A`        drive A never moves (so never reaches a new target)
+//! - `drift:A:R`      while drive A moves, its actual position drifts from
+//!                    its commanded path by R counts/s (may be negative)
+
+use std::io::{Read, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use super::tmcl::{self, op, param, status, Command, Reply, FRAME_LEN, HOST_ADDRESS};
+use super::transport::FrameHandler;
+
+/// The firmware string the emulated drives report (a TMCM-1140 style
+/// single-axis module, version 1.00).
+pub const FIRMWARE: &[u8; 8] = b"1140V100";
+/// The same in the binary form of 136 type 1.
+pub const FIRMWARE_BINARY: i32 = (1140 << 16) | (1 << 8);
+/// Defaults until the host sets parameters 4 and 5.
+pub const DEFAULT_SPEED: i32 = 51_200;
+pub const DEFAULT_ACCEL: i32 = 51_200;
+
+/// A fault to inject.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    Drop { every: u64 },
+    Corrupt { every: u64 },
+    Delay { ms: u64, every: u64 },
+    Silent { address: u8, after: f64 },
+    Stall { address: u8 },
+    Drift { address: u8, rate: f64 },
+}
+
+impl Fault {
+    pub const SYNTAX: &'static str =
+        "drop:K | corrupt:K | delay:MS[:K] | silent:ADDR:SECONDS | stall:ADDR | drift:ADDR:COUNTS_PER_S";
+
+    pub fn parse(spec: &str) -> Result<Fault, String> {
+        let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
+        let bad = |what: &str| format!("fault `{spec}`: {what}; expected {}", Fault::SYNTAX);
+        let count = |s: &str| s.parse::<u64>().ok().filter(|k| *k >= 1).ok_or_else(|| bad(&format!("`{s}` is not a count >= 1")));
+        let addr = |s: &str| s.parse::<u8>().ok().filter(|a| (1..=255).contains(a)).ok_or_else(|| bad(&format!("`{s}` is not a drive address 1..255")));
+        let num = |s: &str| s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad(&format!("`{s}` is not a number")));
+        match parts.as_slice() {
+            ["drop", k] => Ok(Fault::Drop { every: count(k)? }),
+            ["corrupt", k] => Ok(Fault::Corrupt { every: count(k)? }),
+            ["delay", ms] => Ok(Fault::Delay { ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?, every: 1 }),
+            ["delay", ms, k] => Ok(Fault::Delay { ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?, every: count(k)? }),
+            ["silent", a, t] => Ok(Fault::Silent { address: addr(a)?, after: num(t)?.max(0.0) }),
+            ["stall", a] => Ok(Fault::Stall { address: addr(a)? }),
+            ["drift", a, r] => Ok(Fault::Drift { address: addr(a)?, rate: num(r)? }),
+            [kind, ..] if ["drop", "corrupt", "delay", "silent", "stall", "drift"].contains(kind) => {
+                Err(bad("wrong number of fields"))
+            }
+            _ => Err(bad("unknown kind")),
+        }
+    }
+}
+
+/// One emulated single-axis drive.
+#[derive(Debug, Clone)]
+pub struct Drive {
+    pub address: u8,
+    pub target: i32,
+    /// Where the motor is (counts), before drift.
+    pub position: f64,
+    /// Counts/s, signed.
+    pub velocity: f64,
+    pub max_speed: i32,
+    pub max_accel: i32,
+    /// Offset added to the reported position by a drift fault.
+    pub drift: f64,
+    pub outputs: u8,
+    stalled: bool,
+    drift_rate: f64,
+    silent_after: Option<f64>,
+    first_contact: Option<Instant>,
+}
+
+impl Drive {
+    fn new(address: u8) -> Drive {
+        Drive {
+            address,
+            target: 0,
+            position: 0.0,
+            velocity: 0.0,
+            max_speed: DEFAULT_SPEED,
+            max_accel: DEFAULT_ACCEL,
+            drift: 0.0,
+            outputs: 0,
+            stalled: false,
+            drift_rate: 0.0,
+            silent_after: None,
+            first_contact: None,
+        }
+    }
+
+    /// The position the drive reports (parameter 1).
+    pub fn actual(&self) -> i32 {
+        (self.position + self.drift).round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
+    }
+
+    pub fn reached(&self) -> bool {
+        self.velocity == 0.0 && self.position == self.target as f64
+    }
+
+    fn advance(&mut self, mut dt: f64) {
+        if self.stalled {
+            self.velocity = 0.0;
+            return;
+        }
+        let vmax = self.max_speed.max(1) as f64;
+        let a = self.max_accel.max(1) as f64;
+        while dt > 0.0 {
+            let h = dt.min(0.001);
+            dt -= h;
+            let d = self.target as f64 - self.position;
+            if d == 0.0 && self.velocity == 0.0 {
+                return;
+            }
+            if d.abs() <= (self.velocity.abs() * h).max(0.5) && self.velocity.abs() <= a * h * 2.0 + 1.0 {
+                self.position = self.target as f64;
+                self.velocity = 0.0;
+                return;
+            }
+            let want = d.signum() * vmax.min((2.0 * a * d.abs()).sqrt());
+            self.velocity += (want - self.velocity).clamp(-a * h, a * h);
+            let step = self.velocity * h;
+            if step.signum() == d.signum() && step.abs() >= d.abs() {
+                self.position = self.target as f64;
+                self.velocity = 0.0;
+            } else {
+                self.position += step;
+            }
+            self.drift += self.drift_rate * h;
+        }
+    }
+
+    fn execute(&mut self, c: &Command) -> (u8, i32) {
+        if c.motor != 0 && matches!(c.op, op::MVP | op::MST | op::SAP | op::GAP) {
+            return (status::BAD_VALUE, 0);
+        }
+        match c.op {
+            op::MVP => match c.kind {
+                0 => {
+                    self.target = c.value;
+                    (status::OK, c.value)
+                }
+                1 => {
+                    self.target = self.target.saturating_add(c.value);
+                    (status::OK, self.target)
+                }
+                _ => (status::BAD_TYPE, 0),
+            },
+            op::MST => {
+                self.velocity = 0.0;
+                self.position = self.position.round();
+                self.target = self.position as i32;
+                (status::OK, 0)
+            }
+            op::SAP => match c.kind {
+                param::TARGET => {
+                    self.target = c.value;
+                    (status::OK, c.value)
+                }
+                param::ACTUAL => {
+                    self.position = c.value as f64;
+                    self.drift = 0.0;
+                    (status::OK, c.value)
+                }
+                param::MAX_SPEED | param::MAX_ACCEL if c.value <= 0 => (status::BAD_VALUE, c.value),
+                param::MAX_SPEED => {
+                    self.max_speed = c.value;
+                    (status::OK, c.value)
+                }
+                param::MAX_ACCEL => {
+                    self.max_accel = c.value;
+                    (status::OK, c.value)
+                }
+                _ => (status::BAD_TYPE, 0),
+            },
+            op::GAP => match c.kind {
+                param::TARGET => (status::OK, self.target),
+                param::ACTUAL => (status::OK, self.actual()),
+                param::ACTUAL_SPEED => (status::OK, self.velocity.round() as i32),
+                param::MAX_SPEED => (status::OK, self.max_speed),
+                param::MAX_ACCEL => (status::OK, self.max_accel),
+                param::REACHED => (status::OK, self.reached() as i32),
+                _ => (status::BAD_TYPE, 0),
+            },
+            op::SIO => match (c.kind, c.motor) {
+                (0..=7, 2) => {
+                    if c.value != 0 {
+                        self.outputs |= 1 << c.kind;
+                    } else {
+                        self.outputs &= !(1 << c.kind);
+                    }
+                    (status::OK, c.value)
+                }
+                (0..=7, _) => (status::BAD_VALUE, 0),
+                _ => (status::BAD_TYPE, 0),
+            },
+            // Inputs are wired back to the outputs of the same port.
+            op::GIO => match (c.kind, c.motor) {
+                (0..=7, 0 | 2) => (status::OK, ((self.outputs >> c.kind) & 1) as i32),
+                (0..=7, 1) => (status::OK, 0),
+                (0..=7, _) => (status::BAD_VALUE, 0),
+                _ => (status::BAD_TYPE, 0),
+            },
+            op::FIRMWARE => match c.kind {
+                1 => (status::OK, FIRMWARE_BINARY),
+                _ => (status::BAD_TYPE, 0),
+            },
+            _ => (status::BAD_COMMAND, 0),
+        }
+    }
+}
+
+/// What to send back, and when.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Response {
+    pub bytes: Vec<u8>,
+    pub delay: Duration,
+}
+
+/// The drives at addresses 1..N and the faults to inject.
+#[derive(Debug, Clone)]
+pub struct Bank {
+    pub drives: Vec<Drive>,
+    faults: Vec<Fault>,
+    replies: u64,
+    last: Option<Instant>,
+}
+
+impl Bank {
+    pub fn new(n: u8, faults: &[Fault]) -> Bank {
+        let mut drives: Vec<Drive> = (1..=n).map(Drive::new).collect();
+        for f in faults {
+            match *f {
+                Fault::Stall { address } => drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.stalled = true),
+                Fault::Drift { address, rate } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.drift_rate = rate)
+                }
+                Fault::Silent { address, after } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.silent_after = Some(after))
+                }
+                _ => {}
+            }
+        }
+        Bank { drives, faults: faults.to_vec(), replies: 0, last: None }
+    }
+
+    pub fn drive(&self, address: u8) -> Option<&Drive> {
+        self.drives.iter().find(|d| d.address == address)
+    }
+
+    /// Moves every drive on to `now`.
+    pub fn advance_to(&mut self, now: Instant) {
+        if let Some(last) = self.last {
+            let dt = now.saturating_duration_since(last).as_secs_f64();
+            for d in &mut self.drives {
+                d.advance(dt);
+            }
+        }
+        self.last = Some(now);
+    }
+
+    /// Answers one frame received at `now`.
+    pub fn handle(&mut self, frame: &[u8; FRAME_LEN], now: Instant) -> Response {
+        self.advance_to(now);
+        let silent = Response { bytes: Vec::new(), delay: Duration::ZERO };
+        let address = frame[0];
+        let Some(drive) = self.drives.iter_mut().find(|d| d.address == address) else { return silent };
+        let first = *drive.first_contact.get_or_insert(now);
+        if let Some(after) = drive.silent_after {
+            if now.duration_since(first).as_secs_f64() >= after {
+                return silent;
+            }
+        }
+        let bytes = match Command::decode(frame) {
+            Err(_) => Reply { host: HOST_ADDRESS, module: address, status: status::BAD_CHECKSUM, op: frame[1], value: 0 }
+                .encode()
+                .to_vec(),
+            Ok(c) if c.expects_version_string() => tmcl::encode_version(HOST_ADDRESS, FIRMWARE).to_vec(),
+            Ok(c) => {
+                let (st, value) = drive.execute(&c);
+                Reply { host: HOST_ADDRESS, module: address, status: st, op: c.op, value }.encode().to_vec()
+            }
+        };
+        self.replies += 1;
+        let n = self.replies;
+        let mut out = Response { bytes, delay: Duration::ZERO };
+        for f in &self.faults {
+            match *f {
+                Fault::Drop { every } if n % every == 0 => return silent,
+                Fault::Corrupt { every } if n % every == 0 => {
+                    let i = out.bytes.len() / 2;
+                    out.bytes[i] ^= 0x5a;
+                }
+                Fault::Delay { ms, every } if n % every == 0 => out.delay = Duration::from_millis(ms),
+                _ => {}
+            }
+        }
+        out
+    }
+}
+
+/// A bank as an in-memory frame handler in real time (delays are ignored:
+/// there is no wire to be late on).
+impl FrameHandler for Bank {
+    fn handle(&mut self, frame: &[u8; FRAME_LEN]) -> Vec<u8> {
+        Bank::handle(self, frame, Instant::now()).bytes
+    }
+}
+
+/// Serves `bank` on a new pseudo-terminal until `stop` is set. Calls
+/// `ready` with the slave device path once clients may open it.
+pub fn serve(
+    mut bank: Bank,
+    link: Option<&Path>,
+    stop: &AtomicBool,
+    ready: impl FnOnce(&str),
+) -> std::io::Result<()> {
+    use serialport::SerialPort;
+    let io = |e: serialport::Error| std::io::Error::new(std::io::ErrorKind::Other, e.to_string());
+    let (mut master, mut slave) = serialport::TTYPort::pair().map_err(io)?;
+    let path = slave.name().unwrap_or_default();
+    if let Some(link) = link {
+        if link.symlink_metadata().is_ok() {
+            std::fs::remove_file(link)?;
+        }
+        std::os::unix::fs::symlink(&path, link)?;
+    }
+    master.set_timeout(Duration::from_millis(5)).map_err(io)?;
+    ready(&path);
+    let result = pump(&mut bank, &mut master, &mut slave, stop);
+    if let Some(link) = link {
+        let _ = std::fs::remove_file(link);
+    }
+    // `slave` is held open until here so the port never hangs up between
+    // clients.
+    drop(slave);
+    result
+}
+
+fn pump(
+    bank: &mut Bank,
+    master: &mut serialport::TTYPort,
+    slave: &mut serialport::TTYPort,
+    stop: &AtomicBool,
+) -> std::io::Result<()> {
+    // A gap this long inside a frame starts a new frame (TMCL modules
+    // resynchronise on an inter-byte timeout the same way).
+    const RESYNC: Duration = Duration::from_millis(20);
+    let mut frame = [0u8; FRAME_LEN];
+    let mut have = 0;
+    let mut last_byte = Instant::now();
+    let mut last_release = Instant::now();
+    let mut buf = [0u8; 64];
+    while !stop.load(Ordering::Relaxed) {
+        let n = match master.read(&mut buf) {
+            Ok(n) => n,
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted) => 0,
+            Err(e) => return Err(e),
+        };
+        let now = Instant::now();
+        if n > 0 && have > 0 && now.duration_since(last_byte) > RESYNC {
+            have = 0;
+        }
+        for b in &buf[..n] {
+            frame[have] = *b;
+            have += 1;
+            if have == FRAME_LEN {
+                have = 0;
+                let r = bank.handle(&frame, Instant::now());
+                if !r.bytes.is_empty() {
+                    if !r.delay.is_zero() {
+                        std::thread::sleep(r.delay);
+                    }
+                    master.write_all(&r.bytes)?;
+                }
+            }
+        }
+        if n > 0 {
+            last_byte = now;
+        }
+        bank.advance_to(Instant::now());
+        if last_release.elapsed() > Duration::from_millis(100) {
+            // A client's TIOCEXCL survives its close while we hold the
+            // slave side; clear it so the next client can open the port.
+            let _ = slave.set_exclusive(false);
+            last_release = Instant::now();
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::driver::Driver;
+    use crate::bus::transport::Loopback;
+
+    #[test]
+    fn faults_parse_and_explain_themselves() {
+        assert_eq!(Fault::parse("drop:3"), Ok(Fault::Drop { every: 3 }));
+        assert_eq!(Fault::parse("delay:200"), Ok(Fault::Delay { ms: 200, every: 1 }));
+        assert_eq!(Fault::parse("drift:2:-500"), Ok(Fault::Drift { address: 2, rate: -500.0 }));
+        let e = Fault::parse("drop:0").unwrap_err();
+        assert!(e.contains("count >= 1") && e.contains("drop:K"), "{e}");
+        assert!(Fault::parse("melt:1").unwrap_err().contains("unknown kind"));
+    }
+
+    #[test]
+    fn a_drive_reaches_its_target_with_its_speed_and_acceleration() {
+        let mut bank = Bank::new(1, &[]);
+        let t0 = Instant::now();
+        bank.handle(&Command::set_param(1, param::MAX_SPEED, 1000).encode(), t0);
+        bank.handle(&Command::set_param(1, param::MAX_ACCEL, 1000).encode(), t0);
+        bank.handle(&Command::move_to(1, 2000).encode(), t0);
+        // 1 s accelerating (500 counts), 1 s cruising, 1 s braking: 3 s.
+        bank.advance_to(t0 + Duration::from_millis(1500));
+        let d = bank.drive(1).unwrap();
+        assert!(!d.reached() && (d.position - 1000.0).abs() < 20.0, "{}", d.position);
+        bank.advance_to(t0 + Duration::from_millis(3100));
+        assert!(bank.drive(1).unwrap().reached());
+        assert_eq!(bank.drive(1).unwrap().actual(), 2000);
+    }
+
+    #[test]
+    fn stop_is_immediate_and_unknown_addresses_are_silent() {
+        let mut bank = Bank::new(2, &[]);
+        let t0 = Instant::now();
+        bank.handle(&Command::move_to(2, 1_000_000).encode(), t0);
+        bank.advance_to(t0 + Duration::from_millis(200));
+        bank.handle(&Command::stop(2).encode(), t0 + Duration::from_millis(200));
+        let d = bank.drive(2).unwrap();
+        assert_eq!(d.velocity, 0.0);
+        assert!(d.reached());
+        assert!(bank.handle(&Command::stop(3).encode(), t0).bytes.is_empty());
+    }
+
+    #[test]
+    fn damaged_commands_get_status_1() {
+        let mut bank = Bank::new(1, &[]);
+        let mut f = Command::move_to(1, 5).encode();
+        f[8] ^= 1;
+        let r = bank.handle(&f, Instant::now());
+        assert_eq!(Reply::decode(r.bytes.as_slice().try_into().unwrap()).unwrap().status, status::BAD_CHECKSUM);
+    }
+
+    #[test]
+    fn the_driver_recovers_from_dropped_and_corrupted_replies() {
+        let bank = Bank::new(3, &[Fault::Drop { every: 4 }, Fault::Corrupt { every: 5 }]);
+        let mut d = Driver::new(Loopback::new(bank));
+        for _ in 0..10 {
+            for a in 1..=3 {
+                assert_eq!(d.firmware(a).unwrap(), "1140V100");
+                d.get_param(a, param::ACTUAL).unwrap();
+            }
+        }
+        assert!(d.stats.retries >= 10, "{:?}", d.stats);
+    }
+}
