@@ -1,0 +1,584 @@
+//! Executes motion on the drives: the core of `modarm run`.
+//!
+//! For every waypoint: all drives get speeds and accelerations scaled so
+//! that they move in lockstep (the joint-space path is the planned straight
+//! line), then MVP; then the drives are polled (position reached, actual
+//! position) until all are there. At every poll the pose is rebuilt from
+//! the actual positions, handed to the monitor (collision checks plug in
+//! there) and compared with the planned path. Any danger, deviation, stall,
+//! lost drive or interrupt ends in an emergency stop: MST to every drive,
+//! each retried.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::exit;
+use crate::kinematics::{Chain, Frames};
+
+use super::driver::{BusError, Driver};
+use super::mapping::Mapping;
+use super::tmcl::param;
+use super::transport::Transport;
+
+/// A joint set-point to reach, internal units (rad / mm).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    pub q: Vec<f64>,
+    /// Planned time from the previous waypoint, seconds.
+    pub duration: f64,
+}
+
+/// One motion command of a program, as the dry run planned it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Program line (1-based), 0 when not from a program.
+    pub line: usize,
+    /// The command as written, for progress and reports.
+    pub text: String,
+    /// Fraction of every joint's max speed (the program's SPEED).
+    pub speed: f64,
+    pub waypoints: Vec<Waypoint>,
+}
+
+/// Limits of the executor.
+#[derive(Debug, Clone, Copy)]
+pub struct Settings {
+    /// Largest allowed deviation from the planned path, deg (revolute) or
+    /// mm (prismatic), per joint.
+    pub tolerance: f64,
+    /// A waypoint taking longer than `stall_factor` x its expected time
+    /// plus `stall_margin` seconds is a stall.
+    pub stall_factor: f64,
+    pub stall_margin: f64,
+    /// Shortest time between two polls of the drives.
+    pub poll_period: Duration,
+    /// Rounds of MST per drive in an emergency stop (each round is one
+    /// transaction with the driver's own retries).
+    pub stop_rounds: u32,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            tolerance: 1.0,
+            stall_factor: 2.0,
+            stall_margin: 0.5,
+            poll_period: Duration::from_millis(5),
+            stop_rounds: 3,
+        }
+    }
+}
+
+/// What the host watches while the drives move.
+pub trait Monitor {
+    /// Called before each segment; false aborts (e.g. step mode quit).
+    fn before_segment(&mut self, _index: usize, _segment: &Segment) -> bool {
+        true
+    }
+    /// Called at every poll with the actual joint values and pose; a
+    /// message means danger and stops everything.
+    fn check(&mut self, _q: &[f64], _frames: &Frames) -> Option<String> {
+        None
+    }
+    /// Progress within a segment, 0..1.
+    fn progress(&mut self, _index: usize, _segment: &Segment, _fraction: f64) {}
+}
+
+/// A monitor that watches nothing.
+pub struct NoMonitor;
+impl Monitor for NoMonitor {}
+
+/// Why motion stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// Drives that did not answer before any motion: (address, why).
+    MissingDrives(Vec<(u8, String)>),
+    /// A drive was lost or refused a command.
+    Bus(BusError),
+    /// The monitor saw danger.
+    Danger(String),
+    /// A joint left the planned path (user units).
+    Deviation {
+        joint: usize,
+        by: f64,
+        tolerance: f64,
+        unit: &'static str,
+    },
+    /// A waypoint took much longer than expected (seconds).
+    Stall {
+        elapsed: f64,
+        expected: f64,
+        waiting_for: Vec<u8>,
+    },
+    /// Ctrl-C, SIGTERM or the user.
+    Interrupted,
+}
+
+impl StopReason {
+    /// 3 for bus faults, 4 for safety stops.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            StopReason::MissingDrives(_) | StopReason::Bus(_) => exit::BUS,
+            _ => exit::SAFETY,
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::MissingDrives(m) => {
+                write!(f, "drives not answering: ")?;
+                let list: Vec<String> = m.iter().map(|(a, why)| format!("{a} ({why})")).collect();
+                write!(f, "{}", list.join(", "))
+            }
+            StopReason::Bus(e) => write!(f, "bus fault: {e}"),
+            StopReason::Danger(m) => write!(f, "danger: {m}"),
+            StopReason::Deviation { joint, by, tolerance, unit } => {
+                write!(f, "J{} left the planned path by {by:.3} {unit} (tolerance {tolerance} {unit})", joint + 1)
+            }
+            StopReason::Stall { elapsed, expected, waiting_for } => write!(
+                f,
+                "stall: motion took {elapsed:.2} s, expected {expected:.2} s; drives not at target: {:?}",
+                waiting_for
+            ),
+            StopReason::Interrupted => write!(f, "interrupted"),
+        }
+    }
+}
+
+/// The result of an emergency stop.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Halt {
+    /// Drives that confirmed MST.
+    pub stopped: Vec<u8>,
+    /// Drives that could not be told to stop, and why.
+    pub unconfirmed: Vec<(u8, String)>,
+}
+
+/// How an execution ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// None when every segment completed.
+    pub stop: Option<StopReason>,
+    pub halt: Option<Halt>,
+    /// The segment running when it stopped (index, line).
+    pub segment: Option<(usize, usize)>,
+    /// Last joint values read from the drives, internal units.
+    pub last_q: Option<Vec<f64>>,
+    pub polls: u64,
+    pub elapsed: f64,
+}
+
+impl Report {
+    pub fn exit_code(&self) -> u8 {
+        self.stop.as_ref().map_or(exit::OK, StopReason::exit_code)
+    }
+}
+
+pub struct Executor<'a, T: Transport> {
+    pub driver: &'a mut Driver<T>,
+    chain: &'a Chain,
+    mapping: Mapping,
+    pub settings: Settings,
+    interrupt: &'a AtomicBool,
+    frames: Frames,
+    /// Last SAP 4 / 5 values sent per axis.
+    sent: Vec<(i32, i32)>,
+    polls: u64,
+    last_q: Option<Vec<f64>>,
+}
+
+impl<'a, T: Transport> Executor<'a, T> {
+    pub fn new(
+        driver: &'a mut Driver<T>,
+        chain: &'a Chain,
+        interrupt: &'a AtomicBool,
+    ) -> Executor<'a, T> {
+        let mapping = Mapping::from_chain(chain);
+        let n = mapping.axes.len();
+        Executor {
+            driver,
+            chain,
+            mapping,
+            settings: Settings::default(),
+            interrupt,
+            frames: Frames::new(chain),
+            sent: vec![(0, 0); n],
+            polls: 0,
+            last_q: None,
+        }
+    }
+
+    /// Checks that every drive answers; returns the missing ones.
+    pub fn preflight(&mut self) -> Vec<(u8, String)> {
+        let mut missing = Vec::new();
+        for a in self.mapping.addresses() {
+            if let Err(e) = self.driver.firmware_binary(a) {
+                missing.push((a, e.to_string()));
+            }
+        }
+        missing
+    }
+
+    /// Runs `segments` in order.
+    pub fn run(&mut self, segments: &[Segment], monitor: &mut dyn Monitor) -> Report {
+        let t0 = Instant::now();
+        let missing = self.preflight();
+        if !missing.is_empty() {
+            return self.report(Some(StopReason::MissingDrives(missing)), None, None, t0);
+        }
+        let mut current = None;
+        let result = (|| {
+            let mut from = self.read_counts()?;
+            self.last_q = Some(self.mapping.to_joints(&from));
+            for (i, seg) in segments.iter().enumerate() {
+                current = Some((i, seg.line));
+                if self.interrupt.load(Ordering::Relaxed) || !monitor.before_segment(i, seg) {
+                    return Err(StopReason::Interrupted);
+                }
+                let n = seg.waypoints.len().max(1) as f64;
+                for (w, wp) in seg.waypoints.iter().enumerate() {
+                    let to = self.mapping.to_counts(&wp.q);
+                    self.move_once(&from, &to, wp.duration, monitor, (i, seg, w as f64, n))?;
+                    from = to;
+                }
+                monitor.progress(i, seg, 1.0);
+            }
+            Ok(())
+        })();
+        match result {
+            Ok(()) => self.report(None, None, None, t0),
+            Err(reason) => {
+                let halt = self.emergency_stop();
+                self.report(Some(reason), Some(halt), current, t0)
+            }
+        }
+    }
+
+    fn report(
+        &mut self,
+        stop: Option<StopReason>,
+        halt: Option<Halt>,
+        segment: Option<(usize, usize)>,
+        t0: Instant,
+    ) -> Report {
+        self.driver.flush_trace();
+        Report {
+            stop,
+            halt,
+            segment,
+            last_q: self.last_q.clone(),
+            polls: self.polls,
+            elapsed: t0.elapsed().as_secs_f64(),
+        }
+    }
+
+    fn read_counts(&mut self) -> Result<Vec<i32>, StopReason> {
+        let mut c = Vec::with_capacity(self.mapping.axes.len());
+        for a in self.mapping.addresses() {
+            c.push(self.driver.actual(a).map_err(StopReason::Bus)?);
+        }
+        Ok(c)
+    }
+
+    fn move_once(
+        &mut self,
+        from: &[i32],
+        to: &[i32],
+        planned: f64,
+        monitor: &mut dyn Monitor,
+        (index, seg, w, n): (usize, &Segment, f64, f64),
+    ) -> Result<(), StopReason> {
+        let speed = seg.speed;
+        let speed = if speed.is_finite() && speed > 0.0 {
+            speed.min(1.0)
+        } else {
+            1.0
+        };
+        let delta: Vec<f64> = from
+            .iter()
+            .zip(to)
+            .map(|(a, b)| (*b as f64 - *a as f64).abs())
+            .collect();
+        // Lockstep: every axis covers its distance in the time of the
+        // slowest one, with the same normalised profile.
+        let mut k = 0.0f64; // s at cruise
+        let mut ka = 0.0f64; // s²·… at max acceleration
+        for (i, d) in delta.iter().enumerate() {
+            let j = &self.chain.joints[i];
+            k = k.max(d / self.mapping.rate(i, j.max_speed * speed) as f64);
+            ka = ka.max(d / self.mapping.rate(i, j.max_accel) as f64);
+        }
+        let expected = if k > 0.0 {
+            let (vmax, amax) = (1.0 / k, 1.0 / ka.max(1e-12));
+            if vmax * vmax / amax <= 1.0 {
+                1.0 / vmax + vmax / amax
+            } else {
+                2.0 / amax.sqrt()
+            }
+        } else {
+            0.0
+        };
+        let addresses = self.mapping.addresses();
+        if k > 0.0 {
+            for (i, a) in addresses.iter().enumerate() {
+                if delta[i] == 0.0 {
+                    continue;
+                }
+                let v = ((delta[i] / k).round() as i32).max(1);
+                let acc = ((delta[i] / ka).round() as i32).max(1);
+                if self.sent[i].0 != v {
+                    self.driver
+                        .set_param(*a, param::MAX_SPEED, v)
+                        .map_err(StopReason::Bus)?;
+                    self.sent[i].0 = v;
+                }
+                if self.sent[i].1 != acc {
+                    self.driver
+                        .set_param(*a, param::MAX_ACCEL, acc)
+                        .map_err(StopReason::Bus)?;
+                    self.sent[i].1 = acc;
+                }
+            }
+        }
+        for (i, a) in addresses.iter().enumerate() {
+            self.driver.move_to(*a, to[i]).map_err(StopReason::Bus)?;
+        }
+        let big = (0..delta.len()).max_by(|a, b| delta[*a].total_cmp(&delta[*b]));
+        let expected = expected.max(planned);
+        let started = Instant::now();
+        let mut actual = vec![0i32; addresses.len()];
+        let mut reached = vec![false; addresses.len()];
+        loop {
+            let poll_start = Instant::now();
+            if self.interrupt.load(Ordering::Relaxed) {
+                return Err(StopReason::Interrupted);
+            }
+            for (i, a) in addresses.iter().enumerate() {
+                reached[i] = self.driver.reached(*a).map_err(StopReason::Bus)?;
+                actual[i] = self.driver.actual(*a).map_err(StopReason::Bus)?;
+            }
+            self.polls += 1;
+            let q = self.mapping.to_joints(&actual);
+            self.chain.fk_all(&q, &mut self.frames);
+            self.last_q = Some(q);
+            let q = self.last_q.as_deref().unwrap_or_default();
+            if let Some(danger) = monitor.check(q, &self.frames) {
+                return Err(StopReason::Danger(danger));
+            }
+            // Progress along the planned line, from the axis that moves most.
+            let p = match big {
+                Some(b) if delta[b] > 0.0 => {
+                    ((actual[b] - from[b]) as f64 / (to[b] - from[b]) as f64).clamp(0.0, 1.0)
+                }
+                _ => 1.0,
+            };
+            for (i, j) in self.chain.joints.iter().enumerate() {
+                let want = from[i] as f64 + p * (to[i] - from[i]) as f64;
+                let by = j.to_user(
+                    (actual[i] as f64 - want).abs() / self.mapping.axes[i].counts_per_unit,
+                );
+                if by > self.settings.tolerance {
+                    return Err(StopReason::Deviation {
+                        joint: i,
+                        by,
+                        tolerance: self.settings.tolerance,
+                        unit: j.unit(),
+                    });
+                }
+            }
+            monitor.progress(index, seg, ((w + p) / n).clamp(0.0, 1.0));
+            if reached.iter().all(|r| *r) {
+                return Ok(());
+            }
+            let elapsed = started.elapsed().as_secs_f64();
+            if elapsed > expected * self.settings.stall_factor + self.settings.stall_margin {
+                let waiting_for = addresses
+                    .iter()
+                    .zip(&reached)
+                    .filter(|(_, r)| !**r)
+                    .map(|(a, _)| *a)
+                    .collect();
+                return Err(StopReason::Stall {
+                    elapsed,
+                    expected,
+                    waiting_for,
+                });
+            }
+            if let Some(rest) = self.settings.poll_period.checked_sub(poll_start.elapsed()) {
+                std::thread::sleep(rest);
+            }
+        }
+    }
+
+    /// MST to every drive, each retried; reports the ones that did not
+    /// confirm.
+    pub fn emergency_stop(&mut self) -> Halt {
+        let mut halt = Halt::default();
+        for a in self.mapping.addresses() {
+            let mut last = String::new();
+            let mut ok = false;
+            for _ in 0..self.settings.stop_rounds.max(1) {
+                match self.driver.stop(a) {
+                    Ok(()) => {
+                        ok = true;
+                        break;
+                    }
+                    Err(e) => last = e.to_string(),
+                }
+            }
+            if ok {
+                halt.stopped.push(a);
+            } else {
+                halt.unconfirmed.push((a, last));
+            }
+        }
+        self.driver.flush_trace();
+        halt
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::emulator::{Bank, Fault};
+    use crate::bus::transport::Loopback;
+    use crate::catalog::default_catalog;
+    use crate::scheme::{ModuleRef, Scheme};
+
+    fn chain() -> Chain {
+        let m = |kind| ModuleRef {
+            kind,
+            place: 1,
+            orientation: 1,
+        };
+        Chain::build(
+            &default_catalog(),
+            &Scheme::from_modules("t", vec![m(1), m(2), m(1)]),
+        )
+        .unwrap()
+    }
+
+    fn segment(deg: [f64; 2]) -> Segment {
+        Segment {
+            line: 7,
+            text: "MOVEJ p".into(),
+            speed: 1.0,
+            waypoints: vec![Waypoint {
+                q: deg.iter().map(|d| d.to_radians()).collect(),
+                duration: 0.0,
+            }],
+        }
+    }
+
+    fn run(bank: Bank, segs: &[Segment], interrupt: bool) -> (Report, Bank) {
+        let chain = chain();
+        let mut driver = Driver::new(Loopback::new(bank));
+        driver.policy.timeout = Duration::from_millis(5);
+        let flag = AtomicBool::new(interrupt);
+        let report = Executor::new(&mut driver, &chain, &flag).run(segs, &mut NoMonitor);
+        let bank = driver.link().handler.clone();
+        (report, bank)
+    }
+
+    #[test]
+    fn drives_end_exactly_at_the_planned_counts() {
+        let (r, bank) = run(
+            Bank::new(2, &[]),
+            &[segment([1.0, -0.5]), segment([0.25, 0.5])],
+            false,
+        );
+        assert_eq!(r.stop, None, "{r:?}");
+        let c = chain();
+        let m = Mapping::from_chain(&c);
+        assert_eq!(
+            bank.drive(1).unwrap().actual(),
+            m.counts(0, 0.25f64.to_radians())
+        );
+        assert_eq!(
+            bank.drive(2).unwrap().actual(),
+            m.counts(1, 0.5f64.to_radians())
+        );
+        assert!(r.polls > 2);
+    }
+
+    #[test]
+    fn a_missing_drive_stops_before_any_motion() {
+        let (r, bank) = run(Bank::new(1, &[]), &[segment([1.0, 1.0])], false);
+        assert!(
+            matches!(&r.stop, Some(StopReason::MissingDrives(m)) if m.len() == 1 && m[0].0 == 2),
+            "{r:?}"
+        );
+        assert_eq!(r.exit_code(), exit::BUS);
+        assert_eq!(bank.drive(1).unwrap().target, 0);
+    }
+
+    #[test]
+    fn drift_beyond_tolerance_stops_every_drive() {
+        let (r, bank) = run(
+            Bank::new(
+                2,
+                &[Fault::Drift {
+                    address: 2,
+                    rate: 30_000.0,
+                }],
+            ),
+            &[segment([3.0, 3.0])],
+            false,
+        );
+        assert!(
+            matches!(r.stop, Some(StopReason::Deviation { .. })),
+            "{r:?}"
+        );
+        assert_eq!(r.exit_code(), exit::SAFETY);
+        assert_eq!(r.halt.as_ref().unwrap().stopped, vec![1, 2]);
+        assert!(bank.drives.iter().all(|d| d.velocity == 0.0));
+        assert_eq!(r.segment, Some((0, 7)));
+    }
+
+    #[test]
+    fn a_lost_drive_is_a_bus_fault_and_the_others_stop() {
+        let (r, bank) = run(
+            Bank::new(
+                2,
+                &[Fault::Silent {
+                    address: 1,
+                    after: 0.1,
+                }],
+            ),
+            &[segment([3.0, 3.0])],
+            false,
+        );
+        assert!(
+            matches!(
+                r.stop,
+                Some(StopReason::Bus(BusError::Lost { address: 1, .. }))
+            ),
+            "{r:?}"
+        );
+        assert_eq!(r.exit_code(), exit::BUS);
+        let halt = r.halt.unwrap();
+        assert_eq!(halt.stopped, vec![2]);
+        assert_eq!(halt.unconfirmed[0].0, 1);
+        assert_eq!(bank.drive(2).unwrap().velocity, 0.0);
+    }
+
+    #[test]
+    fn a_stalled_drive_is_a_safety_stop() {
+        let mut seg = segment([0.5, 0.0]);
+        seg.waypoints[0].duration = 0.1;
+        let (r, _) = run(Bank::new(2, &[Fault::Stall { address: 1 }]), &[seg], false);
+        assert!(
+            matches!(&r.stop, Some(StopReason::Stall { waiting_for, .. }) if waiting_for == &vec![1]),
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn an_interrupt_stops_before_the_next_segment() {
+        let (r, bank) = run(Bank::new(2, &[]), &[segment([1.0, 1.0])], true);
+        assert_eq!(r.stop, Some(StopReason::Interrupted));
+        assert_eq!(bank.drive(1).unwrap().target, 0);
+    }
+}
