@@ -408,8 +408,20 @@ pub fn serve(
 ) -> std::io::Result<()> {
     use serialport::SerialPort;
     let io = |e: serialport::Error| std::io::Error::new(std::io::ErrorKind::Other, e.to_string());
-    let (mut master, mut slave) = serialport::TTYPort::pair().map_err(io)?;
+    let (mut master, slave) = serialport::TTYPort::pair().map_err(io)?;
     let path = slave.name().unwrap_or_default();
+    // Hold the slave side open (as a plain file: no flock, which would
+    // keep clients from locking the port) so it never hangs up between
+    // clients.
+    let hold = {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .custom_flags(rustix::fs::OFlags::NOCTTY.bits() as i32)
+            .open(&path)?
+    };
+    drop(slave);
     if let Some(link) = link {
         if link.symlink_metadata().is_ok() {
             std::fs::remove_file(link)?;
@@ -418,20 +430,18 @@ pub fn serve(
     }
     master.set_timeout(Duration::from_millis(5)).map_err(io)?;
     ready(&path);
-    let result = pump(&mut bank, &mut master, &mut slave, stop);
+    let result = pump(&mut bank, &mut master, &hold, stop);
     if let Some(link) = link {
         let _ = std::fs::remove_file(link);
     }
-    // `slave` is held open until here so the port never hangs up between
-    // clients.
-    drop(slave);
+    drop(hold);
     result
 }
 
 fn pump(
     bank: &mut Bank,
     master: &mut serialport::TTYPort,
-    slave: &mut serialport::TTYPort,
+    hold: &std::fs::File,
     stop: &AtomicBool,
 ) -> std::io::Result<()> {
     // A gap this long inside a frame starts a new frame (TMCL modules
@@ -482,7 +492,7 @@ fn pump(
         if last_release.elapsed() > Duration::from_millis(100) {
             // A client's TIOCEXCL survives its close while we hold the
             // slave side; clear it so the next client can open the port.
-            let _ = slave.set_exclusive(false);
+            let _ = rustix::termios::ioctl_tiocnxcl(hold);
             last_release = Instant::now();
         }
     }

@@ -59,6 +59,9 @@ pub enum Command {
     /// Generate man pages or shell completions.
     #[command(subcommand)]
     Generate(GenerateCommand),
+    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    #[command(subcommand)]
+    Bus(super::bus::BusCommand),
 }
 
 #[derive(Debug, Subcommand)]

@@ -3,6 +3,7 @@
 //! prints; data goes to stdout, diagnostics to stderr.
 
 mod args;
+mod bus;
 mod catalog;
 mod context;
 mod fk;
@@ -33,6 +34,7 @@ pub fn main() -> u8 {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Bus(cmd) => bus::run(&ctx, cmd),
     };
     let code = match result {
         Ok(code) => code,

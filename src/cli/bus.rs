@@ -1,0 +1,470 @@
+//! `modarm bus ...`: scan the drives, show their state, move them, or
+//! emulate them on a pseudo-terminal.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use clap::{Args, Subcommand};
+
+use crate::bus::driver::{BusError, Driver, Policy};
+use crate::bus::emulator::{self, Bank, Fault};
+use crate::bus::executor::{Executor, Monitor, Report, Segment, StopReason, Waypoint};
+use crate::bus::tmcl::param;
+use crate::bus::transport::SerialTransport;
+use crate::exit;
+use crate::kinematics::{Chain, Frames};
+
+use super::{Context, Failure};
+
+#[derive(Debug, Subcommand)]
+pub enum BusCommand {
+    /// List the drives that answer (address, firmware); with --scheme,
+    /// compare them with the scheme's bus addresses (missing drives: exit 3).
+    Scan {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme whose joints' bus addresses must all answer.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Highest address to try (from 1).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+    },
+    /// Show each drive's actual and target position, speed and whether it
+    /// reached its target.
+    Status {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme: show the scheme's drives, with joint values in deg / mm.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Without --scheme: addresses 1..N (the ones that answer).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+    },
+    /// Move the scheme's joints to given values over the bus, watched like
+    /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
+    Move(MoveArgs),
+    /// Emulate TMCL stepper drives on a pseudo-terminal, until Ctrl-C.
+    ///
+    /// Fault SPECs: drop:K (every K-th reply lost), corrupt:K (every K-th
+    /// reply damaged), delay:MS[:K] (every K-th reply MS ms late),
+    /// silent:ADDR:SECONDS (drive stops answering that long after its first
+    /// frame), stall:ADDR (drive never moves), drift:ADDR:COUNTS_PER_S
+    /// (actual position drifts from the commanded path while moving).
+    Emulate {
+        /// Number of drives, at addresses 1..N.
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=8))]
+        drives: u8,
+        /// Also create a symlink to the device at PATH (removed on exit).
+        #[arg(long, value_name = "PATH")]
+        link: Option<PathBuf>,
+        /// Inject a fault (repeatable); see above for the syntax.
+        #[arg(long = "fault", value_name = "SPEC")]
+        faults: Vec<String>,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// Serial device of the bus (e.g. /dev/ttyUSB0, or the emulator's).
+    #[arg(long, value_name = "PORT")]
+    pub port: String,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Reply timeout, ms.
+    #[arg(long, default_value_t = 100, value_name = "MS")]
+    pub timeout: u64,
+    /// Retries after a timeout or damaged reply before a drive is lost.
+    #[arg(long, default_value_t = 3)]
+    pub retries: u32,
+    /// Write every frame sent and received to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct MoveArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Target joint values "j1 j2 ..." (deg / mm).
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: String,
+    /// Fraction of every joint's max speed, 0 < s <= 1.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Largest allowed deviation from the planned path, deg / mm.
+    #[arg(long, default_value_t = 1.0)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+}
+
+/// Set by Ctrl-C / SIGTERM while motion runs.
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
+/// Routes Ctrl-C and SIGTERM into [`INTERRUPT`].
+pub(crate) fn catch_signals() -> Result<&'static AtomicBool, Failure> {
+    ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst))
+        .map_err(|e| Failure::Usage(format!("cannot catch Ctrl-C: {e}")))?;
+    Ok(&INTERRUPT)
+}
+
+pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
+    match cmd {
+        BusCommand::Scan {
+            port,
+            scheme,
+            up_to,
+        } => scan(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Status {
+            port,
+            scheme,
+            up_to,
+        } => status(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Move(a) => move_joints(ctx, a),
+        BusCommand::Emulate {
+            drives,
+            link,
+            faults,
+        } => emulate(*drives, link.as_ref(), faults),
+    }
+}
+
+/// Opens the port as `PortArgs` says.
+pub(crate) fn open(p: &PortArgs) -> Result<Driver<SerialTransport>, Failure> {
+    if p.baud == 0 {
+        return Err(Failure::Usage("--baud must be positive".into()));
+    }
+    let link = SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
+    let mut d = Driver::new(link);
+    d.policy = Policy {
+        timeout: Duration::from_millis(p.timeout.max(1)),
+        retries: p.retries,
+    };
+    if let Some(t) = &p.trace {
+        d.trace_to(t)
+            .map_err(|e| Failure::Usage(format!("cannot write trace {}: {e}", t.display())))?;
+    }
+    Ok(d)
+}
+
+/// Probes one address: Some(firmware) when the drive answers.
+fn probe(d: &mut Driver<SerialTransport>, a: u8) -> Option<String> {
+    match d.firmware_binary(a) {
+        Ok(_) | Err(BusError::Protocol { .. }) => {
+            Some(d.firmware(a).unwrap_or_else(|e| format!("unknown ({e})")))
+        }
+        Err(_) => None,
+    }
+}
+
+fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Result<u8, Failure> {
+    let chain = match scheme {
+        Some(s) => Some(ctx.scheme(s)?.2),
+        None => None,
+    };
+    let mut d = open(p)?;
+    let mut found: Vec<(u8, String)> = Vec::new();
+    let top = chain.as_ref().map_or(up_to, |c| {
+        c.joints
+            .iter()
+            .map(|j| j.address)
+            .max()
+            .unwrap_or(1)
+            .max(up_to)
+    });
+    for a in 1..=top {
+        if let Some(fw) = probe(&mut d, a) {
+            found.push((a, fw));
+        }
+    }
+    d.flush_trace();
+    let fw = |a: u8| found.iter().find(|(x, _)| *x == a).map(|(_, f)| f.clone());
+    let missing: Vec<(usize, u8)> = chain
+        .as_ref()
+        .map(|c| {
+            c.joints
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| fw(j.address).is_none())
+                .map(|(i, j)| (i + 1, j.address))
+                .collect()
+        })
+        .unwrap_or_default();
+    if ctx.json() {
+        let drives: Vec<_> = found
+            .iter()
+            .map(|(a, f)| serde_json::json!({"address": a, "firmware": f}))
+            .collect();
+        let mut out = serde_json::json!({"port": p.port, "baud": p.baud, "drives": drives});
+        if let Some(c) = &chain {
+            out["joints"] = c
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(i, j)| serde_json::json!({"joint": i + 1, "module": j.module, "address": j.address, "firmware": fw(j.address)}))
+                .collect();
+            out["missing"] = missing
+                .iter()
+                .map(|(j, a)| serde_json::json!({"joint": j, "address": a}))
+                .collect();
+        }
+        println!("{}", serde_json::to_string_pretty(&out).expect("json"));
+    } else if let Some(c) = &chain {
+        println!("joint  module  address  firmware");
+        for (i, j) in c.joints.iter().enumerate() {
+            println!(
+                "J{:<5} {:<7} {:<8} {}",
+                i + 1,
+                j.module,
+                j.address,
+                fw(j.address).unwrap_or_else(|| "MISSING".into())
+            );
+        }
+        for (a, f) in &found {
+            if !c.joints.iter().any(|j| j.address == *a) {
+                println!("-      -       {a:<8} {f} (not in the scheme)");
+            }
+        }
+    } else {
+        println!("address  firmware");
+        for (a, f) in &found {
+            println!("{a:<8} {f}");
+        }
+        eprintln!(
+            "{} drive(s) answer on {} at {} baud",
+            found.len(),
+            p.port,
+            p.baud
+        );
+    }
+    if !missing.is_empty() {
+        let list: Vec<String> = missing
+            .iter()
+            .map(|(j, a)| format!("J{j} at address {a}"))
+            .collect();
+        eprintln!("error: drives missing: {}", list.join(", "));
+        return Ok(exit::BUS);
+    }
+    Ok(exit::OK)
+}
+
+fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Result<u8, Failure> {
+    let chain = match scheme {
+        Some(s) => Some(ctx.scheme(s)?.2),
+        None => None,
+    };
+    let mut d = open(p)?;
+    let addresses: Vec<u8> = match &chain {
+        Some(c) => c.joints.iter().map(|j| j.address).collect(),
+        None => (1..=up_to)
+            .filter(|a| d.firmware_binary(*a).is_ok())
+            .collect(),
+    };
+    let mut rows = Vec::new();
+    for (i, a) in addresses.iter().enumerate() {
+        let read = |d: &mut Driver<SerialTransport>| -> Result<[i32; 4], BusError> {
+            Ok([
+                d.get_param(*a, param::ACTUAL)?,
+                d.get_param(*a, param::TARGET)?,
+                d.get_param(*a, param::ACTUAL_SPEED)?,
+                d.get_param(*a, param::REACHED)?,
+            ])
+        };
+        match read(&mut d) {
+            Ok(v) => rows.push((i, *a, v)),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(exit::BUS);
+            }
+        }
+    }
+    d.flush_trace();
+    let joint = |i: usize, counts: i32| -> Option<f64> {
+        chain.as_ref().map(|c| {
+            let j = &c.joints[i];
+            j.to_user(counts as f64 / j.counts_per_unit)
+        })
+    };
+    if ctx.json() {
+        let list: Vec<_> = rows
+            .iter()
+            .map(|(i, a, v)| {
+                serde_json::json!({"address": a, "actual": v[0], "target": v[1], "speed": v[2], "reached": v[3] != 0,
+                    "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0])})
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"drives": list})).expect("json")
+        );
+    } else {
+        println!(
+            "address  actual      target      speed     reached{}",
+            if chain.is_some() { "  joint" } else { "" }
+        );
+        for (i, a, v) in &rows {
+            let j = chain.as_ref().map(|c| {
+                format!(
+                    "  J{} = {:.3} {}",
+                    i + 1,
+                    joint(*i, v[0]).unwrap_or(0.0),
+                    c.joints[*i].unit()
+                )
+            });
+            println!(
+                "{a:<8} {:<11} {:<11} {:<9} {:<7}{}",
+                v[0],
+                v[1],
+                v[2],
+                if v[3] != 0 { "yes" } else { "no" },
+                j.unwrap_or_default()
+            );
+        }
+    }
+    Ok(exit::OK)
+}
+
+/// Prints progress as plain lines on stderr.
+struct Lines;
+
+impl Monitor for Lines {
+    fn before_segment(&mut self, _index: usize, s: &Segment) -> bool {
+        if s.line > 0 {
+            eprintln!("line {}: {}", s.line, s.text);
+        } else {
+            eprintln!("{}", s.text);
+        }
+        true
+    }
+    fn check(&mut self, _q: &[f64], _frames: &Frames) -> Option<String> {
+        None
+    }
+}
+
+fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
+    let (_, _, chain) = ctx.scheme(&a.scheme)?;
+    let target = ctx.joints(&chain, Some(&a.joints))?;
+    if !(a.speed > 0.0 && a.speed <= 1.0) {
+        return Err(Failure::Usage(format!(
+            "--speed {} must be in (0, 1]",
+            a.speed
+        )));
+    }
+    if !(a.tolerance > 0.0) {
+        return Err(Failure::Usage(format!(
+            "--tolerance {} must be positive",
+            a.tolerance
+        )));
+    }
+    let interrupt = catch_signals()?;
+    let mut d = open(&a.port)?;
+    let seg = Segment {
+        line: 0,
+        text: format!("move to {}", a.joints.trim()),
+        speed: a.speed,
+        waypoints: vec![Waypoint {
+            q: target.clone(),
+            duration: 0.0,
+        }],
+    };
+    let mut ex = Executor::new(&mut d, &chain, interrupt);
+    ex.settings.tolerance = a.tolerance;
+    let report = ex.run(&[seg], &mut Lines);
+    print_report(ctx, &chain, &report);
+    Ok(report.exit_code())
+}
+
+/// Prints how an execution ended: data (final joints) on stdout, the stop
+/// reason, the line, the last pose and the halt on stderr (and in JSON).
+pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
+    let user = r.last_q.as_ref().map(|q| chain.to_user(q));
+    let fmt_q = |u: &Vec<f64>| {
+        u.iter()
+            .map(|v| crate::kinematics::pose::fmt_num(*v))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    if ctx.json() {
+        let halt = r.halt.as_ref().map(|h| {
+            serde_json::json!({"stopped": h.stopped,
+                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "error": w})).collect::<Vec<_>>()})
+        });
+        let out = serde_json::json!({
+            "outcome": if r.stop.is_none() { "done" } else if r.exit_code() == exit::BUS { "bus fault" } else { "safety stop" },
+            "reason": r.stop.as_ref().map(|s| s.to_string()),
+            "line": r.segment.map(|(_, l)| l),
+            "joints": user,
+            "polls": r.polls,
+            "seconds": r.elapsed,
+            "halt": halt,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).expect("json"));
+        return;
+    }
+    match &r.stop {
+        None => {
+            if let Some(u) = &user {
+                println!("{}", fmt_q(u));
+            }
+            eprintln!("done in {:.2} s ({} polls)", r.elapsed, r.polls);
+        }
+        Some(reason) => {
+            let kind = if r.exit_code() == exit::BUS {
+                "bus fault"
+            } else {
+                "emergency stop"
+            };
+            eprintln!("{kind}: {reason}");
+            if let Some((_, line)) = r.segment.filter(|(_, l)| *l > 0) {
+                eprintln!("  while running line {line}");
+            }
+            if let Some(u) = &user {
+                eprintln!("  last known joints: {}", fmt_q(u));
+                if let Some(q) = &r.last_q {
+                    let p = crate::kinematics::Pose::from_iso(&chain.fk_tool(q));
+                    eprintln!("  last known tool pose: {p}");
+                }
+            }
+            if let Some(h) = &r.halt {
+                eprintln!("  stopped drives: {:?}", h.stopped);
+                for (a, why) in &h.unconfirmed {
+                    eprintln!("  drive {a} NOT confirmed stopped: {why}");
+                }
+            }
+            if matches!(reason, StopReason::MissingDrives(_)) {
+                eprintln!("  no drive was moved");
+            }
+        }
+    }
+}
+
+fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String]) -> Result<u8, Failure> {
+    let faults: Vec<Fault> = faults
+        .iter()
+        .map(|s| Fault::parse(s))
+        .collect::<Result<_, _>>()
+        .map_err(Failure::Usage)?;
+    let stop = catch_signals()?;
+    let bank = Bank::new(drives, &faults);
+    let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
+        println!("{path}");
+        let _ = std::io::stdout().flush();
+        eprintln!(
+            "emulating {drives} TMCL drive(s), addresses 1..{drives}, on {path}{}",
+            link.map(|l| format!(" (link {})", l.display()))
+                .unwrap_or_default()
+        );
+        for f in &faults {
+            eprintln!("  fault: {f:?}");
+        }
+        eprintln!("Ctrl-C to stop");
+    });
+    result.map_err(|e| Failure::Usage(format!("emulator: {e}")))?;
+    Ok(exit::OK)
+}
