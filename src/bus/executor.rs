@@ -345,7 +345,6 @@ impl<'a, T: Transport> Executor<'a, T> {
         for (i, a) in addresses.iter().enumerate() {
             self.driver.move_to(*a, to[i]).map_err(StopReason::Bus)?;
         }
-        let big = (0..delta.len()).max_by(|a, b| delta[*a].total_cmp(&delta[*b]));
         let expected = expected.max(planned);
         let started = Instant::now();
         let mut actual = vec![0i32; addresses.len()];
@@ -367,13 +366,9 @@ impl<'a, T: Transport> Executor<'a, T> {
             if let Some(danger) = monitor.check(q, &self.frames) {
                 return Err(StopReason::Danger(danger));
             }
-            // Progress along the planned line, from the axis that moves most.
-            let p = match big {
-                Some(b) if delta[b] > 0.0 => {
-                    ((actual[b] - from[b]) as f64 / (to[b] - from[b]) as f64).clamp(0.0, 1.0)
-                }
-                _ => 1.0,
-            };
+            // Progress along the planned line: the median of the moving
+            // axes' own progress, so one faulty axis cannot drag it along.
+            let p = median_progress(from, to, &actual);
             for (i, j) in self.chain.joints.iter().enumerate() {
                 let want = from[i] as f64 + p * (to[i] - from[i]) as f64;
                 let by = j.to_user(
@@ -436,6 +431,27 @@ impl<'a, T: Transport> Executor<'a, T> {
         }
         self.driver.flush_trace();
         halt
+    }
+}
+
+/// Median over the moving axes of (actual - from) / (to - from), in 0..1;
+/// 1 when nothing moves.
+fn median_progress(from: &[i32], to: &[i32], actual: &[i32]) -> f64 {
+    let mut ps: Vec<f64> = (0..from.len())
+        .filter(|i| to[*i] != from[*i])
+        .map(|i| {
+            ((actual[i] as f64 - from[i] as f64) / (to[i] as f64 - from[i] as f64)).clamp(0.0, 1.0)
+        })
+        .collect();
+    if ps.is_empty() {
+        return 1.0;
+    }
+    ps.sort_by(f64::total_cmp);
+    let m = ps.len() / 2;
+    if ps.len() % 2 == 1 {
+        ps[m]
+    } else {
+        0.5 * (ps[m - 1] + ps[m])
     }
 }
 
