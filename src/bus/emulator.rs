@@ -14,10 +14,10 @@
 //! - `corrupt:K`      every K-th reply has a damaged byte (bad checksum)
 //! - `delay:MS[:K]`   every K-th reply (default every one) is sent MS ms late
 //! - `silent:A:T`     drive A stops answering T seconds after the first
-//!                    frame addressed to it (it keeps executing its last move)
+//!   frame addressed to it (it keeps executing its last move)
 //! - `stall:A`        drive A never moves (so never reaches a new target)
 //! - `drift:A:R`      while drive A moves, its actual position drifts from
-//!                    its commanded path by R counts/s (may be negative)
+//!   its commanded path by R counts/s (may be negative)
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -407,7 +407,7 @@ pub fn serve(
     ready: impl FnOnce(&str),
 ) -> std::io::Result<()> {
     use serialport::SerialPort;
-    let io = |e: serialport::Error| std::io::Error::new(std::io::ErrorKind::Other, e.to_string());
+    let io = |e: serialport::Error| std::io::Error::other(e.to_string());
     let (mut master, slave) = serialport::TTYPort::pair().map_err(io)?;
     let path = slave.name().unwrap_or_default();
     // Hold the slave side open (as a plain file: no flock, which would

@@ -31,7 +31,7 @@ impl SerialTransport {
             .timeout(Duration::from_millis(50))
             .open_native()
             .map_err(|e| {
-                io::Error::new(io::ErrorKind::Other, format!("cannot open {path}: {e}"))
+                io::Error::other(format!("cannot open {path}: {e}"))
             })?;
         Ok(SerialTransport { port })
     }

@@ -356,7 +356,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
             a.speed
         )));
     }
-    if !(a.tolerance > 0.0) {
+    if a.tolerance.is_nan() || a.tolerance <= 0.0 {
         return Err(Failure::Usage(format!(
             "--tolerance {} must be positive",
             a.tolerance
