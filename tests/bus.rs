@@ -193,7 +193,7 @@ fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
     let emu = Emulator::start(3, &["drop:7", "corrupt:11", "delay:150:13"]);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
-    let out = mv(emu.port(), "1 1 1", &["--trace", trace.to_str().unwrap()]);
+    let out = mv(emu.port(), "5 -5 5", &["--trace", trace.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let t = std::fs::read_to_string(&trace).unwrap();
     assert!(t.contains("timeout"), "no timeout in the trace");

@@ -354,10 +354,18 @@ impl<'a, T: Transport> Executor<'a, T> {
             if self.interrupt.load(Ordering::Relaxed) {
                 return Err(StopReason::Interrupted);
             }
+            // Flags first, then positions back to back: the positions are a
+            // near-simultaneous snapshot, and final once every flag is set.
             for (i, a) in addresses.iter().enumerate() {
                 reached[i] = self.driver.reached(*a).map_err(StopReason::Bus)?;
+            }
+            let retries = self.driver.stats.retries;
+            for (i, a) in addresses.iter().enumerate() {
                 actual[i] = self.driver.actual(*a).map_err(StopReason::Bus)?;
             }
+            // A retry inside the snapshot spreads it over a timeout or
+            // more; judge the path only on coherent snapshots.
+            let coherent = self.driver.stats.retries == retries;
             self.polls += 1;
             let q = self.mapping.to_joints(&actual);
             self.chain.fk_all(&q, &mut self.frames);
@@ -369,7 +377,7 @@ impl<'a, T: Transport> Executor<'a, T> {
             // Progress along the planned line: the median of the moving
             // axes' own progress, so one faulty axis cannot drag it along.
             let p = median_progress(from, to, &actual);
-            for (i, j) in self.chain.joints.iter().enumerate() {
+            for (i, j) in self.chain.joints.iter().enumerate().filter(|_| coherent) {
                 let want = from[i] as f64 + p * (to[i] - from[i]) as f64;
                 let by = j.to_user(
                     (actual[i] as f64 - want).abs() / self.mapping.axes[i].counts_per_unit,
@@ -384,7 +392,7 @@ impl<'a, T: Transport> Executor<'a, T> {
                 }
             }
             monitor.progress(index, seg, ((w + p) / n).clamp(0.0, 1.0));
-            if reached.iter().all(|r| *r) {
+            if coherent && reached.iter().all(|r| *r) {
                 return Ok(());
             }
             let elapsed = started.elapsed().as_secs_f64();

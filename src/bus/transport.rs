@@ -30,9 +30,7 @@ impl SerialTransport {
         let port = serialport::new(path, baud)
             .timeout(Duration::from_millis(50))
             .open_native()
-            .map_err(|e| {
-                io::Error::other(format!("cannot open {path}: {e}"))
-            })?;
+            .map_err(|e| io::Error::other(format!("cannot open {path}: {e}")))?;
         Ok(SerialTransport { port })
     }
 }
