@@ -134,8 +134,10 @@ pub fn decode(source: &Source) -> Result<Matrix, Report> {
 
 /// The scheme as RON text, as `decode` prints it.
 pub fn to_ron(scheme: &Scheme) -> String {
-    let config = ron::ser::PrettyConfig::new().depth_limit(2).struct_names(true);
-    let mut s = ron::ser::to_string_pretty(scheme, config).expect("schemes always serialize");
+    // Only the outer struct is named; nested tuples read as in the examples.
+    let config = ron::ser::PrettyConfig::new().depth_limit(2);
+    let mut s = String::from("Scheme");
+    s.push_str(&ron::ser::to_string_pretty(scheme, config).expect("schemes always serialize"));
     s.push('\n');
     s
 }
