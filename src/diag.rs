@@ -200,7 +200,11 @@ impl Report {
             }
             if d.span.is_some() {
                 let report = miette::Report::new(m).with_source_code(named.clone());
-                let _ = handler.render_report(&mut out, report.as_ref());
+                let mut snippet = String::new();
+                let _ = handler.render_report(&mut snippet, report.as_ref());
+                // The headline above already says what miette's `× message` says.
+                let start = snippet.find("╭─[").map_or(0, |i| snippet[..i].rfind('\n').map_or(0, |n| n + 1));
+                out.push_str(&snippet[start..]);
             } else if let Some(h) = &d.help {
                 out.push_str(&format!("  help: {h}\n"));
             }

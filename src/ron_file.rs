@@ -48,7 +48,26 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
         }
         E::Message(m) => ("E0106", m.clone(), None),
         E::Eof => ("E0101", "unexpected end of file".into(), Some("a bracket or parenthesis is not closed".into())),
-        other => ("E0101", format!("syntax error: {other}"), None),
+        other => {
+            let text = other.to_string();
+            // ron says "Expected integer" etc. for a value of the wrong type.
+            let typed = ["integer", "float", "boolean", "string", "char", "option", "unit", "array", "map"]
+                .iter()
+                .any(|t| text.to_ascii_lowercase().starts_with(&format!("expected {t}")));
+            if typed {
+                ("E0106", format!("wrong type: {}", lower_first(&text)), None)
+            } else {
+                ("E0101", format!("syntax error: {}", lower_first(&text)), None)
+            }
+        }
+    };
+    // ron points just past an unknown field's name: point at the name itself.
+    let (offset, end) = match &e.code {
+        E::NoSuchStructField { found, .. } => match source.text[..offset.min(source.text.len())].rfind(found.as_str()) {
+            Some(i) => (i, i + found.len()),
+            None => (offset, end),
+        },
+        _ => (offset, end),
     };
     let mut d = Diagnostic::error(code, message).at(offset..end).label("here");
     if let Some(h) = help {
@@ -69,4 +88,12 @@ fn token_end(text: &str, offset: usize) -> usize {
         .find(|(_, c)| !(c.is_alphanumeric() || *c == '_' || *c == '.' || *c == '-'))
         .map_or(rest.len(), |(i, _)| i);
     offset + n.max(1).min(rest.len())
+}
+
+fn lower_first(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().chain(c).collect(),
+        None => String::new(),
+    }
 }

@@ -33,6 +33,8 @@ pub struct ModuleLink {
     /// From M to the joint frame (x along the axis, origin on it).
     pub axis: Iso,
     pub axis_inv: Iso,
+    /// The joint frame's rotation is the identity (axis along M's x).
+    pub axis_is_x: bool,
 }
 
 /// An actuated joint, in internal units (rad or mm, rad/s or mm/s).
@@ -114,6 +116,7 @@ impl Chain {
             joint: None,
             axis: Iso::identity(),
             axis_inv: Iso::identity(),
+            axis_is_x: true,
         }];
         let mut types: Vec<&ModuleType> = vec![&catalog.base];
         let mut joints = Vec::new();
@@ -176,7 +179,8 @@ impl Chain {
                 part: c.part,
                 at: c.at.into(),
             }));
-            modules.push(ModuleLink { type_id: ty.id, mount, joint, axis, axis_inv: axis.inverse() });
+            let axis_is_x = axis.rotation == nalgebra::Rotation3::identity();
+            modules.push(ModuleLink { type_id: ty.id, mount, joint, axis, axis_inv: axis.inverse(), axis_is_x });
             types.push(ty);
         }
         let last = *types.last().expect("at least one module");

@@ -56,6 +56,21 @@ impl Chain {
         for (i, link) in self.modules.iter().enumerate().skip(1) {
             let fixed = prev * link.mount;
             let moving = match link.joint {
+                // Axis along M's x (the default catalogue): the joint frame
+                // is M shifted to the axis point, so skip two full products.
+                Some(j) if link.axis_is_x => {
+                    let mut m = fixed;
+                    let p = link.axis.translation.vector;
+                    match self.joints[j].kind {
+                        JointKind::Revolute => {
+                            let (s, c) = q[j].sin_cos();
+                            post_rotate_x(&mut m, s, c);
+                            m.translation.vector += fixed.rotation * p - m.rotation * p;
+                        }
+                        JointKind::Prismatic => post_translate_x(&mut m, q[j]),
+                    }
+                    m
+                }
                 Some(j) => {
                     let mut m = fixed * link.axis;
                     apply_joint(&mut m, self.joints[j].kind, q[j]);

@@ -22,7 +22,7 @@ struct SchemeFile {
     #[serde(default)]
     modules: Option<Vec<ModuleRef>>,
     #[serde(default)]
-    matrix: Option<[Vec<u8>; 3]>,
+    matrix: Option<Vec<Vec<u8>>>,
     #[serde(default)]
     joints: Vec<JointOverride>,
     #[serde(default)]
@@ -43,7 +43,15 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
     let at = |path: &FieldPath| tree.as_ref().map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
     let modules = match (file.modules, file.matrix) {
         (Some(m), None) => m,
-        (None, Some([types, places, orients])) => {
+        (None, Some(rows)) if rows.len() != 3 => {
+            let d = Diagnostic::error("E0202", format!("a scheme matrix has 3 rows, found {}", rows.len()))
+                .at(at(&FieldPath::field("matrix")))
+                .label("here")
+                .help("write `matrix: [[types], [places], [orientations]]`");
+            return Err(Report::new(source.clone(), vec![d]));
+        }
+        (None, Some(rows)) => {
+            let (types, places, orients) = (&rows[0], &rows[1], &rows[2]);
             if types.len() != places.len() || types.len() != orients.len() {
                 let d = Diagnostic::error("E0203", format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()))
                     .at(at(&FieldPath::field("matrix")))

@@ -1,0 +1,43 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use modarm::catalog::{default_catalog, Catalog};
+use modarm::diag::{Report, Source};
+use modarm::kinematics::Chain;
+use modarm::scheme::Scheme;
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every shipped example scheme file.
+pub fn example_schemes() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("schemes"))
+        .expect("schemes/")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    v.sort();
+    v
+}
+
+pub fn load_text(text: &str) -> Result<Scheme, Report> {
+    modarm::scheme::load(&Source::new("test.ron", text), &default_catalog())
+}
+
+pub fn load_example(name: &str) -> (Catalog, Scheme, Chain) {
+    let catalog = default_catalog();
+    let path = root().join("schemes").join(name);
+    let text = std::fs::read_to_string(&path).expect("example");
+    let scheme = modarm::scheme::load(&Source::new(path.display().to_string(), text), &catalog).expect("valid");
+    let chain = Chain::build(&catalog, &scheme).expect("compiles");
+    (catalog, scheme, chain)
+}
+
+pub fn modarm() -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::cargo_bin("modarm").expect("binary");
+    c.current_dir(root()).env("NO_COLOR", "1");
+    c
+}
