@@ -19,7 +19,8 @@ fn chain(file: &str) -> Chain {
 fn fk(c: &mut Criterion) {
     for file in ["arm6.ron", "arm8.ron"] {
         let chain = chain(file);
-        let q: Vec<f64> = chain.joints.iter().enumerate().map(|(i, j)| j.min + (j.max - j.min) * (0.3 + 0.05 * i as f64)).collect();
+        let q: Vec<f64> =
+            chain.joints.iter().enumerate().map(|(i, j)| j.min + (j.max - j.min) * (0.3 + 0.05 * i as f64)).collect();
         let name = file.trim_end_matches(".ron");
         c.bench_function(&format!("fk_tool/{name} ({} modules)", chain.module_count() - 1), |b| {
             b.iter(|| black_box(chain.fk_tool(black_box(&q))))

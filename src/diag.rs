@@ -192,7 +192,11 @@ impl Report {
                 Severity::Warning => miette::Severity::Warning,
             });
             if let Some(span) = &d.span {
-                let len = span.end.saturating_sub(span.start).max(1).min(self.source.text.len().saturating_sub(span.start).max(1));
+                let len = span
+                    .end
+                    .saturating_sub(span.start)
+                    .max(1)
+                    .min(self.source.text.len().saturating_sub(span.start).max(1));
                 m = m.with_label(LabeledSpan::new(d.label.clone(), span.start, len));
             }
             if let Some(h) = &d.help {

@@ -19,30 +19,21 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
     let offset = source.offset(e.position.line, e.position.col);
     let end = token_end(&source.text, offset);
     let (code, message, help): (&'static str, String, Option<String>) = match &e.code {
-        E::NoSuchStructField { expected, found, .. } => (
-            "E0102",
-            format!("unknown field `{found}`"),
-            Some(format!("expected one of {}", list(expected))),
-        ),
+        E::NoSuchStructField { expected, found, .. } => {
+            ("E0102", format!("unknown field `{found}`"), Some(format!("expected one of {}", list(expected))))
+        }
         E::MissingStructField { field, outer } => (
             "E0103",
-            format!(
-                "missing field `{field}`{}",
-                outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default()
-            ),
+            format!("missing field `{field}`{}", outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default()),
             Some(format!("add `{field}: ...`")),
         ),
         E::DuplicateStructField { field, .. } => {
             ("E0104", format!("field `{field}` is given twice"), Some("keep one of them".into()))
         }
-        E::NoSuchEnumVariant { expected, found, .. } => (
-            "E0105",
-            format!("unknown variant `{found}`"),
-            Some(format!("expected one of {}", list(expected))),
-        ),
-        E::InvalidValueForType { expected, found } => {
-            ("E0106", format!("expected {expected}, found {found}"), None)
+        E::NoSuchEnumVariant { expected, found, .. } => {
+            ("E0105", format!("unknown variant `{found}`"), Some(format!("expected one of {}", list(expected))))
         }
+        E::InvalidValueForType { expected, found } => ("E0106", format!("expected {expected}, found {found}"), None),
         E::ExpectedDifferentLength { expected, found } => {
             ("E0106", format!("expected {expected}, found {found} elements"), None)
         }
@@ -63,10 +54,12 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
     };
     // ron points just past an unknown field's name: point at the name itself.
     let (offset, end) = match &e.code {
-        E::NoSuchStructField { found, .. } => match source.text[..offset.min(source.text.len())].rfind(found.as_str()) {
-            Some(i) => (i, i + found.len()),
-            None => (offset, end),
-        },
+        E::NoSuchStructField { found, .. } => {
+            match source.text[..offset.min(source.text.len())].rfind(found.as_str()) {
+                Some(i) => (i, i + found.len()),
+                None => (offset, end),
+            }
+        }
         _ => (offset, end),
     };
     let mut d = Diagnostic::error(code, message).at(offset..end).label("here");

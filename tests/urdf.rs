@@ -39,7 +39,8 @@ fn urdf_fk_matches_modarm_fk() {
             let t = robot.find_link("tool").expect("tool link").world_transform().expect("updated");
             let ours = chain.fk_tool(&q);
             let p = t.translation.vector * 1000.0;
-            let d = (p.x - ours.translation.x).abs() + (p.y - ours.translation.y).abs() + (p.z - ours.translation.z).abs();
+            let d =
+                (p.x - ours.translation.x).abs() + (p.y - ours.translation.y).abs() + (p.z - ours.translation.z).abs();
             assert!(d < 1e-6, "{name}: position differs by {d} mm");
             let r = t.rotation.to_rotation_matrix();
             let m = ours.rotation.matrix();

@@ -22,7 +22,8 @@ fn codes(text: &str) -> Vec<&'static str> {
     problems(text).into_iter().map(|p| p.0).collect()
 }
 
-const OK_MODULES: &str = "(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)";
+const OK_MODULES: &str =
+    "(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)";
 
 fn scheme(modules: &str, rest: &str) -> String {
     format!("Scheme(\n  name: \"t\",\n  modules: [{modules}],\n  {rest}\n)\n")
@@ -57,12 +58,15 @@ fn orientation_out_of_range() {
 
 #[test]
 fn linear_module_only_first() {
-    assert_eq!(codes(&scheme("(type: 1, place: 1, orientation: 1), (type: 3, place: 1, orientation: 1)", "")), vec!["E0304"]);
+    assert_eq!(
+        codes(&scheme("(type: 1, place: 1, orientation: 1), (type: 3, place: 1, orientation: 1)", "")),
+        vec!["E0304"]
+    );
 }
 
 #[test]
 fn at_most_eight_actuated_modules() {
-    let nine = vec!["(type: 1, place: 1, orientation: 2)"; 9].join(", ");
+    let nine = ["(type: 1, place: 1, orientation: 2)"; 9].join(", ");
     assert_eq!(codes(&scheme(&nine, "")), vec!["E0305"]);
 }
 
@@ -117,7 +121,8 @@ fn duplicate_joint_override() {
 
 #[test]
 fn syntax_unknown_fields_and_wrong_types_are_located() {
-    let p = problems("Scheme(\n  name: \"t\",\n  modules: [(type: 1, place: 1, orientation: 1)],\n  tol: (place: 1),\n)\n");
+    let p =
+        problems("Scheme(\n  name: \"t\",\n  modules: [(type: 1, place: 1, orientation: 1)],\n  tol: (place: 1),\n)\n");
     assert_eq!(p, vec![("E0102", 4, 3)]);
     let p = problems("Scheme(\n  name: \"t\",\n  modules: [(type: \"one\", place: 1, orientation: 1)],\n)\n");
     assert_eq!(p[0].0, "E0106");

@@ -32,7 +32,7 @@ fn check(c: &Catalog) -> Vec<Diagnostic> {
         }
         seen.push(m.id);
         if let Some(j) = &m.joint {
-            if !(j.min < j.max) {
+            if j.min.partial_cmp(&j.max) != Some(std::cmp::Ordering::Less) {
                 out.push(
                     Diagnostic::error("E0111", format!("joint limits {}..{} are empty", j.min, j.max))
                         .place(at.clone())
@@ -54,8 +54,11 @@ fn check(c: &Catalog) -> Vec<Diagnostic> {
             let x = nalgebra::Vector3::from(p.x);
             if n.norm() < 1e-9 || x.cross(&n).norm() < 1e-9 * x.norm().max(1.0) {
                 out.push(
-                    Diagnostic::error("E0114", format!("place {}: normal and x must be non-zero and not parallel", p.id))
-                        .place(at.clone()),
+                    Diagnostic::error(
+                        "E0114",
+                        format!("place {}: normal and x must be non-zero and not parallel", p.id),
+                    )
+                    .place(at.clone()),
                 );
             }
         }

@@ -53,9 +53,8 @@ impl Context {
             return Ok(Source::new("<stdin>", text));
         }
         let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            Failure::Usage(format!("{name} is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
-        })?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| Failure::Usage(format!("{name} is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
         Ok(Source::new(name, text))
     }
 
@@ -110,13 +109,20 @@ impl Context {
     /// against the chain: count and limits. Returns internal values.
     pub fn joints(&self, chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
         let Some(text) = text else { return Ok(chain.home()) };
-        let user = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
+        let user =
+            crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
         if user.len() != chain.dof() {
             return Err(Failure::Wrong(format!(
                 "--joints has {} values, the scheme has {} joints ({})",
                 user.len(),
                 chain.dof(),
-                chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect::<Vec<_>>().join(", ")
+                chain
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(i, j)| format!("J{} {}", i + 1, j.unit()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
         let q = chain.from_user(&user);

@@ -3,7 +3,7 @@
 
 use serde_json::json;
 
-use crate::kinematics::pose::{fmt_num, PoseJson};
+use crate::kinematics::pose::{clean, fmt_num, PoseJson};
 use crate::kinematics::{Frames, Pose};
 
 use super::args::FkArgs;
@@ -26,7 +26,7 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
     };
     if ctx.json() {
         let mut doc = json!({
-            "joints": chain.to_user(&q),
+            "joints": chain.to_user(&q).into_iter().map(clean).collect::<Vec<_>>(),
             "tool": PoseJson::from_iso(&frames.tool),
         });
         if a.all {
@@ -50,10 +50,8 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
     if a.all {
         println!("{:<3} {:<10} {:<48} centres", "#", "type", "moving frame x y z rx ry rz");
         for i in 0..chain.module_count() {
-            let c: Vec<String> = centres(i)
-                .iter()
-                .map(|p| format!("({} {} {})", fmt_num(p[0]), fmt_num(p[1]), fmt_num(p[2])))
-                .collect();
+            let c: Vec<String> =
+                centres(i).iter().map(|p| format!("({} {} {})", fmt_num(p[0]), fmt_num(p[1]), fmt_num(p[2]))).collect();
             println!(
                 "{:<3} {:<10} {:<48} {}",
                 i,

@@ -11,7 +11,8 @@ use super::Failure;
 pub fn run(cmd: &GenerateCommand) -> Result<u8, Failure> {
     match cmd {
         GenerateCommand::Man { dir } => {
-            write_man_pages(dir).map_err(|e| Failure::Usage(format!("cannot write man pages to {}: {e}", dir.display())))?;
+            write_man_pages(dir)
+                .map_err(|e| Failure::Usage(format!("cannot write man pages to {}: {e}", dir.display())))?;
         }
         GenerateCommand::Completions { shell } => {
             let mut cmd = Cli::command();

@@ -3,6 +3,7 @@
 use serde_json::json;
 
 use crate::exit;
+use crate::kinematics::pose::clean;
 use crate::scheme::matrix::Matrix;
 use crate::scheme::Scheme;
 
@@ -100,12 +101,12 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
                     let info = &chain.joints[j];
                     json!({
                         "joint": j + 1,
-                        "min": info.to_user(info.min),
-                        "max": info.to_user(info.max),
+                        "min": clean(info.to_user(info.min)),
+                        "max": clean(info.to_user(info.max)),
                         "unit": info.unit(),
-                        "max_speed": info.to_user(info.max_speed),
+                        "max_speed": clean(info.to_user(info.max_speed)),
                         "address": info.address,
-                        "home": info.to_user(info.home),
+                        "home": clean(info.to_user(info.home)),
                     })
                 });
                 json!({
@@ -127,7 +128,7 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
     }
     println!();
     println!(
-        "{:>3}  {:<10} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
+        "{:>3}  {:<12} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
         "#", "type", "place", "orient", "joint", "limits", "speed", "address", "home"
     );
     for (i, m) in scheme.modules.iter().enumerate() {
@@ -136,19 +137,19 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
             Some(j) => {
                 let info = &chain.joints[j];
                 println!(
-                    "{:>3}  {:<10} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
+                    "{:>3}  {:<12} {:>5} {:>6}  {:<5} {:>18} {:>9} {:>7} {:>8}",
                     i + 1,
                     name,
                     m.place,
                     m.orientation,
                     format!("J{}", j + 1),
-                    format!("{}..{} {}", info.to_user(info.min), info.to_user(info.max), info.unit()),
-                    format!("{}/s", info.to_user(info.max_speed)),
+                    format!("{}..{} {}", clean(info.to_user(info.min)), clean(info.to_user(info.max)), info.unit()),
+                    format!("{}/s", clean(info.to_user(info.max_speed))),
                     info.address,
-                    info.to_user(info.home)
+                    clean(info.to_user(info.home))
                 );
             }
-            None => println!("{:>3}  {:<10} {:>5} {:>6}  {:<5}", i + 1, name, m.place, m.orientation, "-"),
+            None => println!("{:>3}  {:<12} {:>5} {:>6}  {:<5}", i + 1, name, m.place, m.orientation, "-"),
         }
     }
     println!();

@@ -120,12 +120,8 @@ impl Chain {
         }];
         let mut types: Vec<&ModuleType> = vec![&catalog.base];
         let mut joints = Vec::new();
-        let mut centres: Vec<CentrePoint> = catalog
-            .base
-            .centres
-            .iter()
-            .map(|c| CentrePoint { module: 0, part: c.part, at: c.at.into() })
-            .collect();
+        let mut centres: Vec<CentrePoint> =
+            catalog.base.centres.iter().map(|c| CentrePoint { module: 0, part: c.part, at: c.at.into() }).collect();
         for (i, m) in scheme.modules.iter().enumerate() {
             let number = i + 1;
             let ty = catalog
@@ -143,8 +139,7 @@ impl Chain {
             if !(1..=4).contains(&m.orientation) {
                 return Err(BuildError::BadOrientation { module: number, orientation: m.orientation });
             }
-            let mount =
-                face_frame(place.origin, place.normal, place.x) * quarter_turns_z(m.orientation - 1);
+            let mount = face_frame(place.origin, place.normal, place.x) * quarter_turns_z(m.orientation - 1);
             let (axis, joint) = match &ty.joint {
                 Some(j) => {
                     let index = joints.len();
@@ -174,20 +169,15 @@ impl Chain {
                 }
                 None => (Iso::identity(), None),
             };
-            centres.extend(ty.centres.iter().map(|c| CentrePoint {
-                module: number,
-                part: c.part,
-                at: c.at.into(),
-            }));
+            centres.extend(ty.centres.iter().map(|c| CentrePoint { module: number, part: c.part, at: c.at.into() }));
             let axis_is_x = axis.rotation == nalgebra::Rotation3::identity();
             modules.push(ModuleLink { type_id: ty.id, mount, joint, axis, axis_inv: axis.inverse(), axis_is_x });
             types.push(ty);
         }
         let last = *types.last().expect("at least one module");
-        let tool_place = last.place(scheme.tool.place).ok_or(BuildError::UnknownToolPlace {
-            module: scheme.modules.len(),
-            place: scheme.tool.place,
-        })?;
+        let tool_place = last
+            .place(scheme.tool.place)
+            .ok_or(BuildError::UnknownToolPlace { module: scheme.modules.len(), place: scheme.tool.place })?;
         let [rx, ry, rz] = scheme.tool.rpy.map(f64::to_radians);
         let tool = face_frame(tool_place.origin, tool_place.normal, tool_place.x)
             * Iso::from_parts(
@@ -245,10 +235,6 @@ impl Chain {
     /// The first joint outside its limits: (index, value), internal units.
     /// A tolerance of 1e-9 absorbs round-off at the bounds.
     pub fn out_of_limits(&self, q: &[f64]) -> Option<(usize, f64)> {
-        self.joints
-            .iter()
-            .zip(q)
-            .position(|(j, v)| !(*v >= j.min - 1e-9 && *v <= j.max + 1e-9))
-            .map(|i| (i, q[i]))
+        self.joints.iter().zip(q).position(|(j, v)| !(*v >= j.min - 1e-9 && *v <= j.max + 1e-9)).map(|i| (i, q[i]))
     }
 }

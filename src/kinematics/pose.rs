@@ -18,20 +18,13 @@ impl Pose {
     pub fn from_iso(iso: &Iso) -> Pose {
         let (r, p, y) = iso.rotation.euler_angles();
         let t = iso.translation.vector;
-        Pose {
-            xyz: [t.x, t.y, t.z],
-            rpy: [r.to_degrees(), p.to_degrees(), y.to_degrees()],
-        }
+        Pose { xyz: [t.x, t.y, t.z], rpy: [r.to_degrees(), p.to_degrees(), y.to_degrees()] }
     }
 
     pub fn to_iso(&self) -> Iso {
         Iso::from_parts(
             Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
-            Rotation3::from_euler_angles(
-                self.rpy[0].to_radians(),
-                self.rpy[1].to_radians(),
-                self.rpy[2].to_radians(),
-            ),
+            Rotation3::from_euler_angles(self.rpy[0].to_radians(), self.rpy[1].to_radians(), self.rpy[2].to_radians()),
         )
     }
 
@@ -39,23 +32,15 @@ impl Pose {
     pub fn parse(text: &str) -> Result<Pose, String> {
         let v = parse_numbers(text)?;
         if v.len() != 6 {
-            return Err(format!(
-                "a pose has 6 numbers `x y z rx ry rz` (mm, deg), found {}",
-                v.len()
-            ));
+            return Err(format!("a pose has 6 numbers `x y z rx ry rz` (mm, deg), found {}", v.len()));
         }
-        Ok(Pose {
-            xyz: [v[0], v[1], v[2]],
-            rpy: [v[3], v[4], v[5]],
-        })
+        Ok(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] })
     }
 }
 
 impl std::fmt::Display for Pose {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = [
-            self.xyz[0], self.xyz[1], self.xyz[2], self.rpy[0], self.rpy[1], self.rpy[2],
-        ];
+        let v = [self.xyz[0], self.xyz[1], self.xyz[2], self.rpy[0], self.rpy[1], self.rpy[2]];
         let s: Vec<String> = v.iter().map(|x| fmt_num(*x)).collect();
         write!(f, "{}", s.join(" "))
     }
@@ -75,12 +60,7 @@ pub fn fmt_num(x: f64) -> String {
 pub fn parse_numbers(text: &str) -> Result<Vec<f64>, String> {
     text.split(|c: char| c.is_whitespace() || c == ',')
         .filter(|t| !t.is_empty())
-        .map(|t| {
-            t.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("`{t}` is not a number"))
-        })
+        .map(|t| t.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{t}` is not a number")))
         .collect()
 }
 
@@ -111,8 +91,9 @@ impl PoseJson {
     }
 }
 
-/// Rounds away floating noise (1e-12) so JSON reads cleanly.
-fn clean(x: f64) -> f64 {
+/// Rounds away floating noise (below 1e-9) so printed values read cleanly:
+/// 12.000000000000002 deg/s prints as 12.
+pub fn clean(x: f64) -> f64 {
     let r = (x * 1e9).round() / 1e9;
     if r == 0.0 {
         0.0
@@ -128,10 +109,7 @@ pub fn face_frame(origin: [f64; 3], normal: [f64; 3], x: [f64; 3]) -> Iso {
     let x = (x - z * z.dot(&x)).normalize();
     let y = z.cross(&x);
     let r = Matrix3::from_columns(&[x, y, z]);
-    Iso::from_parts(
-        Translation3::from(Vector3::from(origin)),
-        Rotation3::from_matrix_unchecked(r),
-    )
+    Iso::from_parts(Translation3::from(Vector3::from(origin)), Rotation3::from_matrix_unchecked(r))
 }
 
 /// A frame with origin `point` whose x axis is `axis` (the joint frame).

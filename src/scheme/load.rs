@@ -53,10 +53,13 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
         (None, Some(rows)) => {
             let (types, places, orients) = (&rows[0], &rows[1], &rows[2]);
             if types.len() != places.len() || types.len() != orients.len() {
-                let d = Diagnostic::error("E0203", format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()))
-                    .at(at(&FieldPath::field("matrix")))
-                    .label("rows of different lengths")
-                    .help("every row has one entry per module");
+                let d = Diagnostic::error(
+                    "E0203",
+                    format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()),
+                )
+                .at(at(&FieldPath::field("matrix")))
+                .label("rows of different lengths")
+                .help("every row has one entry per module");
                 return Err(Report::new(source.clone(), vec![d]));
             }
             (0..types.len()).map(|c| ModuleRef { kind: types[c], place: places[c], orientation: orients[c] }).collect()
@@ -149,4 +152,3 @@ pub fn to_ron(scheme: &Scheme) -> String {
     s.push('\n');
     s
 }
-

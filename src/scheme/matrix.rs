@@ -28,9 +28,7 @@ pub struct Matrix {
 
 impl Matrix {
     pub fn of(scheme: &Scheme) -> Matrix {
-        Matrix {
-            columns: scheme.modules.clone(),
-        }
+        Matrix { columns: scheme.modules.clone() }
     }
 
     pub fn rows(&self) -> [Vec<u8>; 3] {
@@ -116,11 +114,7 @@ impl Matrix {
             return Err(errors);
         }
         let columns = (0..rows[0].1.len())
-            .map(|c| ModuleRef {
-                kind: rows[0].1[c],
-                place: rows[1].1[c],
-                orientation: rows[2].1[c],
-            })
+            .map(|c| ModuleRef { kind: rows[0].1[c], place: rows[1].1[c], orientation: rows[2].1[c] })
             .collect();
         Ok(Matrix { columns })
     }

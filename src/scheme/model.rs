@@ -111,11 +111,7 @@ fn default_clearance() -> f64 {
 
 impl Default for Tool {
     fn default() -> Self {
-        Tool {
-            place: 1,
-            offset: [0.0; 3],
-            rpy: [0.0; 3],
-        }
+        Tool { place: 1, offset: [0.0; 3], rpy: [0.0; 3] }
     }
 }
 

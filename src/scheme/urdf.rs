@@ -138,15 +138,7 @@ fn geometry(shape: &Shape) -> (Iso, String) {
 fn origin(p: &Iso) -> String {
     let t = p.translation.vector * MM;
     let (r, pi, y) = p.rotation.euler_angles();
-    format!(
-        "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
-        num(t.x),
-        num(t.y),
-        num(t.z),
-        num(r),
-        num(pi),
-        num(y)
-    )
+    format!("<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>", num(t.x), num(t.y), num(t.z), num(r), num(pi), num(y))
 }
 
 /// Full precision, no noise: URDF FK must match ours to 1e-9.

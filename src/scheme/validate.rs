@@ -73,7 +73,12 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     let mut out = Vec::new();
     let modules = FieldPath::field("modules");
     if scheme.modules.is_empty() {
-        out.push(problem("E0314", modules.clone(), "the scheme has no modules".into(), "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into()));
+        out.push(problem(
+            "E0314",
+            modules.clone(),
+            "the scheme has no modules".into(),
+            "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into(),
+        ));
         return out;
     }
 
@@ -89,7 +94,10 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 "E0301",
                 at.clone().f("type"),
                 format!("module {}: unknown module type {}", i + 1, m.kind),
-                format!("the catalogue has types {}", catalog.modules.iter().map(|t| format!("{} ({})", t.id, t.name)).collect::<Vec<_>>().join(", ")),
+                format!(
+                    "the catalogue has types {}",
+                    catalog.modules.iter().map(|t| format!("{} ({})", t.id, t.name)).collect::<Vec<_>>().join(", ")
+                ),
             )),
             Some(t) => {
                 if t.first_only && i > 0 {
@@ -133,7 +141,11 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             "E0305",
             modules.clone().i(i).f("type"),
             format!("{} actuated modules, but one bus drives at most {MAX_ACTUATED}", actuated.len()),
-            format!("remove {} rotation or linear modules (module {} is the first one too many)", actuated.len() - MAX_ACTUATED, i + 1),
+            format!(
+                "remove {} rotation or linear modules (module {} is the first one too many)",
+                actuated.len() - MAX_ACTUATED,
+                i + 1
+            ),
         ));
     }
     let dof = actuated.len();
@@ -154,7 +166,12 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             continue;
         }
         if seen_joints.contains(&o.joint) {
-            out.push(problem("E0318", at.clone().f("joint"), format!("joint {} is overridden twice", o.joint), "merge the two entries".into()));
+            out.push(problem(
+                "E0318",
+                at.clone().f("joint"),
+                format!("joint {} is overridden twice", o.joint),
+                "merge the two entries".into(),
+            ));
         }
         seen_joints.push(o.joint);
         let (_, ty) = actuated[o.joint - 1];
@@ -166,21 +183,41 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let range = format!("{}..{} {unit}", j.min, j.max);
         if let Some(min) = o.min {
             if !(min >= j.min && min <= j.max) {
-                out.push(problem("E0309", at.clone().f("min"), format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+                out.push(problem(
+                    "E0309",
+                    at.clone().f("min"),
+                    format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
+                    format!("choose a value in {range}"),
+                ));
             }
         }
         if let Some(max) = o.max {
             if !(max >= j.min && max <= j.max) {
-                out.push(problem("E0309", at.clone().f("max"), format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+                out.push(problem(
+                    "E0309",
+                    at.clone().f("max"),
+                    format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
+                    format!("choose a value in {range}"),
+                ));
             }
         }
         let (min, max) = (o.min.unwrap_or(j.min), o.max.unwrap_or(j.max));
-        if !(min < max) {
-            out.push(problem("E0310", at.clone().f(if o.max.is_some() { "max" } else { "min" }), format!("joint {}: limits {min}..{max} {unit} are empty", o.joint), "min must be below max".into()));
+        if min.partial_cmp(&max) != Some(std::cmp::Ordering::Less) {
+            out.push(problem(
+                "E0310",
+                at.clone().f(if o.max.is_some() { "max" } else { "min" }),
+                format!("joint {}: limits {min}..{max} {unit} are empty", o.joint),
+                "min must be below max".into(),
+            ));
         }
         if let Some(a) = o.address {
             if !(1..=8).contains(&a) {
-                out.push(problem("E0307", at.clone().f("address"), format!("joint {}: bus address {a} is not in 1..8", o.joint), "TMCL drives on the bus use addresses 1..8".into()));
+                out.push(problem(
+                    "E0307",
+                    at.clone().f("address"),
+                    format!("joint {}: bus address {a} is not in 1..8", o.joint),
+                    "TMCL drives on the bus use addresses 1..8".into(),
+                ));
             }
         }
     }
@@ -205,12 +242,22 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     // Home pose.
     if !scheme.home.is_empty() {
         if scheme.home.len() != dof {
-            out.push(problem("E0311", FieldPath::field("home"), format!("home has {} values, the scheme has {dof} joints", scheme.home.len()), format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros")));
+            out.push(problem(
+                "E0311",
+                FieldPath::field("home"),
+                format!("home has {} values, the scheme has {dof} joints", scheme.home.len()),
+                format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros"),
+            ));
         } else {
             for (jn0, v) in scheme.home.iter().enumerate() {
                 if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                     if !(*v >= min && *v <= max) {
-                        out.push(problem("E0312", FieldPath::field("home").i(jn0), format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1), format!("choose a value in {min}..{max} {unit}")));
+                        out.push(problem(
+                            "E0312",
+                            FieldPath::field("home").i(jn0),
+                            format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1),
+                            format!("choose a value in {min}..{max} {unit}"),
+                        ));
                     }
                 }
             }
@@ -219,7 +266,15 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         for jn0 in 0..dof {
             if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                 if !(0.0 >= min && 0.0 <= max) {
-                    out.push(problem("E0312", modules.clone().i(actuated[jn0].0), format!("joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}", jn0 + 1), "add `home: [...]` with one value per joint".into()));
+                    out.push(problem(
+                        "E0312",
+                        modules.clone().i(actuated[jn0].0),
+                        format!(
+                            "joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}",
+                            jn0 + 1
+                        ),
+                        "add `home: [...]` with one value per joint".into(),
+                    ));
                 }
             }
         }
@@ -239,21 +294,41 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
 
     // Collision settings and the work cell.
     let col = FieldPath::field("collision");
-    if !(scheme.collision.min_centre_distance >= 0.0) {
-        out.push(problem("E0317", col.clone().f("min_centre_distance"), "min_centre_distance must not be negative".into(), "a distance in mm, e.g. 70".into()));
+    if scheme.collision.min_centre_distance.is_nan() || scheme.collision.min_centre_distance < 0.0 {
+        out.push(problem(
+            "E0317",
+            col.clone().f("min_centre_distance"),
+            "min_centre_distance must not be negative".into(),
+            "a distance in mm, e.g. 70".into(),
+        ));
     }
-    if !(scheme.collision.clearance >= 0.0) {
-        out.push(problem("E0317", col.clone().f("clearance"), "clearance must not be negative".into(), "a distance in mm, e.g. 2".into()));
+    if scheme.collision.clearance.is_nan() || scheme.collision.clearance < 0.0 {
+        out.push(problem(
+            "E0317",
+            col.clone().f("clearance"),
+            "clearance must not be negative".into(),
+            "a distance in mm, e.g. 2".into(),
+        ));
     }
     let n = scheme.modules.len();
     for (k, (a, b)) in scheme.collision.allowed.iter().enumerate() {
         if *a > n || *b > n || a == b {
-            out.push(problem("E0319", col.clone().f("allowed").i(k), format!("allowed pair ({a}, {b}) does not name two modules"), format!("module numbers are 0 (base) ..{n}")));
+            out.push(problem(
+                "E0319",
+                col.clone().f("allowed").i(k),
+                format!("allowed pair ({a}, {b}) does not name two modules"),
+                format!("module numbers are 0 (base) ..{n}"),
+            ));
         }
     }
     for (k, o) in scheme.obstacles.iter().enumerate() {
         if !shape_ok(&o.shape) {
-            out.push(problem("E0320", FieldPath::field("obstacles").i(k).f("shape"), format!("obstacle `{}` has a non-positive size or radius", o.name), "sizes and radii are positive mm".into()));
+            out.push(problem(
+                "E0320",
+                FieldPath::field("obstacles").i(k).f("shape"),
+                format!("obstacle `{}` has a non-positive size or radius", o.name),
+                "sizes and radii are positive mm".into(),
+            ));
         }
     }
     out

@@ -1,0 +1,182 @@
+//! The foundation's command line, end to end through the real binary.
+
+mod common;
+
+use common::modarm;
+use predicates::prelude::*;
+
+#[test]
+fn validate_accepts_every_example() {
+    let mut cmd = modarm();
+    cmd.arg("scheme").arg("validate");
+    for p in common::example_schemes() {
+        cmd.arg(p);
+    }
+    cmd.assert().success().stdout(predicate::str::contains("ok ").count(common::example_schemes().len()));
+}
+
+#[test]
+fn validate_reports_every_problem_with_its_place() {
+    modarm()
+        .args(["scheme", "validate", "tests/data/bad_many.ron"])
+        .assert()
+        .code(1)
+        .stdout(predicate::str::contains("invalid tests/data/bad_many.ron (8 problems)"))
+        .stderr(predicate::str::contains("error[E0301]: tests/data/bad_many.ron:6:16: module 2: unknown module type 7"))
+        .stderr(predicate::str::contains("tests/data/bad_many.ron:7:42"))
+        .stderr(predicate::str::contains("help: valid places: 1, 2, 3, 4"));
+}
+
+#[test]
+fn validate_json_is_parseable() {
+    let out = modarm()
+        .args(["--format", "json", "scheme", "validate", "schemes/arm6.ron", "tests/data/bad_many.ron"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v[0]["ok"], true);
+    assert_eq!(v[1]["ok"], false);
+    let d = &v[1]["diagnostics"][0];
+    assert_eq!((d["code"].as_str(), d["line"].as_u64(), d["col"].as_u64()), (Some("E0301"), Some(6), Some(16)));
+}
+
+#[test]
+fn unreadable_file_is_a_usage_error() {
+    modarm()
+        .args(["scheme", "validate", "no/such/file.ron"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("cannot read no/such/file.ron"));
+    modarm().args(["fk"]).assert().code(2);
+}
+
+#[test]
+fn encode_then_decode_round_trips() {
+    let enc = modarm().args(["scheme", "encode", "schemes/arm8.ron"]).output().expect("runs");
+    assert!(enc.status.success());
+    let matrix = String::from_utf8(enc.stdout).expect("utf8");
+    assert_eq!(matrix, "3 1 2 1 2 1 1 1 1 1\n1 1 1 1 1 1 1 1 1 1\n1 1 1 2 1 1 2 2 2 2\n");
+    let dec =
+        modarm().args(["scheme", "decode", "--name", "again"]).write_stdin(matrix.clone()).output().expect("runs");
+    assert!(dec.status.success());
+    let dir = tempfile::tempdir().expect("tmp");
+    let file = dir.path().join("again.ron");
+    std::fs::write(&file, &dec.stdout).expect("write");
+    modarm().arg("scheme").arg("validate").arg(&file).assert().success();
+    modarm().arg("scheme").arg("encode").arg(&file).assert().success().stdout(matrix);
+}
+
+#[test]
+fn decode_reports_bad_matrices_with_line_and_column() {
+    modarm()
+        .args(["scheme", "decode", "-"])
+        .write_stdin("1 1 x\n1 1 1\n1 1 1\n")
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("error[E0201]: <stdin>:1:5"));
+}
+
+#[test]
+fn fk_prints_the_tool_pose() {
+    modarm()
+        .args(["fk", "schemes/planar3.ron", "--joints", "0 90 0"])
+        .assert()
+        .success()
+        .stdout("360.000 -290.000 300.000 90.000 0.000 0.000\n");
+}
+
+#[test]
+fn fk_all_and_json() {
+    modarm()
+        .args(["fk", "schemes/arm6.ron", "--all"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("8   1:rotation"))
+        .stdout(predicate::str::contains("tool "));
+    let out = modarm()
+        .args(["fk", "schemes/arm6.ron", "--all", "--format", "json", "-j", "0 0 0 0 0 0"])
+        .output()
+        .expect("runs");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let tool = &v["tool"];
+    assert_eq!(tool["position"], serde_json::json!([120.0, 120.0, 800.0]));
+    assert_eq!(tool["quaternion"].as_array().map(Vec::len), Some(4));
+    assert_eq!(tool["matrix"][2][2], 1.0);
+    assert_eq!(v["modules"].as_array().map(Vec::len), Some(9));
+}
+
+#[test]
+fn fk_rejects_out_of_limit_and_miscounted_joints() {
+    modarm()
+        .args(["fk", "schemes/arm6.ron", "--joints", "0 120 0 0 0 0"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("joint J2 = 120 deg is outside its limits -110..110 deg"));
+    modarm()
+        .args(["fk", "schemes/arm6.ron", "--joints", "0 1"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("--joints has 2 values, the scheme has 6 joints"));
+    modarm().args(["fk", "schemes/arm6.ron", "--joints", "0 a"]).assert().code(2);
+}
+
+#[test]
+fn show_prints_the_table_and_matrix() {
+    modarm()
+        .args(["scheme", "show", "schemes/arm8.ron"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0..200 mm"))
+        .stdout(predicate::str::contains("  3 1 2 1 2 1 1 1 1 1"));
+}
+
+#[test]
+fn catalog_prints_and_can_be_replaced() {
+    modarm().arg("catalog").assert().success().stdout(predicate::str::contains("rotation"));
+    let dir = tempfile::tempdir().expect("tmp");
+    let bad = dir.path().join("cat.ron");
+    std::fs::write(&bad, modarm::catalog::DEFAULT_RON.replacen("mass: 1.2", "mass: \"heavy\"", 1)).expect("write");
+    modarm()
+        .arg("--catalog")
+        .arg(&bad)
+        .args(["fk", "schemes/arm6.ron"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("cat.ron:").and(predicate::str::contains("E0106")));
+}
+
+#[test]
+fn urdf_is_written_to_a_file() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("arm6.urdf");
+    modarm().args(["scheme", "urdf", "schemes/arm6.ron", "-o"]).arg(&out).assert().success();
+    let text = std::fs::read_to_string(&out).expect("written");
+    assert!(text.contains("<robot name=\"arm6\">"));
+    assert_eq!(text.matches("type=\"revolute\"").count(), 6);
+}
+
+#[test]
+fn completions_and_man_pages_are_generated() {
+    modarm().args(["generate", "completions", "bash"]).assert().success().stdout(predicate::str::contains("modarm"));
+}
+
+/// The committed man pages are what the flags generate: regenerate with
+/// `cargo run -- generate man man` when this fails.
+#[test]
+fn committed_man_pages_are_current() {
+    let dir = tempfile::tempdir().expect("tmp");
+    modarm().args(["generate", "man"]).arg(dir.path()).assert().success();
+    let mut generated: Vec<_> =
+        std::fs::read_dir(dir.path()).expect("dir").map(|e| e.expect("e").file_name()).collect();
+    generated.sort();
+    for name in &generated {
+        let fresh = std::fs::read(dir.path().join(name)).expect("fresh");
+        let committed = std::fs::read(common::root().join("man").join(name)).unwrap_or_else(|_| {
+            panic!("man/{} is missing: run `cargo run -- generate man man`", name.to_string_lossy())
+        });
+        assert!(fresh == committed, "man/{} is stale: run `cargo run -- generate man man`", name.to_string_lossy());
+    }
+    let committed = std::fs::read_dir(common::root().join("man")).expect("man/").count();
+    assert_eq!(committed, generated.len(), "man/ holds pages for commands that no longer exist");
+}
