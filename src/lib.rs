@@ -4,6 +4,7 @@
 
 pub mod catalog;
 pub mod cli;
+pub mod collision;
 pub mod diag;
 pub mod exit;
 pub mod fsutil;

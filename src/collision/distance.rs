@@ -1,0 +1,531 @@
+//! Distances between posed primitives (mm). Positive: the gap between the
+//! two shapes; negative: they overlap, and the value is minus the
+//! penetration depth (the shortest translation that separates them).
+//!
+//! Sphere and capsule pairs are solved in closed form (segment-segment),
+//! sphere-box too (point-box). Every other pair goes through GJK on the
+//! shapes' cores (a capsule's segment, a sphere's centre) with the rounding
+//! radii subtracted afterwards, so depths are exact whenever only the
+//! rounded parts overlap. When the cores themselves overlap the depth is
+//! the smallest overlap over the candidate separating axes (face normals,
+//! shape axes, their cross products, the centre line): exact for box-box
+//! (the 15 SAT axes), an upper bound of the true depth otherwise.
+
+use nalgebra::{Point3, Vector3};
+
+use super::shapes::Posed;
+
+/// The distance between two shapes and a closest point on each (world).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separation {
+    /// mm; negative = penetration depth.
+    pub distance: f64,
+    /// On the first shape.
+    pub pa: Point3<f64>,
+    /// On the second shape.
+    pub pb: Point3<f64>,
+}
+
+/// Exact distance between `a` and `b` (see the module notes on depths).
+#[inline]
+pub fn distance(a: &Posed, b: &Posed) -> Separation {
+    distance_within(a, b, f64::INFINITY)
+}
+
+/// Like [`distance`], but once the shapes are proven farther apart than
+/// `cutoff` the search stops: the result is then only a lower bound above
+/// `cutoff` (with approximate points). Below `cutoff` it is exact.
+pub fn distance_within(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
+    use Posed::*;
+    match (a, b) {
+        (Sphere { c: p, r: ra }, Sphere { c: q, r: rb }) => rounded(*p, *p, *ra, *q, *q, *rb),
+        (
+            Sphere { c: p, r: ra },
+            Capsule {
+                a: q0,
+                b: q1,
+                r: rb,
+            },
+        ) => rounded(*p, *p, *ra, *q0, *q1, *rb),
+        (
+            Capsule {
+                a: p0,
+                b: p1,
+                r: ra,
+            },
+            Sphere { c: q, r: rb },
+        ) => rounded(*p0, *p1, *ra, *q, *q, *rb),
+        (
+            Capsule {
+                a: p0,
+                b: p1,
+                r: ra,
+            },
+            Capsule {
+                a: q0,
+                b: q1,
+                r: rb,
+            },
+        ) => rounded(*p0, *p1, *ra, *q0, *q1, *rb),
+        (Sphere { c, r }, Box { .. }) => sphere_box(*c, *r, b),
+        (Box { .. }, Sphere { c, r }) => flip(sphere_box(*c, *r, a)),
+        _ => general(a, b, cutoff),
+    }
+}
+
+fn flip(s: Separation) -> Separation {
+    Separation {
+        distance: s.distance,
+        pa: s.pb,
+        pb: s.pa,
+    }
+}
+
+/// Two segments (points are zero-length segments) with radii.
+fn rounded(
+    p0: Point3<f64>,
+    p1: Point3<f64>,
+    ra: f64,
+    q0: Point3<f64>,
+    q1: Point3<f64>,
+    rb: f64,
+) -> Separation {
+    let (ca, cb) = segment_segment(p0, p1, q0, q1);
+    let d = cb - ca;
+    let n = d.norm();
+    let dir = if n > 1e-12 {
+        d / n
+    } else {
+        any_perpendicular(&(p1 - p0), &(q1 - q0))
+    };
+    Separation {
+        distance: n - ra - rb,
+        pa: ca + dir * ra,
+        pb: cb - dir * rb,
+    }
+}
+
+/// A unit vector perpendicular to both directions where possible.
+fn any_perpendicular(u: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    let c = u.cross(v);
+    if c.norm_squared() > 1e-18 {
+        return c.normalize();
+    }
+    let base = if u.norm_squared() > 1e-18 { *u } else { *v };
+    let trial = if base.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let p = base.cross(&trial);
+    if p.norm_squared() > 1e-18 {
+        p.normalize()
+    } else {
+        Vector3::z()
+    }
+}
+
+/// Closest points of segments p0-p1 and q0-q1 (Ericson, RTCD 5.1.9).
+pub fn segment_segment(
+    p0: Point3<f64>,
+    p1: Point3<f64>,
+    q0: Point3<f64>,
+    q1: Point3<f64>,
+) -> (Point3<f64>, Point3<f64>) {
+    const EPS: f64 = 1e-12;
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = d1.dot(&d1);
+    let e = d2.dot(&d2);
+    let f = d2.dot(&r);
+    let (s, t);
+    if a <= EPS && e <= EPS {
+        s = 0.0;
+        t = 0.0;
+    } else if a <= EPS {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let s0 = if denom > EPS * a * e {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            } else {
+                t = t0;
+                s = s0;
+            }
+        }
+    }
+    (p0 + d1 * s, q0 + d2 * t)
+}
+
+/// A sphere (centre `p`, radius `r`) against a box.
+fn sphere_box(p: Point3<f64>, r: f64, bx: &Posed) -> Separation {
+    let Posed::Box { c, rot, half } = bx else {
+        unreachable!("sphere_box is called with a box")
+    };
+    let local = rot.transpose() * (p - c);
+    let clamped = Vector3::new(
+        local.x.clamp(-half.x, half.x),
+        local.y.clamp(-half.y, half.y),
+        local.z.clamp(-half.z, half.z),
+    );
+    let gap = local - clamped;
+    let g = gap.norm();
+    if g > 0.0 {
+        let q = c + rot * clamped;
+        let n = rot * gap / g;
+        return Separation {
+            distance: g - r,
+            pa: p - n * r,
+            pb: q,
+        };
+    }
+    // Centre inside: leave through the nearest face.
+    let mut best = 0;
+    let mut margin = f64::INFINITY;
+    for i in 0..3 {
+        let m = half[i] - local[i].abs();
+        if m < margin {
+            margin = m;
+            best = i;
+        }
+    }
+    let sign = if local[best] >= 0.0 { 1.0 } else { -1.0 };
+    let mut face = local;
+    face[best] = sign * half[best];
+    let n = rot.column(best) * sign;
+    Separation {
+        distance: -(margin + r),
+        pa: p - n * r,
+        pb: c + rot * face,
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Vert {
+    w: Vector3<f64>,
+    pa: Point3<f64>,
+    pb: Point3<f64>,
+}
+
+/// Closest point of a simplex (1..4 vertices) to the origin: the point,
+/// and the supporting vertices with their weights.
+struct Closest {
+    v: Vector3<f64>,
+    n: usize,
+    idx: [usize; 3],
+    bary: [f64; 3],
+}
+
+fn segment_closest(s: &[Vert], i: usize, j: usize) -> Closest {
+    let (a, b) = (s[i].w, s[j].w);
+    let ab = b - a;
+    let den = ab.norm_squared();
+    let t = if den > 0.0 {
+        (-a.dot(&ab) / den).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    if t <= 0.0 {
+        Closest {
+            v: a,
+            n: 1,
+            idx: [i, 0, 0],
+            bary: [1.0, 0.0, 0.0],
+        }
+    } else if t >= 1.0 {
+        Closest {
+            v: b,
+            n: 1,
+            idx: [j, 0, 0],
+            bary: [1.0, 0.0, 0.0],
+        }
+    } else {
+        Closest {
+            v: a + ab * t,
+            n: 2,
+            idx: [i, j, 0],
+            bary: [1.0 - t, t, 0.0],
+        }
+    }
+}
+
+/// Ericson, RTCD 5.1.5, with the query point at the origin.
+fn triangle_closest(s: &[Vert], i: usize, j: usize, k: usize) -> Closest {
+    let (a, b, c) = (s[i].w, s[j].w, s[k].w);
+    let ab = b - a;
+    let ac = c - a;
+    let d1 = -ab.dot(&a);
+    let d2 = -ac.dot(&a);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return Closest {
+            v: a,
+            n: 1,
+            idx: [i, 0, 0],
+            bary: [1.0, 0.0, 0.0],
+        };
+    }
+    let d3 = -ab.dot(&b);
+    let d4 = -ac.dot(&b);
+    if d3 >= 0.0 && d4 <= d3 {
+        return Closest {
+            v: b,
+            n: 1,
+            idx: [j, 0, 0],
+            bary: [1.0, 0.0, 0.0],
+        };
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let t = d1 / (d1 - d3);
+        return Closest {
+            v: a + ab * t,
+            n: 2,
+            idx: [i, j, 0],
+            bary: [1.0 - t, t, 0.0],
+        };
+    }
+    let d5 = -ab.dot(&c);
+    let d6 = -ac.dot(&c);
+    if d6 >= 0.0 && d5 <= d6 {
+        return Closest {
+            v: c,
+            n: 1,
+            idx: [k, 0, 0],
+            bary: [1.0, 0.0, 0.0],
+        };
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let t = d2 / (d2 - d6);
+        return Closest {
+            v: a + ac * t,
+            n: 2,
+            idx: [i, k, 0],
+            bary: [1.0 - t, t, 0.0],
+        };
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return Closest {
+            v: b + (c - b) * t,
+            n: 2,
+            idx: [j, k, 0],
+            bary: [1.0 - t, t, 0.0],
+        };
+    }
+    let sum = va + vb + vc;
+    if !(sum.abs() > 0.0) {
+        // Degenerate (collinear) triangle: the best of its edges.
+        let mut best = segment_closest(s, i, j);
+        for e in [segment_closest(s, j, k), segment_closest(s, i, k)] {
+            if e.v.norm_squared() < best.v.norm_squared() {
+                best = e;
+            }
+        }
+        return best;
+    }
+    let v = vb / sum;
+    let w = vc / sum;
+    Closest {
+        v: a + ab * v + ac * w,
+        n: 3,
+        idx: [i, j, k],
+        bary: [1.0 - v - w, v, w],
+    }
+}
+
+/// None: the origin is inside the tetrahedron.
+fn tetra_closest(s: &[Vert]) -> Option<Closest> {
+    const FACES: [(usize, usize, usize, usize); 4] =
+        [(0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0)];
+    let mut best: Option<Closest> = None;
+    for (i, j, k, o) in FACES {
+        let (a, b, c, d) = (s[i].w, s[j].w, s[k].w, s[o].w);
+        let n = (b - a).cross(&(c - a));
+        let sd = (d - a).dot(&n);
+        let sp = (-a).dot(&n);
+        // Outside this face, or a flat tetrahedron where sides mean nothing.
+        let outside = sp * sd < 0.0 || sd.abs() <= 1e-12 * n.norm() * (d - a).norm();
+        if !outside {
+            continue;
+        }
+        let c = triangle_closest(s, i, j, k);
+        if best
+            .as_ref()
+            .map_or(true, |b| c.v.norm_squared() < b.v.norm_squared())
+        {
+            best = Some(c);
+        }
+    }
+    best
+}
+
+/// GJK between the cores of `a` and `b`, then the margins, then (if the
+/// cores overlap) the depth over candidate axes.
+fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
+    let ma = a.margin();
+    let mb = b.margin();
+    let core_cut = cutoff + ma + mb;
+    let mut v = a.centre() - b.centre();
+    if v.norm_squared() < 1e-18 {
+        v = Vector3::x();
+    }
+    let mut s = [Vert {
+        w: Vector3::zeros(),
+        pa: Point3::origin(),
+        pb: Point3::origin(),
+    }; 4];
+    let first = |u: &Vector3<f64>| {
+        let pa = a.core_support(&-u);
+        let pb = b.core_support(u);
+        Vert { w: pa - pb, pa, pb }
+    };
+    s[0] = first(&v);
+    let mut n = 1;
+    let mut bary = [1.0, 0.0, 0.0, 0.0];
+    v = s[0].w;
+    for _ in 0..64 {
+        let vv = v.norm_squared();
+        if vv < 1e-18 {
+            return depth(a, b);
+        }
+        let w = first(&v);
+        let vw = v.dot(&w.w);
+        if vw > 0.0 && vw * vw > core_cut * core_cut * vv {
+            // Proven apart beyond the cutoff: a lower bound is enough.
+            let (pa, pb) = witness(&s, n, &bary);
+            return Separation {
+                distance: vw / vv.sqrt() - ma - mb,
+                pa,
+                pb,
+            };
+        }
+        if vv - vw <= 1e-10 * vv {
+            break;
+        }
+        s[n] = w;
+        n += 1;
+        let c = match n {
+            2 => segment_closest(&s, 0, 1),
+            3 => triangle_closest(&s, 0, 1, 2),
+            _ => match tetra_closest(&s) {
+                Some(c) => c,
+                None => return depth(a, b),
+            },
+        };
+        let old = s;
+        for k in 0..c.n {
+            s[k] = old[c.idx[k]];
+            bary[k] = c.bary[k];
+        }
+        n = c.n;
+        let nv = c.v;
+        if nv.norm_squared() >= vv {
+            // No progress (round-off): the previous point is the answer.
+            break;
+        }
+        v = nv;
+    }
+    let (pa, pb) = witness(&s, n, &bary);
+    let d = pa - pb;
+    let dist = d.norm();
+    if dist < 1e-9 {
+        return depth(a, b);
+    }
+    let dir = d / dist;
+    Separation {
+        distance: dist - ma - mb,
+        pa: pa - dir * ma,
+        pb: pb + dir * mb,
+    }
+}
+
+fn witness(s: &[Vert; 4], n: usize, bary: &[f64; 4]) -> (Point3<f64>, Point3<f64>) {
+    let mut pa = Vector3::zeros();
+    let mut pb = Vector3::zeros();
+    for k in 0..n {
+        pa += s[k].pa.coords * bary[k];
+        pb += s[k].pb.coords * bary[k];
+    }
+    (Point3::from(pa), Point3::from(pb))
+}
+
+/// Overlapping shapes: the smallest overlap over candidate axes.
+fn depth(a: &Posed, b: &Posed) -> Separation {
+    let mut ax = [Vector3::zeros(); 3];
+    let mut bx = [Vector3::zeros(); 3];
+    let na = a.axes(&mut ax);
+    let nb = b.axes(&mut bx);
+    let mut best = f64::INFINITY;
+    let mut best_u = Vector3::z();
+    let mut consider = |u: Vector3<f64>| {
+        let len = u.norm();
+        if len < 1e-9 {
+            return;
+        }
+        let u = u / len;
+        for u in [u, -u] {
+            let o = a.support(&u).coords.dot(&u) + b.support(&-u).coords.dot(&-u);
+            if o < best {
+                best = o;
+                best_u = u;
+            }
+        }
+    };
+    for u in &ax[..na] {
+        consider(*u);
+    }
+    for u in &bx[..nb] {
+        consider(*u);
+    }
+    for u in &ax[..na] {
+        for w in &bx[..nb] {
+            consider(u.cross(w));
+        }
+    }
+    // Round shapes: the radial direction between the axes matters too.
+    let c = b.centre() - a.centre();
+    consider(c);
+    for u in ax[..na].iter().chain(&bx[..nb]) {
+        consider(c - u * u.dot(&c));
+    }
+    if !best.is_finite() {
+        best = 0.0;
+    }
+    Separation {
+        distance: -best.max(0.0),
+        pa: a.support(&best_u),
+        pb: b.support(&-best_u),
+    }
+}
+
+/// Distance of a shape to the floor plane z = 0 (negative below it), with
+/// the lowest point of the shape and its foot on the floor.
+#[inline]
+pub fn floor_distance(a: &Posed) -> Separation {
+    let p = a.lowest_point();
+    Separation {
+        distance: a.min_z(),
+        pa: p,
+        pb: Point3::new(p.x, p.y, 0.0),
+    }
+}

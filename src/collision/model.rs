@@ -1,0 +1,566 @@
+//! The collision model of one scheme: every body with its module and part,
+//! the pairs worth checking, bounding spheres, and buffers, built once so a
+//! check neither allocates nor re-derives anything.
+//!
+//! Culling is two-level: each rigid group (a module's fixed or moving
+//! part) has a bounding sphere, each body too; exact distances are only
+//! computed for body pairs whose spheres come closer than the clearance.
+
+use nalgebra::Point3;
+
+use crate::catalog::{Catalog, Part, Shape};
+use crate::kinematics::{Chain, Frames};
+use crate::scheme::Scheme;
+
+use super::distance::{distance, distance_within, floor_distance};
+use super::report::{Check, Contact, ContactRecord, Member, Other, PoseReport, Side};
+use super::shapes::{enclosing_sphere, local_bound, Posed};
+
+/// Bodies whose lowest point is below `-FLOOR_TOLERANCE` (mm) are below
+/// the floor (round-off of faces that rest on it is not).
+pub const FLOOR_TOLERANCE: f64 = 1e-6;
+
+/// A body of a module, in the frame of its part.
+#[derive(Debug, Clone)]
+pub struct BodyDef {
+    pub module: usize,
+    pub part: Part,
+    pub name: String,
+    pub shape: Shape,
+    /// Index into the model's groups.
+    pub group: usize,
+    /// Bounding sphere in the part's frame.
+    pub(crate) bound: (Point3<f64>, f64),
+}
+
+/// A rigid group: the bodies on one part of one module.
+#[derive(Debug, Clone)]
+pub(crate) struct Group {
+    pub module: usize,
+    pub part: Part,
+    pub bodies: std::ops::Range<usize>,
+    pub bound: (Point3<f64>, f64),
+}
+
+/// An obstacle of the work cell, posed once.
+#[derive(Debug, Clone)]
+pub struct ObstacleDef {
+    pub name: String,
+    pub posed: Posed,
+    pub(crate) bound: (Point3<f64>, f64),
+}
+
+/// The collision model of a scheme. See the module notes.
+#[derive(Debug, Clone)]
+pub struct CollisionModel {
+    pub chain: Chain,
+    pub bodies: Vec<BodyDef>,
+    pub obstacles: Vec<ObstacleDef>,
+    /// Shapes closer than this (mm) collide.
+    pub clearance: f64,
+    /// Centres closer than this (mm) collide.
+    pub min_centre_distance: f64,
+    pub(crate) groups: Vec<Group>,
+    /// Group pairs (a nearer the base) of modules allowed to meet.
+    pub(crate) group_pairs: Vec<(usize, usize)>,
+    /// Pairs of `chain.centres` indices checked by the paper's check.
+    pub(crate) centre_pairs: Vec<(usize, usize)>,
+    /// Groups checked against the floor (the base stands on it).
+    pub(crate) floor_groups: Vec<usize>,
+    type_names: Vec<String>,
+    // Per-check buffers.
+    pub(crate) frames: Frames,
+    pub(crate) group_c: Vec<Point3<f64>>,
+    pub(crate) body_c: Vec<Point3<f64>>,
+    pub(crate) posed: Vec<Posed>,
+    /// Generation in which `body_c`/`posed` were last computed.
+    pub(crate) posed_gen: Vec<u32>,
+    pub(crate) generation: u32,
+    pub(crate) centres_w: Vec<Point3<f64>>,
+    contacts: Vec<Contact>,
+    /// Swept-check bounds: per joint the motion of a point per unit of
+    /// joint motion; per group / centre the last joint that moves it.
+    pub(crate) reach: Vec<f64>,
+    pub(crate) group_last: Vec<Option<usize>>,
+    pub(crate) centre_last: Vec<Option<usize>>,
+}
+
+/// Whether modules `a` and `b` (module numbers, base 0) are checked
+/// against each other: not the same, not parent and child, not allowed.
+pub fn checked_pair(a: usize, b: usize, allowed: &[(usize, usize)]) -> bool {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    hi > lo + 1
+        && !allowed
+            .iter()
+            .any(|&(x, y)| (x == lo && y == hi) || (x == hi && y == lo))
+}
+
+impl CollisionModel {
+    /// Builds the model of `scheme` (compiled as `chain`) with `catalog`'s
+    /// bodies.
+    pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> CollisionModel {
+        let mut bodies = Vec::new();
+        let mut groups = Vec::new();
+        let mut type_names = Vec::new();
+        for (m, link) in chain.modules.iter().enumerate() {
+            let ty = catalog.module(link.type_id);
+            type_names
+                .push(ty.map_or_else(|| format!("type {}", link.type_id), |t| t.name.clone()));
+            let Some(ty) = ty else { continue };
+            for part in [Part::Fixed, Part::Moving] {
+                let start = bodies.len();
+                for b in ty.bodies.iter().filter(|b| b.part == part) {
+                    bodies.push(BodyDef {
+                        module: m,
+                        part,
+                        name: b.name.clone(),
+                        shape: b.shape.clone(),
+                        group: groups.len(),
+                        bound: local_bound(&b.shape),
+                    });
+                }
+                if bodies.len() > start {
+                    let spheres: Vec<_> = bodies[start..].iter().map(|b| b.bound).collect();
+                    groups.push(Group {
+                        module: m,
+                        part,
+                        bodies: start..bodies.len(),
+                        bound: enclosing_sphere(&spheres),
+                    });
+                }
+            }
+        }
+        let allowed = &scheme.collision.allowed;
+        let mut group_pairs = Vec::new();
+        for i in 0..groups.len() {
+            for j in i + 1..groups.len() {
+                if checked_pair(groups[i].module, groups[j].module, allowed) {
+                    group_pairs.push((i, j));
+                }
+            }
+        }
+        let mut centre_pairs = Vec::new();
+        for i in 0..chain.centres.len() {
+            for j in i + 1..chain.centres.len() {
+                if checked_pair(chain.centres[i].module, chain.centres[j].module, allowed) {
+                    centre_pairs.push((i, j));
+                }
+            }
+        }
+        let floor_groups = (0..groups.len())
+            .filter(|g| groups[*g].module != 0)
+            .collect();
+        let id = crate::kinematics::Iso::identity();
+        let obstacles = scheme
+            .obstacles
+            .iter()
+            .map(|o| ObstacleDef {
+                name: o.name.clone(),
+                posed: Posed::new(&o.shape, &id),
+                bound: local_bound(&o.shape),
+            })
+            .collect();
+        let n = bodies.len();
+        let dummy = Posed::Sphere {
+            c: Point3::origin(),
+            r: 0.0,
+        };
+        let (reach, group_last, centre_last) = super::swept::joint_reach(chain, &groups);
+        CollisionModel {
+            reach,
+            group_last,
+            centre_last,
+            frames: Frames::new(chain),
+            chain: chain.clone(),
+            obstacles,
+            clearance: scheme.collision.clearance,
+            min_centre_distance: scheme.collision.min_centre_distance,
+            group_c: vec![Point3::origin(); groups.len()],
+            body_c: vec![Point3::origin(); n],
+            posed: vec![dummy; n],
+            posed_gen: vec![0; n],
+            generation: 0,
+            centres_w: vec![Point3::origin(); chain.centres.len()],
+            contacts: Vec::with_capacity(16),
+            bodies,
+            groups,
+            group_pairs,
+            centre_pairs,
+            floor_groups,
+            type_names,
+        }
+    }
+
+    /// Builds the chain and the model from a validated scheme.
+    pub fn build(
+        catalog: &Catalog,
+        scheme: &Scheme,
+    ) -> Result<CollisionModel, crate::kinematics::BuildError> {
+        let chain = Chain::build(catalog, scheme)?;
+        Ok(CollisionModel::new(catalog, scheme, &chain))
+    }
+
+    /// Number of module body pairs the shape check covers.
+    pub fn pair_count(&self) -> usize {
+        self.group_pairs
+            .iter()
+            .map(|&(a, b)| self.groups[a].bodies.len() * self.groups[b].bodies.len())
+            .sum()
+    }
+
+    /// Module type name of module `m`.
+    pub fn type_name(&self, m: usize) -> &str {
+        self.type_names.get(m).map_or("?", String::as_str)
+    }
+
+    /// The frames of the last check (FK of its joint values).
+    pub fn frames(&self) -> &Frames {
+        &self.frames
+    }
+
+    /// Every contact at joint values `q` (rad / mm): centre pairs below the
+    /// minimum centre distance, body pairs and obstacles closer than the
+    /// clearance, bodies below the floor. Empty = clean. Does not allocate
+    /// (beyond growing the contact buffer the first time it is needed).
+    pub fn check(&mut self, q: &[f64]) -> &[Contact] {
+        self.chain.fk_all(q, &mut self.frames);
+        self.check_posed()
+    }
+
+    /// Whether `q` collides (same rules as [`CollisionModel::check`]).
+    pub fn collides(&mut self, q: &[f64]) -> bool {
+        !self.check(q).is_empty()
+    }
+
+    /// [`CollisionModel::check`] for frames the caller already has (FK of
+    /// the same chain), e.g. from a renderer.
+    pub fn check_frames(&mut self, frames: &Frames) -> &[Contact] {
+        self.frames.fixed.copy_from_slice(&frames.fixed);
+        self.frames.moving.copy_from_slice(&frames.moving);
+        self.frames.tool = frames.tool;
+        self.check_posed()
+    }
+
+    /// Starts a new pose: group centres in world coordinates.
+    pub(crate) fn begin(&mut self) {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.posed_gen.fill(0);
+            self.generation = 1;
+        }
+        for (g, grp) in self.groups.iter().enumerate() {
+            self.group_c[g] = self.frames.part(grp.module, grp.part) * grp.bound.0;
+        }
+    }
+
+    /// Poses body `b` for the current frames once per pose.
+    #[inline]
+    pub(crate) fn pose_body(&mut self, b: usize) {
+        if self.posed_gen[b] != self.generation {
+            let body = &self.bodies[b];
+            let frame = self.frames.part(body.module, body.part);
+            self.body_c[b] = frame * body.bound.0;
+            self.posed[b] = Posed::new(&body.shape, frame);
+            self.posed_gen[b] = self.generation;
+        }
+    }
+
+    pub(crate) fn member(&self, b: usize) -> Member {
+        let m = self.bodies[b].module;
+        Member {
+            module: m,
+            type_id: self.chain.modules[m].type_id,
+            item: b,
+        }
+    }
+
+    /// Centre world positions for the current frames.
+    pub(crate) fn pose_centres(&mut self) {
+        for k in 0..self.chain.centres.len() {
+            self.centres_w[k] = self.chain.centre(&self.frames, k);
+        }
+    }
+
+    fn check_posed(&mut self) -> &[Contact] {
+        self.contacts.clear();
+        self.begin();
+        self.centre_contacts();
+        let clearance = self.clearance;
+        for p in 0..self.group_pairs.len() {
+            let (ga, gb) = self.group_pairs[p];
+            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
+                - self.groups[ga].bound.1
+                - self.groups[gb].bound.1;
+            if gap >= clearance {
+                continue;
+            }
+            for ba in self.groups[ga].bodies.clone() {
+                for bb in self.groups[gb].bodies.clone() {
+                    self.body_pair(ba, bb, clearance);
+                }
+            }
+        }
+        for i in 0..self.floor_groups.len() {
+            let g = self.floor_groups[i];
+            if self.group_c[g].z - self.groups[g].bound.1 >= -FLOOR_TOLERANCE {
+                continue;
+            }
+            for b in self.groups[g].bodies.clone() {
+                self.floor_body(b);
+            }
+        }
+        for o in 0..self.obstacles.len() {
+            let (oc, or) = self.obstacles[o].bound;
+            for g in 0..self.groups.len() {
+                if (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 >= clearance {
+                    continue;
+                }
+                for b in self.groups[g].bodies.clone() {
+                    self.obstacle_body(b, o, clearance);
+                }
+            }
+        }
+        &self.contacts
+    }
+
+    fn body_pair(&mut self, ba: usize, bb: usize, clearance: f64) {
+        self.pose_body(ba);
+        self.pose_body(bb);
+        let gap = (self.body_c[bb] - self.body_c[ba]).norm()
+            - self.bodies[ba].bound.1
+            - self.bodies[bb].bound.1;
+        if gap >= clearance {
+            return;
+        }
+        let s = distance_within(&self.posed[ba], &self.posed[bb], clearance);
+        if s.distance < clearance {
+            let c = Contact {
+                kind: Check::Shape,
+                a: self.member(ba),
+                b: Other::Module(self.member(bb)),
+                distance: s.distance,
+                points: [s.pa.into(), s.pb.into()],
+            };
+            self.contacts.push(c);
+        }
+    }
+
+    fn floor_body(&mut self, b: usize) {
+        self.pose_body(b);
+        let s = floor_distance(&self.posed[b]);
+        if s.distance < -FLOOR_TOLERANCE {
+            let c = Contact {
+                kind: Check::Floor,
+                a: self.member(b),
+                b: Other::Floor,
+                distance: s.distance,
+                points: [s.pa.into(), s.pb.into()],
+            };
+            self.contacts.push(c);
+        }
+    }
+
+    fn obstacle_body(&mut self, b: usize, o: usize, clearance: f64) {
+        self.pose_body(b);
+        let (oc, or) = self.obstacles[o].bound;
+        if (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 >= clearance {
+            return;
+        }
+        let s = distance_within(&self.posed[b], &self.obstacles[o].posed, clearance);
+        if s.distance < clearance {
+            let c = Contact {
+                kind: Check::Obstacle,
+                a: self.member(b),
+                b: Other::Obstacle(o),
+                distance: s.distance,
+                points: [s.pa.into(), s.pb.into()],
+            };
+            self.contacts.push(c);
+        }
+    }
+
+    fn centre_contacts(&mut self) {
+        self.pose_centres();
+        let min2 = self.min_centre_distance * self.min_centre_distance;
+        for p in 0..self.centre_pairs.len() {
+            let (i, j) = self.centre_pairs[p];
+            let d2 = (self.centres_w[j] - self.centres_w[i]).norm_squared();
+            if d2 < min2 {
+                let ci = &self.chain.centres[i];
+                let cj = &self.chain.centres[j];
+                let c = Contact {
+                    kind: Check::Centre,
+                    a: Member {
+                        module: ci.module,
+                        type_id: self.chain.modules[ci.module].type_id,
+                        item: i,
+                    },
+                    b: Other::Module(Member {
+                        module: cj.module,
+                        type_id: self.chain.modules[cj.module].type_id,
+                        item: j,
+                    }),
+                    distance: d2.sqrt(),
+                    points: [self.centres_w[i].into(), self.centres_w[j].into()],
+                };
+                self.contacts.push(c);
+            }
+        }
+    }
+
+    /// Every checked pair with its exact distance at `q` (for listings and
+    /// drawings; slower than [`CollisionModel::check`], allocates).
+    pub fn all_distances(&mut self, q: &[f64]) -> Vec<Contact> {
+        self.chain.fk_all(q, &mut self.frames);
+        self.begin();
+        self.pose_centres();
+        let mut out = Vec::new();
+        for &(i, j) in &self.centre_pairs {
+            let (ci, cj) = (&self.chain.centres[i], &self.chain.centres[j]);
+            out.push(Contact {
+                kind: Check::Centre,
+                a: Member {
+                    module: ci.module,
+                    type_id: self.chain.modules[ci.module].type_id,
+                    item: i,
+                },
+                b: Other::Module(Member {
+                    module: cj.module,
+                    type_id: self.chain.modules[cj.module].type_id,
+                    item: j,
+                }),
+                distance: (self.centres_w[j] - self.centres_w[i]).norm(),
+                points: [self.centres_w[i].into(), self.centres_w[j].into()],
+            });
+        }
+        for b in 0..self.bodies.len() {
+            self.pose_body(b);
+        }
+        for p in 0..self.group_pairs.len() {
+            let (ga, gb) = self.group_pairs[p];
+            for ba in self.groups[ga].bodies.clone() {
+                for bb in self.groups[gb].bodies.clone() {
+                    let s = distance(&self.posed[ba], &self.posed[bb]);
+                    out.push(Contact {
+                        kind: Check::Shape,
+                        a: self.member(ba),
+                        b: Other::Module(self.member(bb)),
+                        distance: s.distance,
+                        points: [s.pa.into(), s.pb.into()],
+                    });
+                }
+            }
+        }
+        for &g in &self.floor_groups {
+            for b in self.groups[g].bodies.clone() {
+                let s = floor_distance(&self.posed[b]);
+                out.push(Contact {
+                    kind: Check::Floor,
+                    a: self.member(b),
+                    b: Other::Floor,
+                    distance: s.distance,
+                    points: [s.pa.into(), s.pb.into()],
+                });
+            }
+        }
+        for (o, obs) in self.obstacles.iter().enumerate() {
+            for b in 0..self.bodies.len() {
+                let s = distance(&self.posed[b], &obs.posed);
+                out.push(Contact {
+                    kind: Check::Obstacle,
+                    a: self.member(b),
+                    b: Other::Obstacle(o),
+                    distance: s.distance,
+                    points: [s.pa.into(), s.pb.into()],
+                });
+            }
+        }
+        out
+    }
+
+    /// Whether a contact is a collision under this model's limits.
+    pub fn is_collision(&self, c: &Contact) -> bool {
+        match c.kind {
+            Check::Centre => c.distance < self.min_centre_distance,
+            Check::Shape | Check::Obstacle => c.distance < self.clearance,
+            Check::Floor => c.distance < -FLOOR_TOLERANCE,
+        }
+    }
+
+    fn side(&self, m: &Member, centre: bool) -> Side {
+        let body = if centre {
+            let n = self.chain.centres[..m.item]
+                .iter()
+                .filter(|c| c.module == m.module)
+                .count();
+            format!("centre {}", n + 1)
+        } else {
+            self.bodies[m.item].name.clone()
+        };
+        Side {
+            module: Some(m.module),
+            type_id: Some(m.type_id),
+            name: self.type_name(m.module).to_string(),
+            body: Some(body),
+        }
+    }
+
+    /// A contact with names.
+    pub fn record(&self, c: &Contact) -> ContactRecord {
+        let centre = c.kind == Check::Centre;
+        let b = match &c.b {
+            Other::Module(m) => self.side(m, centre),
+            Other::Obstacle(o) => Side {
+                module: None,
+                type_id: None,
+                name: self
+                    .obstacles
+                    .get(*o)
+                    .map_or("?", |x| x.name.as_str())
+                    .to_string(),
+                body: None,
+            },
+            Other::Floor => Side {
+                module: None,
+                type_id: None,
+                name: "floor".into(),
+                body: None,
+            },
+        };
+        let limit = match c.kind {
+            Check::Centre => self.min_centre_distance,
+            Check::Floor => 0.0,
+            _ => self.clearance,
+        };
+        ContactRecord {
+            check: c.kind,
+            a: self.side(&c.a, centre),
+            b,
+            distance_mm: round6(c.distance),
+            limit_mm: limit,
+            points: c.points.map(|p| p.map(round6)),
+            collides: self.is_collision(c),
+        }
+    }
+
+    /// The named report of contacts found at `q` (internal units).
+    pub fn report(&self, q: &[f64], contacts: &[Contact]) -> PoseReport {
+        let records: Vec<ContactRecord> = contacts.iter().map(|c| self.record(c)).collect();
+        PoseReport {
+            joints: self.chain.to_user(q).into_iter().map(round6).collect(),
+            collides: records.iter().any(|r| r.collides),
+            clearance_mm: self.clearance,
+            min_centre_distance_mm: self.min_centre_distance,
+            contacts: records,
+        }
+    }
+}
+
+fn round6(x: f64) -> f64 {
+    let r = (x * 1e6).round() / 1e6;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}

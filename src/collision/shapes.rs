@@ -1,0 +1,233 @@
+//! Posed primitives in world coordinates (mm): what the catalogue's bodies
+//! and the scheme's obstacles become once FK has placed them. Each has a
+//! support function (for GJK), a bounding sphere and its lowest point.
+
+use nalgebra::{Matrix3, Point3, Vector3};
+
+use crate::catalog::Shape;
+use crate::kinematics::Iso;
+
+/// A convex primitive in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Posed {
+    Sphere {
+        c: Point3<f64>,
+        r: f64,
+    },
+    /// The set of points within `r` of segment `a`-`b`.
+    Capsule {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        r: f64,
+    },
+    /// A solid circular cylinder with end-face centres `a`, `b`.
+    Cylinder {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        r: f64,
+    },
+    /// An oriented box: centre, axes (columns of `rot`), half extents.
+    Box {
+        c: Point3<f64>,
+        rot: Matrix3<f64>,
+        half: Vector3<f64>,
+    },
+}
+
+impl Posed {
+    /// `shape` (in a frame) posed by `iso` (that frame in world coordinates).
+    #[inline]
+    pub fn new(shape: &Shape, iso: &Iso) -> Posed {
+        match shape {
+            Shape::Sphere { center, radius } => Posed::Sphere {
+                c: iso * Point3::from(*center),
+                r: *radius,
+            },
+            Shape::Capsule { from, to, radius } => Posed::Capsule {
+                a: iso * Point3::from(*from),
+                b: iso * Point3::from(*to),
+                r: *radius,
+            },
+            Shape::Cylinder { from, to, radius } => Posed::Cylinder {
+                a: iso * Point3::from(*from),
+                b: iso * Point3::from(*to),
+                r: *radius,
+            },
+            Shape::Box { center, size } => Posed::Box {
+                c: iso * Point3::from(*center),
+                rot: *iso.rotation.matrix(),
+                half: Vector3::from(*size) * 0.5,
+            },
+        }
+    }
+
+    /// The point of the shape farthest along `u` (any length, not zero).
+    #[inline]
+    pub fn support(&self, u: &Vector3<f64>) -> Point3<f64> {
+        let core = self.core_support(u);
+        match self.margin() {
+            0.0 => core,
+            r => {
+                let n = u.norm();
+                if n > 0.0 {
+                    core + u * (r / n)
+                } else {
+                    core
+                }
+            }
+        }
+    }
+
+    /// Support of the shape without its rounding radius (the segment of a
+    /// capsule, the centre of a sphere).
+    #[inline]
+    pub fn core_support(&self, u: &Vector3<f64>) -> Point3<f64> {
+        match self {
+            Posed::Sphere { c, .. } => *c,
+            Posed::Capsule { a, b, .. } => {
+                if u.dot(&(b - a)) >= 0.0 {
+                    *b
+                } else {
+                    *a
+                }
+            }
+            Posed::Cylinder { a, b, r } => {
+                let d = b - a;
+                let len2 = d.norm_squared();
+                let along = u.dot(&d);
+                let end = if along >= 0.0 { *b } else { *a };
+                let perp = if len2 > 0.0 {
+                    u - d * (along / len2)
+                } else {
+                    *u
+                };
+                let pn = perp.norm();
+                if pn > 1e-12 * u.norm() {
+                    end + perp * (*r / pn)
+                } else {
+                    end
+                }
+            }
+            Posed::Box { c, rot, half } => {
+                let mut p = c.coords;
+                for i in 0..3 {
+                    let e = rot.column(i);
+                    let s = if u.dot(&e) >= 0.0 { half[i] } else { -half[i] };
+                    p += e * s;
+                }
+                Point3::from(p)
+            }
+        }
+    }
+
+    /// The rounding radius handled outside GJK.
+    #[inline]
+    pub fn margin(&self) -> f64 {
+        match self {
+            Posed::Sphere { r, .. } | Posed::Capsule { r, .. } => *r,
+            _ => 0.0,
+        }
+    }
+
+    /// A point inside the shape (its centre).
+    #[inline]
+    pub fn centre(&self) -> Point3<f64> {
+        match self {
+            Posed::Sphere { c, .. } | Posed::Box { c, .. } => *c,
+            Posed::Capsule { a, b, .. } | Posed::Cylinder { a, b, .. } => nalgebra::center(a, b),
+        }
+    }
+
+    /// The lowest z of the shape (exact).
+    #[inline]
+    pub fn min_z(&self) -> f64 {
+        match self {
+            Posed::Sphere { c, r } => c.z - r,
+            Posed::Capsule { a, b, r } => a.z.min(b.z) - r,
+            Posed::Cylinder { a, b, r } => {
+                let d = b - a;
+                let len2 = d.norm_squared();
+                let cos2 = if len2 > 0.0 { d.z * d.z / len2 } else { 1.0 };
+                a.z.min(b.z) - r * (1.0 - cos2).max(0.0).sqrt()
+            }
+            Posed::Box { c, rot, half } => {
+                c.z - (rot[(2, 0)].abs() * half.x
+                    + rot[(2, 1)].abs() * half.y
+                    + rot[(2, 2)].abs() * half.z)
+            }
+        }
+    }
+
+    /// The lowest point of the shape (one of them when several are lowest).
+    pub fn lowest_point(&self) -> Point3<f64> {
+        self.support(&Vector3::new(0.0, 0.0, -1.0))
+    }
+
+    /// Directions worth testing for the depth of an overlap: the box's
+    /// face normals, the axis of a cylinder or capsule.
+    pub fn axes(&self, out: &mut [Vector3<f64>; 3]) -> usize {
+        match self {
+            Posed::Sphere { .. } => 0,
+            Posed::Capsule { a, b, .. } | Posed::Cylinder { a, b, .. } => {
+                let d = b - a;
+                let n = d.norm();
+                if n > 0.0 {
+                    out[0] = d / n;
+                    1
+                } else {
+                    0
+                }
+            }
+            Posed::Box { rot, .. } => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = rot.column(i).into_owned();
+                }
+                3
+            }
+        }
+    }
+}
+
+/// Bounding sphere of `shape` in its own frame: (centre, radius).
+pub fn local_bound(shape: &Shape) -> (Point3<f64>, f64) {
+    match shape {
+        Shape::Sphere { center, radius } => (Point3::from(*center), *radius),
+        Shape::Capsule { from, to, radius } => {
+            let (a, b) = (Point3::from(*from), Point3::from(*to));
+            (nalgebra::center(&a, &b), 0.5 * (b - a).norm() + radius)
+        }
+        Shape::Cylinder { from, to, radius } => {
+            let (a, b) = (Point3::from(*from), Point3::from(*to));
+            let h = 0.5 * (b - a).norm();
+            (nalgebra::center(&a, &b), (h * h + radius * radius).sqrt())
+        }
+        Shape::Box { center, size } => (Point3::from(*center), 0.5 * Vector3::from(*size).norm()),
+    }
+}
+
+/// The smallest sphere around spheres `(c, r)` found by growing one
+/// (Ritter-style; within a few percent of optimal, always enclosing).
+pub fn enclosing_sphere(spheres: &[(Point3<f64>, f64)]) -> (Point3<f64>, f64) {
+    let Some(&(mut c, mut r)) = spheres.first() else {
+        return (Point3::origin(), 0.0);
+    };
+    for &(p, pr) in &spheres[1..] {
+        let d = (p - c).norm();
+        if d + pr <= r {
+            continue;
+        }
+        if d + r <= pr {
+            c = p;
+            r = pr;
+            continue;
+        }
+        let nr = 0.5 * (d + r + pr);
+        c += (p - c) * ((nr - r) / d);
+        r = nr;
+    }
+    // Round-off guard: make sure every input is inside.
+    for &(p, pr) in spheres {
+        r = r.max((p - c).norm() + pr);
+    }
+    (c, r)
+}
