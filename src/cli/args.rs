@@ -59,6 +59,10 @@ pub enum Command {
     /// Generate man pages or shell completions.
     #[command(subcommand)]
     Generate(GenerateCommand),
+    /// Collision check of a pose, or of a motion with --to: module centres
+    /// (the paper's check), module shapes, the floor and the obstacles.
+    /// Exit 1 on collision.
+    Collide(CollideArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -124,4 +128,24 @@ pub enum GenerateCommand {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct CollideArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Joint values "j1 j2 ..." (deg for rotation modules, mm for linear);
+    /// default the scheme's home pose. With --to: where the motion starts.
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: Option<String>,
+    /// Check the straight joint-space motion from --joints to these values.
+    #[arg(long, allow_hyphen_values = true, value_name = "JOINTS")]
+    pub to: Option<String>,
+    /// Largest motion of any point between two checked poses of a motion (mm).
+    #[arg(long, default_value_t = 2.0, value_name = "MM")]
+    pub resolution: f64,
+    /// List every checked pair with its distance, not only the collisions.
+    #[arg(long)]
+    pub all: bool,
 }

@@ -4,6 +4,7 @@
 
 mod args;
 mod catalog;
+mod collide;
 mod context;
 mod fk;
 mod generate;
@@ -37,6 +38,7 @@ pub fn main() -> u8 {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Collide(a) => collide::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

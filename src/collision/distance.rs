@@ -333,7 +333,7 @@ fn triangle_closest(s: &[Vert], i: usize, j: usize, k: usize) -> Closest {
         };
     }
     let sum = va + vb + vc;
-    if !(sum.abs() > 0.0) {
+    if sum.abs() <= 0.0 || sum.is_nan() {
         // Degenerate (collinear) triangle: the best of its edges.
         let mut best = segment_closest(s, i, j);
         for e in [segment_closest(s, j, k), segment_closest(s, i, k)] {

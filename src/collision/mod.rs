@@ -3,6 +3,7 @@
 //! obstacles, and swept checks along motion.
 
 pub mod distance;
+pub mod home;
 pub mod shapes;
 
 pub use distance::{distance, distance_within, Separation};

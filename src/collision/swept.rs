@@ -287,8 +287,7 @@ impl CollisionModel {
         for o in 0..self.obstacles.len() {
             let (oc, or) = self.obstacles[o].bound;
             let obstacle: Posed = self.obstacles[o].posed;
-            for g in 0..self.groups.len() {
-                let r = g_rate[g];
+            for (g, &r) in g_rate.iter().enumerate() {
                 let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1;
                 if gap >= clearance && (r <= 0.0 || (gap - clearance) >= want * r) {
                     if r > 0.0 {

@@ -100,7 +100,11 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
 /// Parses and validates a scheme; every violation is reported at once.
 pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
     let scheme = parse(source)?;
-    let problems = validate::check(&scheme, catalog);
+    let mut problems = validate::check(&scheme, catalog);
+    if problems.is_empty() {
+        // Geometry at home (E0315 overlap, E0316 below the floor).
+        problems = crate::collision::home::home_problems(catalog, &scheme);
+    }
     if problems.is_empty() {
         return Ok(scheme);
     }

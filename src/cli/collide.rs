@@ -1,0 +1,79 @@
+//! `modarm collide`: the collision check of one pose, or of a straight
+//! joint-space motion with `--to`.
+
+use crate::collision::{CollisionModel, SweepReport};
+use crate::exit;
+
+use super::args::CollideArgs;
+use super::{Context, Failure};
+
+pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
+    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let q0 = ctx.joints(&chain, a.joints.as_deref())?;
+    if !(a.resolution.is_finite() && a.resolution > 0.0) {
+        return Err(Failure::Usage(format!(
+            "--resolution must be a positive number of mm, not {}",
+            a.resolution
+        )));
+    }
+    let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+    if let Some(to) = &a.to {
+        let q1 = ctx.joints(&chain, Some(to.as_str()))?;
+        let sweep = model.sweep(&q0, &q1, a.resolution);
+        let first = sweep
+            .first
+            .as_ref()
+            .map(|f| model.report(&f.joints, &f.contacts));
+        let report = SweepReport {
+            from: chain.to_user(&q0),
+            to: chain.to_user(&q1),
+            collides: sweep.collides(),
+            samples: sweep.samples,
+            fraction: sweep.first.as_ref().map(|f| f.fraction),
+            first,
+        };
+        emit(if ctx.json() {
+            json(&report)
+        } else {
+            report.text()
+        });
+        return Ok(if report.collides {
+            exit::INVALID
+        } else {
+            exit::OK
+        });
+    }
+    let contacts = if a.all {
+        model.all_distances(&q0)
+    } else {
+        model.check(&q0).to_vec()
+    };
+    let mut report = model.report(&q0, &contacts);
+    if a.all {
+        report
+            .contacts
+            .sort_by(|x, y| x.distance_mm.total_cmp(&y.distance_mm));
+    }
+    emit(if ctx.json() {
+        json(&report)
+    } else {
+        report.text()
+    });
+    Ok(if report.collides {
+        exit::INVALID
+    } else {
+        exit::OK
+    })
+}
+
+fn json<T: serde::Serialize>(v: &T) -> String {
+    let mut s = serde_json::to_string_pretty(v).expect("reports serialize");
+    s.push('\n');
+    s
+}
+
+/// Writes to stdout; a closed pipe (`| head`) is not an error.
+fn emit(text: String) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}

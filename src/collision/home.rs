@@ -1,0 +1,103 @@
+//! The geometric realisability rules of a scheme, for validation: at home
+//! no two checked modules overlap (E0315: shapes closer than the
+//! clearance, centres closer than the minimum, bodies in an obstacle) and
+//! nothing is below the floor (E0316). One problem per module pair, the
+//! closest of its body pairs.
+
+use crate::catalog::Catalog;
+use crate::kinematics::pose::fmt_num;
+use crate::scheme::validate::{FieldPath, Problem};
+use crate::scheme::Scheme;
+
+use super::model::CollisionModel;
+use super::report::{Check, Contact, Other};
+
+/// Problems of `scheme`'s home pose; empty when it is clean or when the
+/// scheme does not compile (other rules report that).
+pub fn home_problems(catalog: &Catalog, scheme: &Scheme) -> Vec<Problem> {
+    let Ok(mut model) = CollisionModel::build(catalog, scheme) else {
+        return Vec::new();
+    };
+    let home = model.chain.home();
+    let mut found: Vec<Contact> = Vec::new();
+    for c in model.check(&home) {
+        let same = |o: &Contact| {
+            o.kind == c.kind
+                && o.a.module == c.a.module
+                && match (&o.b, &c.b) {
+                    (Other::Module(x), Other::Module(y)) => x.module == y.module,
+                    (x, y) => x == y,
+                }
+        };
+        match found.iter_mut().find(|o| same(o)) {
+            Some(o) if c.distance < o.distance => *o = *c,
+            Some(_) => {}
+            None => found.push(*c),
+        }
+    }
+    found.iter().map(|c| problem(&model, c)).collect()
+}
+
+fn problem(model: &CollisionModel, c: &Contact) -> Problem {
+    let r = model.record(c);
+    let module_path = |m: usize| FieldPath::field("modules").i(m.saturating_sub(1));
+    let name = |m: usize| format!("module {m} ({})", model.type_name(m));
+    match (c.kind, &c.b) {
+        (Check::Floor, _) => Problem {
+            code: "E0316",
+            message: format!(
+                "at home, {} {} is {} mm below the floor",
+                name(c.a.module),
+                r.a.body.as_deref().unwrap_or(""),
+                fmt_num(-c.distance)
+            ),
+            path: module_path(c.a.module),
+            help: "change this module's place or orientation, or the home pose, so that everything stays above z = 0".into(),
+        },
+        (Check::Obstacle, Other::Obstacle(o)) => Problem {
+            code: "E0315",
+            message: format!(
+                "at home, {} {} is {} mm from obstacle \"{}\" (clearance {})",
+                name(c.a.module),
+                r.a.body.as_deref().unwrap_or(""),
+                fmt_num(c.distance),
+                r.b.name,
+                fmt_num(model.clearance)
+            ),
+            path: FieldPath::field("obstacles").i(*o),
+            help: "move the obstacle or change the home pose".into(),
+        },
+        (kind, Other::Module(b)) => {
+            let (what, limit) = if kind == Check::Centre {
+                ("the centres of", format!("minimum centre distance {}", fmt_num(model.min_centre_distance)))
+            } else {
+                ("", format!("clearance {}", fmt_num(model.clearance)))
+            };
+            let detail = if kind == Check::Centre {
+                String::new()
+            } else {
+                format!(" ({} - {})", r.a.body.as_deref().unwrap_or(""), r.b.body.as_deref().unwrap_or(""))
+            };
+            let verb = if c.distance < 0.0 && kind != Check::Centre {
+                format!("overlap by {} mm", fmt_num(-c.distance))
+            } else {
+                format!("are {} mm apart", fmt_num(c.distance))
+            };
+            Problem {
+                code: "E0315",
+                message: format!(
+                    "at home, {what} {} and {} {verb}{detail}, {limit}",
+                    name(c.a.module),
+                    name(b.module)
+                )
+                .replace("home,  ", "home, "),
+                path: module_path(b.module),
+                help: format!(
+                    "change this module's place or orientation, or the home pose; or allow the pair with `collision: (allowed: [({}, {})])`",
+                    c.a.module, b.module
+                ),
+            }
+        }
+        _ => Problem { code: "E0315", message: r.line(), path: module_path(c.a.module), help: String::new() },
+    }
+}
