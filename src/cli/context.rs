@@ -108,7 +108,9 @@ impl Context {
     /// Parses joint values given by the user (deg / mm) and checks them
     /// against the chain: count and limits. Returns internal values.
     pub fn joints(&self, chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-        let Some(text) = text else { return Ok(chain.home()) };
+        let Some(text) = text else {
+            return Ok(chain.home());
+        };
         let user =
             crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
         if user.len() != chain.dof() {
