@@ -59,6 +59,8 @@ pub enum Command {
     /// Generate man pages or shell completions.
     #[command(subcommand)]
     Generate(GenerateCommand),
+    /// Inverse kinematics: joint values that put the tool at a pose.
+    Ik(IkArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -110,6 +112,48 @@ pub struct FkArgs {
     /// Also print every module's frame and centre.
     #[arg(long)]
     pub all: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["pose", "batch", "bench"])))]
+pub struct IkArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Target tool pose "x y z rx ry rz" (mm, deg; R = Rz Ry Rx).
+    #[arg(long, short, allow_hyphen_values = true, value_name = "POSE")]
+    pub pose: Option<String>,
+    /// Solve one pose per line of FILE (`-` for stdin); one answer line per
+    /// pose (JSON lines with --format json). Blank and `#` lines are skipped.
+    #[arg(long, value_name = "FILE", conflicts_with = "pose")]
+    pub batch: Option<PathBuf>,
+    /// Measure the solver on N random reachable targets (FK of joints drawn
+    /// within limits, fixed RNG seed, mid-range seed) and print solve rate,
+    /// mean, median and p99.
+    #[arg(long, value_name = "N", conflicts_with_all = ["pose", "batch"])]
+    pub bench: Option<usize>,
+    /// Start joints "j1 j2 ..." (deg / mm); default the home pose. The
+    /// nearest solution to the seed wins.
+    #[arg(long, short, allow_hyphen_values = true, value_name = "JOINTS")]
+    pub seed: Option<String>,
+    /// Match the position only (any orientation).
+    #[arg(long, conflicts_with = "mask")]
+    pub position_only: bool,
+    /// Match only some components: six 0/1 flags "x y z rx ry rz".
+    #[arg(long, value_name = "FLAGS")]
+    pub mask: Option<String>,
+    /// Axes of the mask's components: world, or the target's tool frame.
+    #[arg(long, value_enum, default_value_t = MaskAxes::World, value_name = "AXES")]
+    pub mask_axes: MaskAxes,
+    /// Time budget per pose, restarts included (ms); default 50, 5 for --bench.
+    #[arg(long, value_name = "MS")]
+    pub budget_ms: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MaskAxes {
+    World,
+    Tool,
 }
 
 #[derive(Debug, Subcommand)]

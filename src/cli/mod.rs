@@ -7,6 +7,7 @@ mod catalog;
 mod context;
 mod fk;
 mod generate;
+mod ik;
 mod scheme;
 
 use std::io::Write;
@@ -33,6 +34,7 @@ pub fn main() -> u8 {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Ik(a) => ik::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

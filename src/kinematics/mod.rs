@@ -6,6 +6,14 @@ mod chain;
 mod fk;
 pub mod pose;
 
+pub mod cartesian;
+pub mod ik;
+pub mod ik_stats;
+pub mod jacobian;
+pub mod step;
+#[cfg(test)]
+pub(crate) mod testing;
+
 pub use chain::{BuildError, Chain, JointInfo, ModuleLink};
 pub use fk::Frames;
 pub use pose::{Iso, Pose};

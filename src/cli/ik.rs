@@ -1,0 +1,264 @@
+//! `modarm ik`: joint values for a tool pose (one, a batch, or a benchmark
+//! of the solver on random reachable targets).
+
+use std::io::{BufRead, Write};
+use std::time::Duration;
+
+use serde_json::json;
+
+use crate::kinematics::ik::{Axes, IkOptions, IkReport, Mask, Solver};
+use crate::kinematics::ik_stats::{self, IkStats};
+use crate::kinematics::pose::{fmt_num, parse_numbers, PoseJson};
+use crate::kinematics::{Chain, Pose};
+
+use super::args::{IkArgs, MaskAxes};
+use super::{Context, Failure};
+
+pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
+    let (_catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let axes = match a.mask_axes {
+        MaskAxes::World => Axes::World,
+        MaskAxes::Tool => Axes::Tool,
+    };
+    let mask = if a.position_only {
+        Mask { axes, ..Mask::POSITION }
+    } else if let Some(m) = &a.mask {
+        Mask::parse(m, axes).map_err(|e| Failure::Usage(format!("--mask: {e}")))?
+    } else {
+        Mask { axes, ..Mask::FULL }
+    };
+    let default_ms = if a.bench.is_some() { 5.0 } else { 50.0 };
+    let ms = a.budget_ms.unwrap_or(default_ms);
+    if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
+        return Err(Failure::Usage(format!("--budget-ms {ms}: give a time in ms between 0 and 3600000")));
+    }
+    let opts = IkOptions { mask, budget: Duration::from_secs_f64(ms / 1000.0), ..IkOptions::default() };
+    if chain.dof() == 0 {
+        return Err(Failure::Wrong(format!("{}: the scheme has no actuated joints to solve for", a.scheme.display())));
+    }
+
+    if let Some(n) = a.bench {
+        return bench(ctx, &scheme.name, &chain, n, &opts, ms);
+    }
+    let seed = seed(&chain, a.seed.as_deref())?;
+    let mut solver = Solver::new(&chain, opts).map_err(|e| Failure::Wrong(e.to_string()))?;
+    if let Some(path) = &a.batch {
+        return batch(ctx, &chain, &mut solver, &seed, path);
+    }
+    let text = a.pose.as_deref().unwrap_or_default();
+    let target = Pose::parse(text).map_err(|e| Failure::Usage(format!("--pose: {e}")))?.to_iso();
+    let sol = solver.solve(&target, &seed).map_err(|e| Failure::Wrong(e.to_string()))?;
+    let r = &sol.report;
+    if ctx.json() {
+        let mut doc = answer_json(&chain, &sol.q, r);
+        doc["tool"] = json!(PoseJson::from_iso(&chain.fk_tool(&sol.q)));
+        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+    } else {
+        if !r.reached {
+            println!(
+                "unreachable: closest {} mm / {} deg away",
+                fmt_short(r.position_error),
+                fmt_short(r.orientation_error.to_degrees())
+            );
+        }
+        println!("joints      {}  ({})", user_joints(&chain, &sol.q), units(&chain));
+        println!(
+            "error       {} mm  {} deg",
+            fmt_err(r.position_error),
+            fmt_err(r.orientation_error.to_degrees())
+        );
+        println!("iterations  {}  (restarts {})", r.iterations, r.restarts);
+    }
+    Ok(if r.reached { crate::exit::OK } else { crate::exit::INVALID })
+}
+
+/// The seed from `--seed` (deg / mm), or the home pose.
+fn seed(chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
+    let Some(text) = text else { return Ok(chain.home()) };
+    let user = parse_numbers(text).map_err(|e| Failure::Usage(format!("--seed: {e}")))?;
+    if user.len() != chain.dof() {
+        return Err(Failure::Wrong(format!(
+            "--seed has {} values, the scheme has {} joints ({})",
+            user.len(),
+            chain.dof(),
+            units(chain)
+        )));
+    }
+    let q = chain.from_user(&user);
+    if let Some((i, _)) = chain.out_of_limits(&q) {
+        let j = &chain.joints[i];
+        return Err(Failure::Wrong(format!(
+            "--seed: joint J{} = {} {} is outside its limits {}..{} {}",
+            i + 1,
+            user[i],
+            j.unit(),
+            j.to_user(j.min),
+            j.to_user(j.max),
+            j.unit()
+        )));
+    }
+    Ok(q)
+}
+
+fn batch(
+    ctx: &Context,
+    chain: &Chain,
+    solver: &mut Solver,
+    seed: &[f64],
+    path: &std::path::Path,
+) -> Result<u8, Failure> {
+    let name = path.display().to_string();
+    let reader: Box<dyn BufRead> = if name == "-" {
+        Box::new(std::io::BufReader::new(std::io::stdin()))
+    } else {
+        let f = std::fs::File::open(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        Box::new(std::io::BufReader::new(f))
+    };
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut q = vec![0.0; chain.dof()];
+    let mut code = crate::exit::OK;
+    for (k, line) in reader.lines().enumerate() {
+        let number = k + 1;
+        let line = line.map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let text = line.trim();
+        if text.is_empty() || text.starts_with('#') {
+            continue;
+        }
+        let written = match Pose::parse(text) {
+            Err(e) => {
+                code = crate::exit::INVALID;
+                if ctx.json() {
+                    writeln!(out, "{}", json!({ "line": number, "error": e }))
+                } else {
+                    writeln!(out, "error {name}:{number}: {e}")
+                }
+            }
+            Ok(pose) => {
+                let r = solver.solve_into(&pose.to_iso(), seed, &mut q).map_err(|e| Failure::Wrong(e.to_string()))?;
+                if !r.reached {
+                    code = crate::exit::INVALID;
+                }
+                if ctx.json() {
+                    let mut doc = answer_json(chain, &q, &r);
+                    doc["line"] = json!(number);
+                    writeln!(out, "{doc}")
+                } else {
+                    writeln!(
+                        out,
+                        "{} {} {} {} {}",
+                        if r.reached { "ok" } else { "unreachable" },
+                        user_joints(chain, &q),
+                        fmt_err(r.position_error),
+                        fmt_err(r.orientation_error.to_degrees()),
+                        r.iterations
+                    )
+                }
+            }
+        };
+        if written.is_err() {
+            // Broken pipe: the reader has gone; stop quietly.
+            return Ok(code);
+        }
+    }
+    let _ = out.flush();
+    Ok(code)
+}
+
+fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, ms: f64) -> Result<u8, Failure> {
+    if n == 0 {
+        return Err(Failure::Usage("--bench needs at least 1 target".into()));
+    }
+    let targets = ik_stats::random_targets(chain, n, ik_stats::TARGET_SEED);
+    let s = ik_stats::run(chain, &targets, opts, |_| {}).map_err(|e| Failure::Wrong(e.to_string()))?;
+    let what = mask_name(&opts.mask);
+    if ctx.json() {
+        let us = |d: Duration| d.as_secs_f64() * 1e6;
+        let doc = json!({
+            "scheme": name,
+            "dof": chain.dof(),
+            "targets": s.targets,
+            "solved": s.solved,
+            "rate": s.rate(),
+            "mask": what,
+            "budget_ms": ms,
+            "mean_us": us(s.mean),
+            "median_us": us(s.median),
+            "p99_us": us(s.p99),
+            "max_us": us(s.max),
+            "mean_iterations": s.mean_iterations,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+    } else {
+        print_stats(name, chain, &s, &what, ms);
+    }
+    Ok(crate::exit::OK)
+}
+
+fn print_stats(name: &str, chain: &Chain, s: &IkStats, what: &str, ms: f64) {
+    println!("{name} ({} joints): {} targets, {what}, seed mid-range, budget {} ms", chain.dof(), s.targets, fmt_short(ms));
+    println!("solved      {} / {} ({:.2} %)", s.solved, s.targets, 100.0 * s.rate());
+    println!(
+        "time        mean {}, median {}, p99 {}, max {}",
+        fmt_time(s.mean),
+        fmt_time(s.median),
+        fmt_time(s.p99),
+        fmt_time(s.max)
+    );
+    println!("iterations  mean {:.1}", s.mean_iterations);
+}
+
+fn mask_name(m: &Mask) -> String {
+    if m.components == [true; 6] {
+        "full pose".into()
+    } else if m.components == Mask::POSITION.components {
+        "position only".into()
+    } else {
+        let f: Vec<&str> = m.components.iter().map(|c| if *c { "1" } else { "0" }).collect();
+        format!("mask {} ({})", f.join(" "), if m.axes == Axes::Tool { "tool axes" } else { "world axes" })
+    }
+}
+
+fn answer_json(chain: &Chain, q: &[f64], r: &IkReport) -> serde_json::Value {
+    json!({
+        "reached": r.reached,
+        "joints": chain.to_user(q),
+        "error_mm": r.position_error,
+        "error_deg": r.orientation_error.to_degrees(),
+        "iterations": r.iterations,
+        "restarts": r.restarts,
+    })
+}
+
+fn user_joints(chain: &Chain, q: &[f64]) -> String {
+    chain.to_user(q).iter().map(|v| fmt_num(*v)).collect::<Vec<_>>().join(" ")
+}
+
+fn units(chain: &Chain) -> String {
+    chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect::<Vec<_>>().join(", ")
+}
+
+/// Errors are tiny when reached: show them in scientific notation.
+fn fmt_err(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x < 1e-3 {
+        format!("{x:.1e}")
+    } else {
+        fmt_num(x)
+    }
+}
+
+fn fmt_short(x: f64) -> String {
+    let s = format!("{x:.1}");
+    s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+}
+
+fn fmt_time(d: Duration) -> String {
+    let us = d.as_secs_f64() * 1e6;
+    if us < 1000.0 {
+        format!("{us:.1} us")
+    } else {
+        format!("{:.2} ms", us / 1000.0)
+    }
+}
