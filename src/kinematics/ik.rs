@@ -366,7 +366,7 @@ impl<'c> Solver<'c> {
                 for k in 0..6 {
                     a[(k, k)] += lambda;
                 }
-                a.fill_lower_triangle_with_upper_triangle();
+                a.fill_upper_triangle_with_lower_triangle();
                 let Some(chol) = a.cholesky() else {
                     mu *= 10.0;
                     stall += 1;

@@ -10,10 +10,34 @@ fn m(kind: u8, place: u8, orientation: u8) -> ModuleRef {
     ModuleRef { kind, place, orientation }
 }
 
-/// A 6-DOF arm, a 5-DOF arm, an 8-DOF arm on the linear base and a planar
-/// 3-DOF arm, built from rotation modules, extension links and the linear
-/// module with varied places and orientations.
+/// Every example scheme of `schemes/`, then hand-made ones: a 6-DOF arm, a
+/// (degenerate, rank 4) 5-DOF arm, an 8-DOF arm on the linear base and a
+/// planar 3-DOF arm, built with varied places and orientations.
 pub fn test_schemes() -> Vec<Scheme> {
+    let mut out = example_schemes();
+    out.extend(made_schemes());
+    out
+}
+
+/// The example schemes shipped in `schemes/`.
+pub fn example_schemes() -> Vec<Scheme> {
+    let catalog = crate::catalog::default_catalog();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("schemes");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect())
+        .unwrap_or_default();
+    paths.sort();
+    paths
+        .iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(p).expect("example scheme readable");
+            let source = crate::diag::Source::new(p.display().to_string(), text);
+            crate::scheme::load(&source, &catalog).unwrap_or_else(|_| panic!("{} loads", p.display()))
+        })
+        .collect()
+}
+
+fn made_schemes() -> Vec<Scheme> {
     let mut arm6 = Scheme::from_modules(
         "t-arm6",
         vec![m(1, 1, 2), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1), m(2, 1, 1), m(1, 1, 2), m(1, 1, 1), m(1, 2, 2)],
@@ -44,17 +68,3 @@ pub fn random_q(chain: &Chain, rng: &mut impl Rng) -> Vec<f64> {
     chain.joints.iter().map(|j| rng.gen_range(j.min..=j.max)).collect()
 }
 
-#[test]
-fn print_ranks() {
-    use rand::SeedableRng;
-    let catalog = crate::catalog::default_catalog();
-    let mut rng = rand::rngs::SmallRng::seed_from_u64(1);
-    for s in test_schemes() {
-        let chain = Chain::build(&catalog, &s).unwrap();
-        let q = random_q(&chain, &mut rng);
-        let j = chain.jacobian(&q);
-        let mut js = j.clone();
-        for r in 0..3 { for c in 0..js.ncols() { js[(r,c)] /= 200.0; } }
-        println!("{} sv {:?}", s.name, js.singular_values().as_slice());
-    }
-}
