@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use serde_json::json;
 
-use crate::kinematics::ik::{Axes, IkOptions, IkReport, Mask, Solver};
+use crate::kinematics::ik::{Axes, BudgetClock, IkOptions, IkReport, Mask, Solver};
 use crate::kinematics::ik_stats::{self, IkStats};
 use crate::kinematics::pose::{fmt_num, parse_numbers, PoseJson};
 use crate::kinematics::{Chain, Pose};
@@ -170,7 +170,10 @@ fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, m
         return Err(Failure::Usage("--bench needs at least 1 target".into()));
     }
     let targets = ik_stats::random_targets(chain, n, ik_stats::TARGET_SEED);
-    let s = ik_stats::run(chain, &targets, opts, |_| {}).map_err(|e| Failure::Wrong(e.to_string()))?;
+    // The budget runs on the thread's CPU time so a loaded machine does not
+    // turn preemption into misses.
+    let opts = IkOptions { clock: BudgetClock::Thread, ..opts.clone() };
+    let s = ik_stats::run(chain, &targets, &opts, |_| {}).map_err(|e| Failure::Wrong(e.to_string()))?;
     let what = mask_name(&opts.mask);
     if ctx.json() {
         let us = |d: Duration| d.as_secs_f64() * 1e6;
@@ -186,6 +189,11 @@ fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, m
             "median_us": us(s.median),
             "p99_us": us(s.p99),
             "max_us": us(s.max),
+            "wall_mean_us": us(s.wall_mean),
+            "wall_median_us": us(s.wall_median),
+            "wall_p99_us": us(s.wall_p99),
+            "wall_max_us": us(s.wall_max),
+            "clock": "thread cpu time (budget and the plain figures); wall_* on the wall clock",
             "mean_iterations": s.mean_iterations,
         });
         println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
@@ -196,14 +204,26 @@ fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, m
 }
 
 fn print_stats(name: &str, chain: &Chain, s: &IkStats, what: &str, ms: f64) {
-    println!("{name} ({} joints): {} targets, {what}, seed mid-range, budget {} ms", chain.dof(), s.targets, fmt_short(ms));
+    println!(
+        "{name} ({} joints): {} targets, {what}, seed mid-range, budget {} ms (thread CPU time)",
+        chain.dof(),
+        s.targets,
+        fmt_short(ms)
+    );
     println!("solved      {} / {} ({:.2} %)", s.solved, s.targets, 100.0 * s.rate());
     println!(
-        "time        mean {}, median {}, p99 {}, max {}",
+        "cpu time    mean {}, median {}, p99 {}, max {}",
         fmt_time(s.mean),
         fmt_time(s.median),
         fmt_time(s.p99),
         fmt_time(s.max)
+    );
+    println!(
+        "wall time   mean {}, median {}, p99 {}, max {}",
+        fmt_time(s.wall_mean),
+        fmt_time(s.wall_median),
+        fmt_time(s.wall_p99),
+        fmt_time(s.wall_max)
     );
     println!("iterations  mean {:.1}", s.mean_iterations);
 }

@@ -82,6 +82,45 @@ impl Mask {
     }
 }
 
+/// The clock a solve's time budget runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BudgetClock {
+    /// Wall-clock time: a latency cap for real-time callers.
+    #[default]
+    Wall,
+    /// CPU time of the calling thread: the solver's own work, unaffected
+    /// by other processes on a loaded machine (benchmarks).
+    Thread,
+}
+
+/// CPU time used by the calling thread so far.
+pub fn thread_cpu_time() -> Duration {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    Duration::new(t.tv_sec.max(0) as u64, t.tv_nsec.clamp(0, 999_999_999) as u32)
+}
+
+/// Elapsed time on a [`BudgetClock`].
+#[derive(Debug, Clone, Copy)]
+struct Stopwatch {
+    clock: BudgetClock,
+    wall: Instant,
+    cpu: Duration,
+}
+
+impl Stopwatch {
+    fn start(clock: BudgetClock) -> Stopwatch {
+        let cpu = if clock == BudgetClock::Thread { thread_cpu_time() } else { Duration::ZERO };
+        Stopwatch { clock, wall: Instant::now(), cpu }
+    }
+
+    fn elapsed(&self) -> Duration {
+        match self.clock {
+            BudgetClock::Wall => self.wall.elapsed(),
+            BudgetClock::Thread => thread_cpu_time().saturating_sub(self.cpu),
+        }
+    }
+}
+
 /// Solver settings. `Default` gives the tolerances.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {
@@ -90,8 +129,10 @@ pub struct IkOptions {
     pub tol_mm: f64,
     /// Orientation tolerance (rad).
     pub tol_rad: f64,
-    /// Wall-clock budget per solve, restarts included.
+    /// Time budget per solve, restarts included.
     pub budget: Duration,
+    /// The clock the budget runs on.
+    pub clock: BudgetClock,
     /// Cap on iterations per solve, restarts included (deterministic
     /// alternative to the budget; whichever ends first wins).
     pub max_iterations: usize,
@@ -113,6 +154,7 @@ impl Default for IkOptions {
             tol_mm: 0.01,
             tol_rad: 1e-5,
             budget: Duration::from_millis(10),
+            clock: BudgetClock::Wall,
             max_iterations: usize::MAX,
             attempt_iterations: 64,
             restarts: true,
@@ -292,8 +334,8 @@ impl<'c> Solver<'c> {
         if out.len() != n {
             return Err(IkError::SeedLength { expected: n, found: out.len() });
         }
-        let start = Instant::now();
         let opts = &self.opts;
+        let watch = Stopwatch::start(opts.clock);
         let inv_l = 1.0 / opts.length_scale;
         let mask = opts.mask;
         // Mask axes rotate the Jacobian rows like the error.
@@ -336,7 +378,9 @@ impl<'c> Solver<'c> {
                     found = true;
                     break 'attempts;
                 }
-                if iterations >= opts.max_iterations || start.elapsed() >= opts.budget {
+                // The clock is read every 8th iteration (a thread-CPU read
+                // costs about as much as half an iteration).
+                if iterations >= opts.max_iterations || (iterations % 8 == 0 && watch.elapsed() >= opts.budget) {
                     break 'attempts;
                 }
                 if taken >= opts.attempt_iterations || stall >= 8 {

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 use super::chain::Chain;
-use super::ik::{IkError, IkOptions, Solver};
+use super::ik::{thread_cpu_time, IkError, IkOptions, Solver};
 use super::pose::Iso;
 
 /// The RNG seed of the protocol's targets.
@@ -19,11 +19,17 @@ pub const TARGET_SEED: u64 = 20_040_001;
 pub struct IkStats {
     pub targets: usize,
     pub solved: usize,
-    /// Per-solve wall time, over all targets (solved or not).
+    /// Per-solve time over all targets (solved or not): CPU time of the
+    /// solving thread, which a loaded machine does not inflate.
     pub mean: Duration,
     pub median: Duration,
     pub p99: Duration,
     pub max: Duration,
+    /// The same on the wall clock (includes time the thread was not running).
+    pub wall_mean: Duration,
+    pub wall_median: Duration,
+    pub wall_p99: Duration,
+    pub wall_max: Duration,
     pub mean_iterations: f64,
     /// Largest error among the solved (mm, rad), as checked by FK.
     pub worst_solved_mm: f64,
@@ -67,13 +73,16 @@ pub fn run(
     let seed = chain.mid();
     let mut q = vec![0.0; chain.dof()];
     let mut times = Vec::with_capacity(targets.len());
+    let mut walls = Vec::with_capacity(targets.len());
     let mut solved = 0;
     let mut iterations = 0usize;
     let (mut worst_mm, mut worst_rad) = (0.0f64, 0.0f64);
     for (k, t) in targets.iter().enumerate() {
         let start = Instant::now();
+        let cpu = thread_cpu_time();
         let report = solver.solve_into(t, &seed, &mut q)?;
-        times.push(start.elapsed());
+        times.push(thread_cpu_time().saturating_sub(cpu));
+        walls.push(start.elapsed());
         iterations += report.iterations;
         if report.reached {
             solved += 1;
@@ -83,21 +92,32 @@ pub fn run(
         progress(k + 1);
     }
     times.sort_unstable();
-    let pick = |f: f64| -> Duration {
-        if times.is_empty() {
+    walls.sort_unstable();
+    let pick = |v: &[Duration], f: f64| -> Duration {
+        if v.is_empty() {
             Duration::ZERO
         } else {
-            times[((times.len() - 1) as f64 * f).round() as usize]
+            v[((v.len() - 1) as f64 * f).round() as usize]
         }
     };
-    let total: Duration = times.iter().sum();
+    let mean = |v: &[Duration]| -> Duration {
+        if v.is_empty() {
+            Duration::ZERO
+        } else {
+            v.iter().sum::<Duration>() / v.len() as u32
+        }
+    };
     Ok(IkStats {
         targets: targets.len(),
         solved,
-        mean: if times.is_empty() { Duration::ZERO } else { total / times.len() as u32 },
-        median: pick(0.5),
-        p99: pick(0.99),
-        max: pick(1.0),
+        mean: mean(&times),
+        median: pick(&times, 0.5),
+        p99: pick(&times, 0.99),
+        max: pick(&times, 1.0),
+        wall_mean: mean(&walls),
+        wall_median: pick(&walls, 0.5),
+        wall_p99: pick(&walls, 0.99),
+        wall_max: pick(&walls, 1.0),
         mean_iterations: if targets.is_empty() { 0.0 } else { iterations as f64 / targets.len() as f64 },
         worst_solved_mm: worst_mm,
         worst_solved_rad: worst_rad,
