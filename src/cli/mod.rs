@@ -8,6 +8,7 @@ mod collide;
 mod context;
 mod fk;
 mod generate;
+mod ik;
 mod scheme;
 
 use std::io::Write;
@@ -35,6 +36,7 @@ pub fn main() -> u8 {
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
         Command::Collide(a) => collide::run(&ctx, a),
+        Command::Ik(a) => ik::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,
