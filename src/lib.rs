@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod catalog;
 pub mod cli;
+pub mod collision;
 pub mod diag;
 pub mod exit;
 pub mod fsutil;

@@ -5,9 +5,11 @@
 mod args;
 mod bus;
 mod catalog;
+mod collide;
 mod context;
 mod fk;
 mod generate;
+mod ik;
 mod scheme;
 
 use std::io::Write;
@@ -34,6 +36,8 @@ pub fn main() -> u8 {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Collide(a) => collide::run(&ctx, a),
+        Command::Ik(a) => ik::run(&ctx, a),
         Command::Bus(cmd) => bus::run(&ctx, cmd),
     };
     let code = match result {

@@ -22,7 +22,7 @@ struct SchemeFile {
     #[serde(default)]
     modules: Option<Vec<ModuleRef>>,
     #[serde(default)]
-    matrix: Option<[Vec<u8>; 3]>,
+    matrix: Option<Vec<Vec<u8>>>,
     #[serde(default)]
     joints: Vec<JointOverride>,
     #[serde(default)]
@@ -43,12 +43,23 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
     let at = |path: &FieldPath| tree.as_ref().map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
     let modules = match (file.modules, file.matrix) {
         (Some(m), None) => m,
-        (None, Some([types, places, orients])) => {
+        (None, Some(rows)) if rows.len() != 3 => {
+            let d = Diagnostic::error("E0202", format!("a scheme matrix has 3 rows, found {}", rows.len()))
+                .at(at(&FieldPath::field("matrix")))
+                .label("here")
+                .help("write `matrix: [[types], [places], [orientations]]`");
+            return Err(Report::new(source.clone(), vec![d]));
+        }
+        (None, Some(rows)) => {
+            let (types, places, orients) = (&rows[0], &rows[1], &rows[2]);
             if types.len() != places.len() || types.len() != orients.len() {
-                let d = Diagnostic::error("E0203", format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()))
-                    .at(at(&FieldPath::field("matrix")))
-                    .label("rows of different lengths")
-                    .help("every row has one entry per module");
+                let d = Diagnostic::error(
+                    "E0203",
+                    format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()),
+                )
+                .at(at(&FieldPath::field("matrix")))
+                .label("rows of different lengths")
+                .help("every row has one entry per module");
                 return Err(Report::new(source.clone(), vec![d]));
             }
             (0..types.len()).map(|c| ModuleRef { kind: types[c], place: places[c], orientation: orients[c] }).collect()
@@ -82,7 +93,11 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
 /// Parses and validates a scheme; every violation is reported at once.
 pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
     let scheme = parse(source)?;
-    let problems = validate::check(&scheme, catalog);
+    let mut problems = validate::check(&scheme, catalog);
+    if problems.is_empty() {
+        // Geometry at home (E0315 overlap, E0316 below the floor).
+        problems = crate::collision::home::home_problems(catalog, &scheme);
+    }
     if problems.is_empty() {
         return Ok(scheme);
     }
@@ -134,9 +149,10 @@ pub fn decode(source: &Source) -> Result<Matrix, Report> {
 
 /// The scheme as RON text, as `decode` prints it.
 pub fn to_ron(scheme: &Scheme) -> String {
-    let config = ron::ser::PrettyConfig::new().depth_limit(2).struct_names(true);
-    let mut s = ron::ser::to_string_pretty(scheme, config).expect("schemes always serialize");
+    // Only the outer struct is named; nested tuples read as in the examples.
+    let config = ron::ser::PrettyConfig::new().depth_limit(2);
+    let mut s = String::from("Scheme");
+    s.push_str(&ron::ser::to_string_pretty(scheme, config).expect("schemes always serialize"));
     s.push('\n');
     s
 }
-
