@@ -21,29 +21,17 @@ impl Emulator {
         let dir = tempfile::tempdir().unwrap();
         let link = dir.path().join("bus");
         let mut cmd = Std::new(assert_cmd::cargo::cargo_bin("modarm"));
-        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"])
-            .arg(&link);
+        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"]).arg(&link);
         for f in faults {
             cmd.args(["--fault", f]);
         }
-        let child = cmd
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
         let t0 = Instant::now();
         while !link.exists() {
-            assert!(
-                t0.elapsed() < Duration::from_secs(10),
-                "emulator did not come up"
-            );
+            assert!(t0.elapsed() < Duration::from_secs(10), "emulator did not come up");
             std::thread::sleep(Duration::from_millis(10));
         }
-        Emulator {
-            child,
-            link,
-            _dir: dir,
-        }
+        Emulator { child, link, _dir: dir }
     }
 
     fn port(&self) -> &str {
@@ -53,9 +41,7 @@ impl Emulator {
 
 impl Drop for Emulator {
     fn drop(&mut self) {
-        let _ = Std::new("kill")
-            .args(["-INT", &self.child.id().to_string()])
-            .status();
+        let _ = Std::new("kill").args(["-INT", &self.child.id().to_string()]).status();
         let t0 = Instant::now();
         while t0.elapsed() < Duration::from_secs(3) {
             if let Ok(Some(_)) = self.child.try_wait() {
@@ -74,17 +60,8 @@ fn modarm() -> Command {
 
 /// `bus status --format json` of the drives 1..=3 that answer.
 fn status(port: &str) -> Vec<Value> {
-    let out = modarm()
-        .args([
-            "bus", "status", "--port", port, "--up-to", "3", "--format", "json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = modarm().args(["bus", "status", "--port", port, "--up-to", "3", "--format", "json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     v["drives"].as_array().unwrap().clone()
 }
@@ -96,20 +73,12 @@ fn assert_all_stopped(port: &str) {
     let b = status(port);
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x["speed"], 0, "drive {} still moving: {x}", x["address"]);
-        assert_eq!(
-            x["actual"], y["actual"],
-            "drive {} still moving",
-            x["address"]
-        );
+        assert_eq!(x["actual"], y["actual"], "drive {} still moving", x["address"]);
     }
 }
 
 fn mv(port: &str, joints: &str, extra: &[&str]) -> std::process::Output {
-    modarm()
-        .args(["bus", "move", SCHEME, "--port", port, "-j", joints])
-        .args(extra)
-        .output()
-        .unwrap()
+    modarm().args(["bus", "move", SCHEME, "--port", port, "-j", joints]).args(extra).output().unwrap()
 }
 
 fn text(b: &[u8]) -> String {
@@ -119,53 +88,29 @@ fn text(b: &[u8]) -> String {
 #[test]
 fn scan_lists_every_drive_with_its_firmware() {
     let emu = Emulator::start(3, &[]);
-    let out = modarm()
-        .args(["bus", "scan", "--port", emu.port()])
-        .output()
-        .unwrap();
+    let out = modarm().args(["bus", "scan", "--port", emu.port()]).output().unwrap();
     assert!(out.status.success());
     let stdout = text(&out.stdout);
     for a in 1..=3 {
         assert!(stdout.contains(&format!("{a}        1140V100")), "{stdout}");
     }
-    let out = modarm()
-        .args(["bus", "scan", "--port", emu.port(), "--format", "json"])
-        .output()
-        .unwrap();
+    let out = modarm().args(["bus", "scan", "--port", emu.port(), "--format", "json"]).output().unwrap();
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["drives"].as_array().unwrap().len(), 3);
     // The port stays usable for the next client.
-    modarm()
-        .args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME])
-        .assert()
-        .success();
+    modarm().args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME]).assert().success();
 }
 
 #[test]
 fn scan_against_a_scheme_names_the_missing_drive_and_exits_3() {
     let emu = Emulator::start(2, &[]);
     let out = modarm()
-        .args([
-            "bus",
-            "scan",
-            "--port",
-            emu.port(),
-            "--scheme",
-            SCHEME,
-            "--timeout",
-            "20",
-            "--retries",
-            "0",
-        ])
+        .args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME, "--timeout", "20", "--retries", "0"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(3));
     assert!(text(&out.stdout).contains("MISSING"));
-    assert!(
-        text(&out.stderr).contains("J3 at address 3"),
-        "{}",
-        text(&out.stderr)
-    );
+    assert!(text(&out.stderr).contains("J3 at address 3"), "{}", text(&out.stderr));
 }
 
 #[test]
@@ -173,18 +118,12 @@ fn a_move_ends_with_every_drive_at_its_target() {
     let emu = Emulator::start(3, &[]);
     let out = mv(emu.port(), "1.5 -1 0.5", &[]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let printed: Vec<f64> = text(&out.stdout)
-        .split_whitespace()
-        .map(|x| x.parse().unwrap())
-        .collect();
+    let printed: Vec<f64> = text(&out.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
     assert_eq!(printed, [1.5, -1.0, 0.5]);
     let counts_per_deg = 7111.111111111111f64;
     for (d, want) in status(emu.port()).iter().zip([1.5, -1.0, 0.5]) {
         assert_eq!(d["reached"], true);
-        assert_eq!(
-            d["actual"].as_i64().unwrap(),
-            (want * counts_per_deg).round() as i64
-        );
+        assert_eq!(d["actual"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
     }
 }
 
@@ -206,11 +145,7 @@ fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
 #[test]
 fn a_drive_that_stops_answering_is_lost_exit_3_and_the_others_are_stopped() {
     let emu = Emulator::start(3, &["silent:2:0.3"]);
-    let out = mv(
-        emu.port(),
-        "15 15 15",
-        &["--timeout", "30", "--retries", "2"],
-    );
+    let out = mv(emu.port(), "15 15 15", &["--timeout", "30", "--retries", "2"]);
     assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
     let err = text(&out.stderr);
     assert!(err.contains("drive 2 lost"), "{err}");
@@ -237,13 +172,7 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["outcome"], "safety stop");
-    assert!(
-        v["reason"]
-            .as_str()
-            .unwrap()
-            .contains("J2 left the planned path"),
-        "{v}"
-    );
+    assert!(v["reason"].as_str().unwrap().contains("J2 left the planned path"), "{v}");
     assert_eq!(v["halt"]["stopped"], serde_json::json!([1, 2, 3]));
     assert_all_stopped(emu.port());
 }
@@ -252,40 +181,21 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
 fn sigint_during_motion_stops_every_drive() {
     let emu = Emulator::start(3, &[]);
     let child = Std::new(assert_cmd::cargo::cargo_bin("modarm"))
-        .args([
-            "bus",
-            "move",
-            SCHEME,
-            "--port",
-            emu.port(),
-            "-j",
-            "40 -40 40",
-        ])
+        .args(["bus", "move", SCHEME, "--port", emu.port(), "-j", "40 -40 40"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(800));
-    Std::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
+    Std::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
-    assert!(
-        text(&out.stderr).contains("interrupted"),
-        "{}",
-        text(&out.stderr)
-    );
+    assert!(text(&out.stderr).contains("interrupted"), "{}", text(&out.stderr));
     assert_all_stopped(emu.port());
     let target = (40.0 * 7111.111111111111f64).round() as i64;
     for d in status(emu.port()) {
         let at = d["actual"].as_i64().unwrap().abs();
-        assert!(
-            at > 0 && at < target,
-            "drive {} at {at}: stopped mid-move expected",
-            d["address"]
-        );
+        assert!(at > 0 && at < target, "drive {} at {at}: stopped mid-move expected", d["address"]);
     }
 }
 
@@ -295,10 +205,7 @@ fn missing_drives_stop_the_move_before_any_motion() {
     let out = mv(emu.port(), "5 5 5", &["--timeout", "20", "--retries", "1"]);
     assert_eq!(out.status.code(), Some(3));
     let err = text(&out.stderr);
-    assert!(
-        err.contains("drives not answering: 3") && err.contains("no drive was moved"),
-        "{err}"
-    );
+    assert!(err.contains("drives not answering: 3") && err.contains("no drive was moved"), "{err}");
     for d in status(emu.port()) {
         assert_eq!(d["target"], 0, "a drive was sent a target");
     }
@@ -316,10 +223,5 @@ fn a_bad_fault_spec_is_a_usage_error_with_the_syntax() {
 #[test]
 fn an_unopenable_port_is_a_usage_error() {
     let p = Path::new("/nonexistent/tty");
-    modarm()
-        .args(["bus", "scan", "--port"])
-        .arg(p)
-        .assert()
-        .code(2)
-        .stderr(predicates::str::contains("cannot open"));
+    modarm().args(["bus", "scan", "--port"]).arg(p).assert().code(2).stderr(predicates::str::contains("cannot open"));
 }

@@ -15,20 +15,10 @@ use super::transport::Transport;
 pub enum BusError {
     /// No valid reply after every attempt.
     #[error("drive {address} lost: no valid reply to {command} after {attempts} attempts (last: {last})")]
-    Lost {
-        address: u8,
-        command: String,
-        attempts: u32,
-        last: String,
-    },
+    Lost { address: u8, command: String, attempts: u32, last: String },
     /// The drive answered with an error status.
     #[error("drive {address} refused {command}: status {status} ({text})")]
-    Protocol {
-        address: u8,
-        command: String,
-        status: u8,
-        text: &'static str,
-    },
+    Protocol { address: u8, command: String, status: u8, text: &'static str },
     /// The port itself failed.
     #[error("serial port: {0}")]
     Io(String),
@@ -55,10 +45,7 @@ pub struct Policy {
 
 impl Default for Policy {
     fn default() -> Policy {
-        Policy {
-            timeout: Duration::from_millis(100),
-            retries: 3,
-        }
+        Policy { timeout: Duration::from_millis(100), retries: 3 }
     }
 }
 
@@ -93,21 +80,13 @@ enum Attempt {
 
 impl<T: Transport> Driver<T> {
     pub fn new(link: T) -> Driver<T> {
-        Driver {
-            link,
-            policy: Policy::default(),
-            stats: Stats::default(),
-            trace: None,
-        }
+        Driver { link, policy: Policy::default(), stats: Stats::default(), trace: None }
     }
 
     /// Writes every frame sent and received to `path`, one line each.
     pub fn trace_to(&mut self, path: &Path) -> std::io::Result<()> {
         let mut w = BufWriter::new(File::create(path)?);
-        writeln!(
-            w,
-            "# modarm TMCL trace: seconds, direction, 9 bytes hex, meaning"
-        )?;
+        writeln!(w, "# modarm TMCL trace: seconds, direction, 9 bytes hex, meaning")?;
         self.trace = Some((w, Instant::now()));
         Ok(())
     }
@@ -118,12 +97,7 @@ impl<T: Transport> Driver<T> {
 
     fn log(&mut self, dir: &str, bytes: &[u8], what: &str) {
         if let Some((w, t0)) = &mut self.trace {
-            let _ = writeln!(
-                w,
-                "{:10.6} {dir} {:<26} {what}",
-                t0.elapsed().as_secs_f64(),
-                tmcl::hex(bytes)
-            );
+            let _ = writeln!(w, "{:10.6} {dir} {:<26} {what}", t0.elapsed().as_secs_f64(), tmcl::hex(bytes));
             if dir == "!!" {
                 let _ = w.flush();
             }
@@ -150,22 +124,13 @@ impl<T: Transport> Driver<T> {
             match self.attempt(&cmd)? {
                 Attempt::Good(a) => return Ok(a),
                 Attempt::Retry(why) => {
-                    self.log(
-                        "!!",
-                        &[],
-                        &format!("{why}; attempt {} of {attempts}", attempt + 1),
-                    );
+                    self.log("!!", &[], &format!("{why}; attempt {} of {attempts}", attempt + 1));
                     last = why;
                 }
             }
         }
         self.flush_trace();
-        Err(BusError::Lost {
-            address: cmd.address,
-            command: cmd_text(&cmd),
-            attempts,
-            last,
-        })
+        Err(BusError::Lost { address: cmd.address, command: cmd_text(&cmd), attempts, last })
     }
 
     fn attempt(&mut self, cmd: &Command) -> Result<Attempt, BusError> {
@@ -178,10 +143,7 @@ impl<T: Transport> Driver<T> {
         }
         self.link.send(&frame).map_err(io)?;
         let mut buf = [0u8; FRAME_LEN];
-        let n = self
-            .link
-            .receive(&mut buf, self.policy.timeout)
-            .map_err(io)?;
+        let n = self.link.receive(&mut buf, self.policy.timeout).map_err(io)?;
         if n < FRAME_LEN {
             self.stats.timeouts += 1;
             if self.trace.is_some() {
@@ -199,9 +161,7 @@ impl<T: Transport> Driver<T> {
             }
             if host != HOST_ADDRESS {
                 self.stats.bad_replies += 1;
-                return Ok(Attempt::Retry(format!(
-                    "version reply to host {host}, expected {HOST_ADDRESS}"
-                )));
+                return Ok(Attempt::Retry(format!("version reply to host {host}, expected {HOST_ADDRESS}")));
             }
             // No checksum here: the "NNNNVnnn" shape is the only check.
             if !plausible_version(&buf[1..]) {
@@ -219,27 +179,14 @@ impl<T: Transport> Driver<T> {
             }
         };
         if self.trace.is_some() {
-            self.log(
-                "<-",
-                &buf,
-                &format!("status {} value {}", reply.status, reply.value),
-            );
+            self.log("<-", &buf, &format!("status {} value {}", reply.status, reply.value));
         }
         let wrong = if reply.host != HOST_ADDRESS {
-            Some(format!(
-                "reply to host {}, expected {HOST_ADDRESS}",
-                reply.host
-            ))
+            Some(format!("reply to host {}, expected {HOST_ADDRESS}", reply.host))
         } else if reply.module != cmd.address {
-            Some(format!(
-                "reply from drive {}, expected {}",
-                reply.module, cmd.address
-            ))
+            Some(format!("reply from drive {}, expected {}", reply.module, cmd.address))
         } else if reply.op != cmd.op && reply.status != status::BAD_CHECKSUM {
-            Some(format!(
-                "reply for command {}, expected {}",
-                reply.op, cmd.op
-            ))
+            Some(format!("reply for command {}, expected {}", reply.op, cmd.op))
         } else {
             None
         };
@@ -249,9 +196,7 @@ impl<T: Transport> Driver<T> {
         }
         if reply.status == status::BAD_CHECKSUM {
             self.stats.bad_replies += 1;
-            return Ok(Attempt::Retry(
-                "drive saw a damaged command (status 1)".into(),
-            ));
+            return Ok(Attempt::Retry("drive saw a damaged command (status 1)".into()));
         }
         if !reply.ok() {
             self.flush_trace();
@@ -311,8 +256,7 @@ impl<T: Transport> Driver<T> {
     }
 
     pub fn set_output(&mut self, address: u8, port: u8, on: bool) -> Result<(), BusError> {
-        self.value(Command::set_output(address, port, on))
-            .map(|_| ())
+        self.value(Command::set_output(address, port, on)).map(|_| ())
     }
 
     pub fn input(&mut self, address: u8, port: u8) -> Result<bool, BusError> {
@@ -322,20 +266,12 @@ impl<T: Transport> Driver<T> {
 
 /// Trinamic version strings are 4 digits (module), `V`, 3 digits.
 fn plausible_version(b: &[u8]) -> bool {
-    b.len() == 8
-        && b[..4].iter().all(u8::is_ascii_digit)
-        && b[4] == b'V'
-        && b[5..].iter().all(u8::is_ascii_digit)
+    b.len() == 8 && b[..4].iter().all(u8::is_ascii_digit) && b[4] == b'V' && b[5..].iter().all(u8::is_ascii_digit)
 }
 
 fn cmd_text(cmd: &Command) -> String {
     match cmd.op {
-        op::GAP | op::SAP => format!(
-            "{} {} (value {})",
-            tmcl::op_name(cmd.op),
-            cmd.kind,
-            cmd.value
-        ),
+        op::GAP | op::SAP => format!("{} {} (value {})", tmcl::op_name(cmd.op), cmd.kind, cmd.value),
         op::FIRMWARE => format!("firmware version (136 type {})", cmd.kind),
         _ => format!("{} {}", tmcl::op_name(cmd.op), cmd.value),
     }
@@ -348,15 +284,7 @@ mod tests {
 
     fn echo_ok(f: &[u8; 9]) -> Vec<u8> {
         let c = Command::decode(f).unwrap();
-        Reply {
-            host: 2,
-            module: c.address,
-            status: 100,
-            op: c.op,
-            value: c.value,
-        }
-        .encode()
-        .to_vec()
+        Reply { host: 2, module: c.address, status: 100, op: c.op, value: c.value }.encode().to_vec()
     }
 
     #[test]
@@ -381,17 +309,7 @@ mod tests {
         let mut d = Driver::new(Loopback::new(|_: &[u8; 9]| Vec::new()));
         d.policy.retries = 2;
         let e = d.move_to(5, 10).unwrap_err();
-        assert!(
-            matches!(
-                e,
-                BusError::Lost {
-                    address: 5,
-                    attempts: 3,
-                    ..
-                }
-            ),
-            "{e}"
-        );
+        assert!(matches!(e, BusError::Lost { address: 5, attempts: 3, .. }), "{e}");
         assert_eq!(d.stats.timeouts, 3);
     }
 
@@ -399,15 +317,7 @@ mod tests {
     fn a_reply_from_another_drive_is_not_accepted() {
         let mut d = Driver::new(Loopback::new(|f: &[u8; 9]| {
             let c = Command::decode(f).unwrap();
-            Reply {
-                host: 2,
-                module: c.address + 1,
-                status: 100,
-                op: c.op,
-                value: 0,
-            }
-            .encode()
-            .to_vec()
+            Reply { host: 2, module: c.address + 1, status: 100, op: c.op, value: 0 }.encode().to_vec()
         }));
         d.policy.retries = 0;
         assert!(matches!(d.stop(1), Err(BusError::Lost { .. })));
@@ -417,21 +327,10 @@ mod tests {
     fn an_error_status_names_the_command_and_drive() {
         let mut d = Driver::new(Loopback::new(|f: &[u8; 9]| {
             let c = Command::decode(f).unwrap();
-            Reply {
-                host: 2,
-                module: c.address,
-                status: 3,
-                op: c.op,
-                value: 0,
-            }
-            .encode()
-            .to_vec()
+            Reply { host: 2, module: c.address, status: 3, op: c.op, value: 0 }.encode().to_vec()
         }));
         let e = d.get_param(4, 200).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "drive 4 refused GAP 200 (value 0): status 3 (wrong type)"
-        );
+        assert_eq!(e.to_string(), "drive 4 refused GAP 200 (value 0): status 3 (wrong type)");
         assert_eq!(d.stats.retries, 0);
     }
 }

@@ -55,10 +55,7 @@ impl Fault {
         let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
         let bad = |what: &str| format!("fault `{spec}`: {what}; expected {}", Fault::SYNTAX);
         let count = |s: &str| {
-            s.parse::<u64>()
-                .ok()
-                .filter(|k| *k >= 1)
-                .ok_or_else(|| bad(&format!("`{s}` is not a count >= 1")))
+            s.parse::<u64>().ok().filter(|k| *k >= 1).ok_or_else(|| bad(&format!("`{s}` is not a count >= 1")))
         };
         let addr = |s: &str| {
             s.parse::<u8>()
@@ -67,34 +64,21 @@ impl Fault {
                 .ok_or_else(|| bad(&format!("`{s}` is not a drive address 1..255")))
         };
         let num = |s: &str| {
-            s.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| bad(&format!("`{s}` is not a number")))
+            s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad(&format!("`{s}` is not a number")))
         };
         match parts.as_slice() {
             ["drop", k] => Ok(Fault::Drop { every: count(k)? }),
             ["corrupt", k] => Ok(Fault::Corrupt { every: count(k)? }),
-            ["delay", ms] => Ok(Fault::Delay {
-                ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?,
-                every: 1,
-            }),
-            ["delay", ms, k] => Ok(Fault::Delay {
-                ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?,
-                every: count(k)?,
-            }),
-            ["silent", a, t] => Ok(Fault::Silent {
-                address: addr(a)?,
-                after: num(t)?.max(0.0),
-            }),
+            ["delay", ms] => {
+                Ok(Fault::Delay { ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?, every: 1 })
+            }
+            ["delay", ms, k] => {
+                Ok(Fault::Delay { ms: ms.parse().map_err(|_| bad("the delay is not whole ms"))?, every: count(k)? })
+            }
+            ["silent", a, t] => Ok(Fault::Silent { address: addr(a)?, after: num(t)?.max(0.0) }),
             ["stall", a] => Ok(Fault::Stall { address: addr(a)? }),
-            ["drift", a, r] => Ok(Fault::Drift {
-                address: addr(a)?,
-                rate: num(r)?,
-            }),
-            [kind, ..]
-                if ["drop", "corrupt", "delay", "silent", "stall", "drift"].contains(kind) =>
-            {
+            ["drift", a, r] => Ok(Fault::Drift { address: addr(a)?, rate: num(r)? }),
+            [kind, ..] if ["drop", "corrupt", "delay", "silent", "stall", "drift"].contains(kind) => {
                 Err(bad("wrong number of fields"))
             }
             _ => Err(bad("unknown kind")),
@@ -142,9 +126,7 @@ impl Drive {
 
     /// The position the drive reports (parameter 1).
     pub fn actual(&self) -> i32 {
-        (self.position + self.drift)
-            .round()
-            .clamp(i32::MIN as f64, i32::MAX as f64) as i32
+        (self.position + self.drift).round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
     }
 
     pub fn reached(&self) -> bool {
@@ -165,9 +147,7 @@ impl Drive {
             if d == 0.0 && self.velocity == 0.0 {
                 return;
             }
-            if d.abs() <= (self.velocity.abs() * h).max(0.5)
-                && self.velocity.abs() <= a * h * 2.0 + 1.0
-            {
+            if d.abs() <= (self.velocity.abs() * h).max(0.5) && self.velocity.abs() <= a * h * 2.0 + 1.0 {
                 self.position = self.target as f64;
                 self.velocity = 0.0;
                 return;
@@ -286,27 +266,19 @@ impl Bank {
         let mut drives: Vec<Drive> = (1..=n).map(Drive::new).collect();
         for f in faults {
             match *f {
-                Fault::Stall { address } => drives
-                    .iter_mut()
-                    .filter(|d| d.address == address)
-                    .for_each(|d| d.stalled = true),
-                Fault::Drift { address, rate } => drives
-                    .iter_mut()
-                    .filter(|d| d.address == address)
-                    .for_each(|d| d.drift_rate = rate),
-                Fault::Silent { address, after } => drives
-                    .iter_mut()
-                    .filter(|d| d.address == address)
-                    .for_each(|d| d.silent_after = Some(after)),
+                Fault::Stall { address } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.stalled = true)
+                }
+                Fault::Drift { address, rate } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.drift_rate = rate)
+                }
+                Fault::Silent { address, after } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.silent_after = Some(after))
+                }
                 _ => {}
             }
         }
-        Bank {
-            drives,
-            faults: faults.to_vec(),
-            replies: 0,
-            last: None,
-        }
+        Bank { drives, faults: faults.to_vec(), replies: 0, last: None }
     }
 
     pub fn drive(&self, address: u8) -> Option<&Drive> {
@@ -327,10 +299,7 @@ impl Bank {
     /// Answers one frame received at `now`.
     pub fn handle(&mut self, frame: &[u8; FRAME_LEN], now: Instant) -> Response {
         self.advance_to(now);
-        let silent = Response {
-            bytes: Vec::new(),
-            delay: Duration::ZERO,
-        };
+        let silent = Response { bytes: Vec::new(), delay: Duration::ZERO };
         let address = frame[0];
         let Some(drive) = self.drives.iter_mut().find(|d| d.address == address) else {
             return silent;
@@ -342,37 +311,20 @@ impl Bank {
             }
         }
         let bytes = match Command::decode(frame) {
-            Err(_) => Reply {
-                host: HOST_ADDRESS,
-                module: address,
-                status: status::BAD_CHECKSUM,
-                op: frame[1],
-                value: 0,
+            Err(_) => {
+                Reply { host: HOST_ADDRESS, module: address, status: status::BAD_CHECKSUM, op: frame[1], value: 0 }
+                    .encode()
+                    .to_vec()
             }
-            .encode()
-            .to_vec(),
-            Ok(c) if c.expects_version_string() => {
-                tmcl::encode_version(HOST_ADDRESS, FIRMWARE).to_vec()
-            }
+            Ok(c) if c.expects_version_string() => tmcl::encode_version(HOST_ADDRESS, FIRMWARE).to_vec(),
             Ok(c) => {
                 let (st, value) = drive.execute(&c);
-                Reply {
-                    host: HOST_ADDRESS,
-                    module: address,
-                    status: st,
-                    op: c.op,
-                    value,
-                }
-                .encode()
-                .to_vec()
+                Reply { host: HOST_ADDRESS, module: address, status: st, op: c.op, value }.encode().to_vec()
             }
         };
         self.replies += 1;
         let n = self.replies;
-        let mut out = Response {
-            bytes,
-            delay: Duration::ZERO,
-        };
+        let mut out = Response { bytes, delay: Duration::ZERO };
         for f in &self.faults {
             match *f {
                 Fault::Drop { every } if n % every == 0 => return silent,
@@ -380,9 +332,7 @@ impl Bank {
                     let i = out.bytes.len() / 2;
                     out.bytes[i] ^= 0x5a;
                 }
-                Fault::Delay { ms, every } if n % every == 0 => {
-                    out.delay = Duration::from_millis(ms)
-                }
+                Fault::Delay { ms, every } if n % every == 0 => out.delay = Duration::from_millis(ms),
                 _ => {}
             }
         }
@@ -400,12 +350,7 @@ impl FrameHandler for Bank {
 
 /// Serves `bank` on a new pseudo-terminal until `stop` is set. Calls
 /// `ready` with the slave device path once clients may open it.
-pub fn serve(
-    mut bank: Bank,
-    link: Option<&Path>,
-    stop: &AtomicBool,
-    ready: impl FnOnce(&str),
-) -> std::io::Result<()> {
+pub fn serve(mut bank: Bank, link: Option<&Path>, stop: &AtomicBool, ready: impl FnOnce(&str)) -> std::io::Result<()> {
     use serialport::SerialPort;
     let io = |e: serialport::Error| std::io::Error::other(e.to_string());
     let (mut master, slave) = serialport::TTYPort::pair().map_err(io)?;
@@ -458,9 +403,7 @@ fn pump(
             Err(e)
                 if matches!(
                     e.kind(),
-                    std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::Interrupted
+                    std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted
                 ) =>
             {
                 0
@@ -508,17 +451,8 @@ mod tests {
     #[test]
     fn faults_parse_and_explain_themselves() {
         assert_eq!(Fault::parse("drop:3"), Ok(Fault::Drop { every: 3 }));
-        assert_eq!(
-            Fault::parse("delay:200"),
-            Ok(Fault::Delay { ms: 200, every: 1 })
-        );
-        assert_eq!(
-            Fault::parse("drift:2:-500"),
-            Ok(Fault::Drift {
-                address: 2,
-                rate: -500.0
-            })
-        );
+        assert_eq!(Fault::parse("delay:200"), Ok(Fault::Delay { ms: 200, every: 1 }));
+        assert_eq!(Fault::parse("drift:2:-500"), Ok(Fault::Drift { address: 2, rate: -500.0 }));
         let e = Fault::parse("drop:0").unwrap_err();
         assert!(e.contains("count >= 1") && e.contains("drop:K"), "{e}");
         assert!(Fault::parse("melt:1").unwrap_err().contains("unknown kind"));
@@ -534,11 +468,7 @@ mod tests {
         // 1 s accelerating (500 counts), 1 s cruising, 1 s braking: 3 s.
         bank.advance_to(t0 + Duration::from_millis(1500));
         let d = bank.drive(1).unwrap();
-        assert!(
-            !d.reached() && (d.position - 1000.0).abs() < 20.0,
-            "{}",
-            d.position
-        );
+        assert!(!d.reached() && (d.position - 1000.0).abs() < 20.0, "{}", d.position);
         bank.advance_to(t0 + Duration::from_millis(3100));
         assert!(bank.drive(1).unwrap().reached());
         assert_eq!(bank.drive(1).unwrap().actual(), 2000);
@@ -563,12 +493,7 @@ mod tests {
         let mut f = Command::move_to(1, 5).encode();
         f[8] ^= 1;
         let r = bank.handle(&f, Instant::now());
-        assert_eq!(
-            Reply::decode(r.bytes.as_slice().try_into().unwrap())
-                .unwrap()
-                .status,
-            status::BAD_CHECKSUM
-        );
+        assert_eq!(Reply::decode(r.bytes.as_slice().try_into().unwrap()).unwrap().status, status::BAD_CHECKSUM);
     }
 
     #[test]

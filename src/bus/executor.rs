@@ -98,18 +98,9 @@ pub enum StopReason {
     /// The monitor saw danger.
     Danger(String),
     /// A joint left the planned path (user units).
-    Deviation {
-        joint: usize,
-        by: f64,
-        tolerance: f64,
-        unit: &'static str,
-    },
+    Deviation { joint: usize, by: f64, tolerance: f64, unit: &'static str },
     /// A waypoint took much longer than expected (seconds).
-    Stall {
-        elapsed: f64,
-        expected: f64,
-        waiting_for: Vec<u8>,
-    },
+    Stall { elapsed: f64, expected: f64, waiting_for: Vec<u8> },
     /// Ctrl-C, SIGTERM or the user.
     Interrupted,
 }
@@ -190,11 +181,7 @@ pub struct Executor<'a, T: Transport> {
 }
 
 impl<'a, T: Transport> Executor<'a, T> {
-    pub fn new(
-        driver: &'a mut Driver<T>,
-        chain: &'a Chain,
-        interrupt: &'a AtomicBool,
-    ) -> Executor<'a, T> {
+    pub fn new(driver: &'a mut Driver<T>, chain: &'a Chain, interrupt: &'a AtomicBool) -> Executor<'a, T> {
         let mapping = Mapping::from_chain(chain);
         let n = mapping.axes.len();
         Executor {
@@ -291,16 +278,8 @@ impl<'a, T: Transport> Executor<'a, T> {
         (index, seg, w, n): (usize, &Segment, f64, f64),
     ) -> Result<(), StopReason> {
         let speed = seg.speed;
-        let speed = if speed.is_finite() && speed > 0.0 {
-            speed.min(1.0)
-        } else {
-            1.0
-        };
-        let delta: Vec<f64> = from
-            .iter()
-            .zip(to)
-            .map(|(a, b)| (*b as f64 - *a as f64).abs())
-            .collect();
+        let speed = if speed.is_finite() && speed > 0.0 { speed.min(1.0) } else { 1.0 };
+        let delta: Vec<f64> = from.iter().zip(to).map(|(a, b)| (*b as f64 - *a as f64).abs()).collect();
         // Lockstep: every axis covers its distance in the time of the
         // slowest one, with the same normalised profile.
         let mut k = 0.0f64; // s at cruise
@@ -329,15 +308,11 @@ impl<'a, T: Transport> Executor<'a, T> {
                 let v = ((delta[i] / k).round() as i32).max(1);
                 let acc = ((delta[i] / ka).round() as i32).max(1);
                 if self.sent[i].0 != v {
-                    self.driver
-                        .set_param(*a, param::MAX_SPEED, v)
-                        .map_err(StopReason::Bus)?;
+                    self.driver.set_param(*a, param::MAX_SPEED, v).map_err(StopReason::Bus)?;
                     self.sent[i].0 = v;
                 }
                 if self.sent[i].1 != acc {
-                    self.driver
-                        .set_param(*a, param::MAX_ACCEL, acc)
-                        .map_err(StopReason::Bus)?;
+                    self.driver.set_param(*a, param::MAX_ACCEL, acc).map_err(StopReason::Bus)?;
                     self.sent[i].1 = acc;
                 }
             }
@@ -379,9 +354,7 @@ impl<'a, T: Transport> Executor<'a, T> {
             let p = median_progress(from, to, &actual);
             for (i, j) in self.chain.joints.iter().enumerate().filter(|_| coherent) {
                 let want = from[i] as f64 + p * (to[i] - from[i]) as f64;
-                let by = j.to_user(
-                    (actual[i] as f64 - want).abs() / self.mapping.axes[i].counts_per_unit,
-                );
+                let by = j.to_user((actual[i] as f64 - want).abs() / self.mapping.axes[i].counts_per_unit);
                 if by > self.settings.tolerance {
                     return Err(StopReason::Deviation {
                         joint: i,
@@ -397,17 +370,8 @@ impl<'a, T: Transport> Executor<'a, T> {
             }
             let elapsed = started.elapsed().as_secs_f64();
             if elapsed > expected * self.settings.stall_factor + self.settings.stall_margin {
-                let waiting_for = addresses
-                    .iter()
-                    .zip(&reached)
-                    .filter(|(_, r)| !**r)
-                    .map(|(a, _)| *a)
-                    .collect();
-                return Err(StopReason::Stall {
-                    elapsed,
-                    expected,
-                    waiting_for,
-                });
+                let waiting_for = addresses.iter().zip(&reached).filter(|(_, r)| !**r).map(|(a, _)| *a).collect();
+                return Err(StopReason::Stall { elapsed, expected, waiting_for });
             }
             if let Some(rest) = self.settings.poll_period.checked_sub(poll_start.elapsed()) {
                 std::thread::sleep(rest);
@@ -447,9 +411,7 @@ impl<'a, T: Transport> Executor<'a, T> {
 fn median_progress(from: &[i32], to: &[i32], actual: &[i32]) -> f64 {
     let mut ps: Vec<f64> = (0..from.len())
         .filter(|i| to[*i] != from[*i])
-        .map(|i| {
-            ((actual[i] as f64 - from[i] as f64) / (to[i] as f64 - from[i] as f64)).clamp(0.0, 1.0)
-        })
+        .map(|i| ((actual[i] as f64 - from[i] as f64) / (to[i] as f64 - from[i] as f64)).clamp(0.0, 1.0))
         .collect();
     if ps.is_empty() {
         return 1.0;
@@ -472,16 +434,8 @@ mod tests {
     use crate::scheme::{ModuleRef, Scheme};
 
     fn chain() -> Chain {
-        let m = |kind| ModuleRef {
-            kind,
-            place: 1,
-            orientation: 1,
-        };
-        Chain::build(
-            &default_catalog(),
-            &Scheme::from_modules("t", vec![m(1), m(2), m(1)]),
-        )
-        .unwrap()
+        let m = |kind| ModuleRef { kind, place: 1, orientation: 1 };
+        Chain::build(&default_catalog(), &Scheme::from_modules("t", vec![m(1), m(2), m(1)])).unwrap()
     }
 
     fn segment(deg: [f64; 2]) -> Segment {
@@ -489,10 +443,7 @@ mod tests {
             line: 7,
             text: "MOVEJ p".into(),
             speed: 1.0,
-            waypoints: vec![Waypoint {
-                q: deg.iter().map(|d| d.to_radians()).collect(),
-                duration: 0.0,
-            }],
+            waypoints: vec![Waypoint { q: deg.iter().map(|d| d.to_radians()).collect(), duration: 0.0 }],
         }
     }
 
@@ -508,53 +459,28 @@ mod tests {
 
     #[test]
     fn drives_end_exactly_at_the_planned_counts() {
-        let (r, bank) = run(
-            Bank::new(2, &[]),
-            &[segment([1.0, -0.5]), segment([0.25, 0.5])],
-            false,
-        );
+        let (r, bank) = run(Bank::new(2, &[]), &[segment([1.0, -0.5]), segment([0.25, 0.5])], false);
         assert_eq!(r.stop, None, "{r:?}");
         let c = chain();
         let m = Mapping::from_chain(&c);
-        assert_eq!(
-            bank.drive(1).unwrap().actual(),
-            m.counts(0, 0.25f64.to_radians())
-        );
-        assert_eq!(
-            bank.drive(2).unwrap().actual(),
-            m.counts(1, 0.5f64.to_radians())
-        );
+        assert_eq!(bank.drive(1).unwrap().actual(), m.counts(0, 0.25f64.to_radians()));
+        assert_eq!(bank.drive(2).unwrap().actual(), m.counts(1, 0.5f64.to_radians()));
         assert!(r.polls > 2);
     }
 
     #[test]
     fn a_missing_drive_stops_before_any_motion() {
         let (r, bank) = run(Bank::new(1, &[]), &[segment([1.0, 1.0])], false);
-        assert!(
-            matches!(&r.stop, Some(StopReason::MissingDrives(m)) if m.len() == 1 && m[0].0 == 2),
-            "{r:?}"
-        );
+        assert!(matches!(&r.stop, Some(StopReason::MissingDrives(m)) if m.len() == 1 && m[0].0 == 2), "{r:?}");
         assert_eq!(r.exit_code(), exit::BUS);
         assert_eq!(bank.drive(1).unwrap().target, 0);
     }
 
     #[test]
     fn drift_beyond_tolerance_stops_every_drive() {
-        let (r, bank) = run(
-            Bank::new(
-                2,
-                &[Fault::Drift {
-                    address: 2,
-                    rate: 30_000.0,
-                }],
-            ),
-            &[segment([3.0, 3.0])],
-            false,
-        );
-        assert!(
-            matches!(r.stop, Some(StopReason::Deviation { .. })),
-            "{r:?}"
-        );
+        let (r, bank) =
+            run(Bank::new(2, &[Fault::Drift { address: 2, rate: 30_000.0 }]), &[segment([3.0, 3.0])], false);
+        assert!(matches!(r.stop, Some(StopReason::Deviation { .. })), "{r:?}");
         assert_eq!(r.exit_code(), exit::SAFETY);
         assert_eq!(r.halt.as_ref().unwrap().stopped, vec![1, 2]);
         assert!(bank.drives.iter().all(|d| d.velocity == 0.0));
@@ -563,24 +489,8 @@ mod tests {
 
     #[test]
     fn a_lost_drive_is_a_bus_fault_and_the_others_stop() {
-        let (r, bank) = run(
-            Bank::new(
-                2,
-                &[Fault::Silent {
-                    address: 1,
-                    after: 0.1,
-                }],
-            ),
-            &[segment([3.0, 3.0])],
-            false,
-        );
-        assert!(
-            matches!(
-                r.stop,
-                Some(StopReason::Bus(BusError::Lost { address: 1, .. }))
-            ),
-            "{r:?}"
-        );
+        let (r, bank) = run(Bank::new(2, &[Fault::Silent { address: 1, after: 0.1 }]), &[segment([3.0, 3.0])], false);
+        assert!(matches!(r.stop, Some(StopReason::Bus(BusError::Lost { address: 1, .. }))), "{r:?}");
         assert_eq!(r.exit_code(), exit::BUS);
         let halt = r.halt.unwrap();
         assert_eq!(halt.stopped, vec![2]);
@@ -593,10 +503,7 @@ mod tests {
         let mut seg = segment([0.5, 0.0]);
         seg.waypoints[0].duration = 0.1;
         let (r, _) = run(Bank::new(2, &[Fault::Stall { address: 1 }]), &[seg], false);
-        assert!(
-            matches!(&r.stop, Some(StopReason::Stall { waiting_for, .. }) if waiting_for == &vec![1]),
-            "{r:?}"
-        );
+        assert!(matches!(&r.stop, Some(StopReason::Stall { waiting_for, .. }) if waiting_for == &vec![1]), "{r:?}");
     }
 
     #[test]

@@ -26,10 +26,7 @@ impl Mapping {
             axes: chain
                 .joints
                 .iter()
-                .map(|j| Axis {
-                    address: j.address,
-                    counts_per_unit: j.counts_per_unit,
-                })
+                .map(|j| Axis { address: j.address, counts_per_unit: j.counts_per_unit })
                 .collect(),
         }
     }
@@ -46,19 +43,12 @@ impl Mapping {
 
     /// Drive positions for internal joint values.
     pub fn to_counts(&self, q: &[f64]) -> Vec<i32> {
-        q.iter()
-            .enumerate()
-            .map(|(i, v)| self.counts(i, *v))
-            .collect()
+        q.iter().enumerate().map(|(i, v)| self.counts(i, *v)).collect()
     }
 
     /// Internal joint values for drive positions.
     pub fn to_joints(&self, counts: &[i32]) -> Vec<f64> {
-        self.axes
-            .iter()
-            .zip(counts)
-            .map(|(a, c)| *c as f64 / a.counts_per_unit)
-            .collect()
+        self.axes.iter().zip(counts).map(|(a, c)| *c as f64 / a.counts_per_unit).collect()
     }
 
     /// A rate (speed or acceleration) in counts per second (squared),
@@ -79,12 +69,7 @@ mod tests {
     #[test]
     fn rounding_never_accumulates() {
         // 7111.11 counts/deg in rad: 1/3 deg steps, 3000 of them.
-        let m = Mapping {
-            axes: vec![Axis {
-                address: 1,
-                counts_per_unit: 7111.111111111111_f64.to_degrees(),
-            }],
-        };
+        let m = Mapping { axes: vec![Axis { address: 1, counts_per_unit: 7111.111111111111_f64.to_degrees() }] };
         let step = (1.0f64 / 3.0).to_radians();
         let mut q = 0.0;
         for _ in 0..3000 {
@@ -98,12 +83,7 @@ mod tests {
 
     #[test]
     fn saturates_instead_of_wrapping() {
-        let m = Mapping {
-            axes: vec![Axis {
-                address: 1,
-                counts_per_unit: 1e9,
-            }],
-        };
+        let m = Mapping { axes: vec![Axis { address: 1, counts_per_unit: 1e9 }] };
         assert_eq!(m.counts(0, 1e6), i32::MAX);
         assert_eq!(m.rate(0, 0.0), 1);
     }

@@ -108,13 +108,7 @@ pub struct Command {
 
 impl Command {
     pub fn new(address: u8, op: u8, kind: u8, motor: u8, value: i32) -> Command {
-        Command {
-            address,
-            op,
-            kind,
-            motor,
-            value,
-        }
+        Command { address, op, kind, motor, value }
     }
 
     /// MVP absolute.
@@ -156,17 +150,7 @@ impl Command {
 
     pub fn encode(&self) -> [u8; FRAME_LEN] {
         let v = self.value.to_be_bytes();
-        let mut f = [
-            self.address,
-            self.op,
-            self.kind,
-            self.motor,
-            v[0],
-            v[1],
-            v[2],
-            v[3],
-            0,
-        ];
+        let mut f = [self.address, self.op, self.kind, self.motor, v[0], v[1], v[2], v[3], 0];
         f[8] = checksum(&f);
         f
     }
@@ -185,15 +169,7 @@ impl Command {
 
 impl std::fmt::Display for Command {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} {}, {}, {} to drive {}",
-            op_name(self.op),
-            self.kind,
-            self.motor,
-            self.value,
-            self.address
-        )
+        write!(f, "{} {}, {}, {} to drive {}", op_name(self.op), self.kind, self.motor, self.value, self.address)
     }
 }
 
@@ -214,17 +190,7 @@ impl Reply {
 
     pub fn encode(&self) -> [u8; FRAME_LEN] {
         let v = self.value.to_be_bytes();
-        let mut f = [
-            self.host,
-            self.module,
-            self.status,
-            self.op,
-            v[0],
-            v[1],
-            v[2],
-            v[3],
-            0,
-        ];
+        let mut f = [self.host, self.module, self.status, self.op, v[0], v[1], v[2], v[3], 0];
         f[8] = checksum(&f);
         f
     }
@@ -251,16 +217,7 @@ pub fn encode_version(host: u8, version: &[u8; 8]) -> [u8; FRAME_LEN] {
 /// Splits a version-string reply into host address and text. Non-printable
 /// bytes are shown as `?` (there is no checksum to reject them with).
 pub fn decode_version(f: &[u8; FRAME_LEN]) -> (u8, String) {
-    let text = f[1..]
-        .iter()
-        .map(|b| {
-            if b.is_ascii_graphic() || *b == b' ' {
-                *b as char
-            } else {
-                '?'
-            }
-        })
-        .collect();
+    let text = f[1..].iter().map(|b| if b.is_ascii_graphic() || *b == b' ' { *b as char } else { '?' }).collect();
     (f[0], text)
 }
 
@@ -269,10 +226,7 @@ fn check(f: &[u8; FRAME_LEN]) -> Result<(), ChecksumError> {
     if expected == f[8] {
         Ok(())
     } else {
-        Err(ChecksumError {
-            expected,
-            got: f[8],
-        })
+        Err(ChecksumError { expected, got: f[8] })
     }
 }
 

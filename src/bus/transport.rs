@@ -45,8 +45,7 @@ impl Drop for SerialTransport {
 
 impl Transport for SerialTransport {
     fn clear_input(&mut self) -> io::Result<()> {
-        serialport::SerialPort::clear(&self.port, serialport::ClearBuffer::Input)
-            .map_err(io::Error::from)
+        serialport::SerialPort::clear(&self.port, serialport::ClearBuffer::Input).map_err(io::Error::from)
     }
 
     fn send(&mut self, frame: &[u8; FRAME_LEN]) -> io::Result<()> {
@@ -61,17 +60,11 @@ impl Transport for SerialTransport {
             if now >= deadline {
                 break;
             }
-            serialport::SerialPort::set_timeout(&mut self.port, deadline - now)
-                .map_err(io::Error::from)?;
+            serialport::SerialPort::set_timeout(&mut self.port, deadline - now).map_err(io::Error::from)?;
             match self.port.read(&mut buf[got..]) {
                 Ok(0) => break,
                 Ok(n) => got += n,
-                Err(e)
-                    if e.kind() == io::ErrorKind::TimedOut
-                        || e.kind() == io::ErrorKind::WouldBlock =>
-                {
-                    break
-                }
+                Err(e) if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock => break,
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                 Err(e) => return Err(e),
             }
@@ -102,10 +95,7 @@ pub struct Loopback<H: FrameHandler> {
 
 impl<H: FrameHandler> Loopback<H> {
     pub fn new(handler: H) -> Loopback<H> {
-        Loopback {
-            handler,
-            pending: VecDeque::with_capacity(64),
-        }
+        Loopback { handler, pending: VecDeque::with_capacity(64) }
     }
 }
 

@@ -116,22 +116,10 @@ pub(crate) fn catch_signals() -> Result<&'static AtomicBool, Failure> {
 
 pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
     match cmd {
-        BusCommand::Scan {
-            port,
-            scheme,
-            up_to,
-        } => scan(ctx, port, scheme.as_ref(), *up_to),
-        BusCommand::Status {
-            port,
-            scheme,
-            up_to,
-        } => status(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Scan { port, scheme, up_to } => scan(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Status { port, scheme, up_to } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
-        BusCommand::Emulate {
-            drives,
-            link,
-            faults,
-        } => emulate(*drives, link.as_ref(), faults),
+        BusCommand::Emulate { drives, link, faults } => emulate(*drives, link.as_ref(), faults),
     }
 }
 
@@ -142,13 +130,9 @@ pub(crate) fn open(p: &PortArgs) -> Result<Driver<SerialTransport>, Failure> {
     }
     let link = SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
     let mut d = Driver::new(link);
-    d.policy = Policy {
-        timeout: Duration::from_millis(p.timeout.max(1)),
-        retries: p.retries,
-    };
+    d.policy = Policy { timeout: Duration::from_millis(p.timeout.max(1)), retries: p.retries };
     if let Some(t) = &p.trace {
-        d.trace_to(t)
-            .map_err(|e| Failure::Usage(format!("cannot write trace {}: {e}", t.display())))?;
+        d.trace_to(t).map_err(|e| Failure::Usage(format!("cannot write trace {}: {e}", t.display())))?;
     }
     Ok(d)
 }
@@ -156,9 +140,7 @@ pub(crate) fn open(p: &PortArgs) -> Result<Driver<SerialTransport>, Failure> {
 /// Probes one address: Some(firmware) when the drive answers.
 fn probe(d: &mut Driver<SerialTransport>, a: u8) -> Option<String> {
     match d.firmware_binary(a) {
-        Ok(_) | Err(BusError::Protocol { .. }) => {
-            Some(d.firmware(a).unwrap_or_else(|e| format!("unknown ({e})")))
-        }
+        Ok(_) | Err(BusError::Protocol { .. }) => Some(d.firmware(a).unwrap_or_else(|e| format!("unknown ({e})"))),
         Err(_) => None,
     }
 }
@@ -170,14 +152,7 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
     };
     let mut d = open(p)?;
     let mut found: Vec<(u8, String)> = Vec::new();
-    let top = chain.as_ref().map_or(up_to, |c| {
-        c.joints
-            .iter()
-            .map(|j| j.address)
-            .max()
-            .unwrap_or(1)
-            .max(up_to)
-    });
+    let top = chain.as_ref().map_or(up_to, |c| c.joints.iter().map(|j| j.address).max().unwrap_or(1).max(up_to));
     for a in 1..=top {
         if let Some(fw) = probe(&mut d, a) {
             found.push((a, fw));
@@ -197,10 +172,7 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
         })
         .unwrap_or_default();
     if ctx.json() {
-        let drives: Vec<_> = found
-            .iter()
-            .map(|(a, f)| serde_json::json!({"address": a, "firmware": f}))
-            .collect();
+        let drives: Vec<_> = found.iter().map(|(a, f)| serde_json::json!({"address": a, "firmware": f})).collect();
         let mut out = serde_json::json!({"port": p.port, "baud": p.baud, "drives": drives});
         if let Some(c) = &chain {
             out["joints"] = c
@@ -209,10 +181,7 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
                 .enumerate()
                 .map(|(i, j)| serde_json::json!({"joint": i + 1, "module": j.module, "address": j.address, "firmware": fw(j.address)}))
                 .collect();
-            out["missing"] = missing
-                .iter()
-                .map(|(j, a)| serde_json::json!({"joint": j, "address": a}))
-                .collect();
+            out["missing"] = missing.iter().map(|(j, a)| serde_json::json!({"joint": j, "address": a})).collect();
         }
         println!("{}", serde_json::to_string_pretty(&out).expect("json"));
     } else if let Some(c) = &chain {
@@ -236,18 +205,10 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
         for (a, f) in &found {
             println!("{a:<8} {f}");
         }
-        eprintln!(
-            "{} drive(s) answer on {} at {} baud",
-            found.len(),
-            p.port,
-            p.baud
-        );
+        eprintln!("{} drive(s) answer on {} at {} baud", found.len(), p.port, p.baud);
     }
     if !missing.is_empty() {
-        let list: Vec<String> = missing
-            .iter()
-            .map(|(j, a)| format!("J{j} at address {a}"))
-            .collect();
+        let list: Vec<String> = missing.iter().map(|(j, a)| format!("J{j} at address {a}")).collect();
         eprintln!("error: drives missing: {}", list.join(", "));
         return Ok(exit::BUS);
     }
@@ -262,9 +223,7 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
     let mut d = open(p)?;
     let addresses: Vec<u8> = match &chain {
         Some(c) => c.joints.iter().map(|j| j.address).collect(),
-        None => (1..=up_to)
-            .filter(|a| d.firmware_binary(*a).is_ok())
-            .collect(),
+        None => (1..=up_to).filter(|a| d.firmware_binary(*a).is_ok()).collect(),
     };
     let mut rows = Vec::new();
     for (i, a) in addresses.iter().enumerate() {
@@ -299,24 +258,13 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
                     "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0])})
             })
             .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({"drives": list})).expect("json")
-        );
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"drives": list})).expect("json"));
     } else {
-        println!(
-            "address  actual      target      speed     reached{}",
-            if chain.is_some() { "  joint" } else { "" }
-        );
+        println!("address  actual      target      speed     reached{}", if chain.is_some() { "  joint" } else { "" });
         for (i, a, v) in &rows {
-            let j = chain.as_ref().map(|c| {
-                format!(
-                    "  J{} = {:.3} {}",
-                    i + 1,
-                    joint(*i, v[0]).unwrap_or(0.0),
-                    c.joints[*i].unit()
-                )
-            });
+            let j = chain
+                .as_ref()
+                .map(|c| format!("  J{} = {:.3} {}", i + 1, joint(*i, v[0]).unwrap_or(0.0), c.joints[*i].unit()));
             println!(
                 "{a:<8} {:<11} {:<11} {:<9} {:<7}{}",
                 v[0],
@@ -351,16 +299,10 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     let (_, _, chain) = ctx.scheme(&a.scheme)?;
     let target = ctx.joints(&chain, Some(&a.joints))?;
     if !(a.speed > 0.0 && a.speed <= 1.0) {
-        return Err(Failure::Usage(format!(
-            "--speed {} must be in (0, 1]",
-            a.speed
-        )));
+        return Err(Failure::Usage(format!("--speed {} must be in (0, 1]", a.speed)));
     }
     if a.tolerance.is_nan() || a.tolerance <= 0.0 {
-        return Err(Failure::Usage(format!(
-            "--tolerance {} must be positive",
-            a.tolerance
-        )));
+        return Err(Failure::Usage(format!("--tolerance {} must be positive", a.tolerance)));
     }
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
@@ -368,10 +310,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
         line: 0,
         text: format!("move to {}", a.joints.trim()),
         speed: a.speed,
-        waypoints: vec![Waypoint {
-            q: target.clone(),
-            duration: 0.0,
-        }],
+        waypoints: vec![Waypoint { q: target.clone(), duration: 0.0 }],
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
@@ -384,12 +323,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
 /// reason, the line, the last pose and the halt on stderr (and in JSON).
 pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
     let user = r.last_q.as_ref().map(|q| chain.to_user(q));
-    let fmt_q = |u: &Vec<f64>| {
-        u.iter()
-            .map(|v| crate::kinematics::pose::fmt_num(*v))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
+    let fmt_q = |u: &Vec<f64>| u.iter().map(|v| crate::kinematics::pose::fmt_num(*v)).collect::<Vec<_>>().join(" ");
     if ctx.json() {
         let halt = r.halt.as_ref().map(|h| {
             serde_json::json!({"stopped": h.stopped,
@@ -415,11 +349,7 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
             eprintln!("done in {:.2} s ({} polls)", r.elapsed, r.polls);
         }
         Some(reason) => {
-            let kind = if r.exit_code() == exit::BUS {
-                "bus fault"
-            } else {
-                "emergency stop"
-            };
+            let kind = if r.exit_code() == exit::BUS { "bus fault" } else { "emergency stop" };
             eprintln!("{kind}: {reason}");
             if let Some((_, line)) = r.segment.filter(|(_, l)| *l > 0) {
                 eprintln!("  while running line {line}");
@@ -445,11 +375,8 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
 }
 
 fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String]) -> Result<u8, Failure> {
-    let faults: Vec<Fault> = faults
-        .iter()
-        .map(|s| Fault::parse(s))
-        .collect::<Result<_, _>>()
-        .map_err(Failure::Usage)?;
+    let faults: Vec<Fault> =
+        faults.iter().map(|s| Fault::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let stop = catch_signals()?;
     let bank = Bank::new(drives, &faults);
     let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
@@ -457,8 +384,7 @@ fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String]) -> Result<u8, 
         let _ = std::io::stdout().flush();
         eprintln!(
             "emulating {drives} TMCL drive(s), addresses 1..{drives}, on {path}{}",
-            link.map(|l| format!(" (link {})", l.display()))
-                .unwrap_or_default()
+            link.map(|l| format!(" (link {})", l.display())).unwrap_or_default()
         );
         for f in &faults {
             eprintln!("  fault: {f:?}");
