@@ -65,6 +65,9 @@ pub enum Command {
     Collide(CollideArgs),
     /// Inverse kinematics: joint values that put the tool at a pose.
     Ik(IkArgs),
+    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    #[command(subcommand)]
+    Bus(super::bus::BusCommand),
 }
 
 #[derive(Debug, Subcommand)]

@@ -3,6 +3,7 @@
 //! prints; data goes to stdout, diagnostics to stderr.
 
 mod args;
+mod bus;
 mod catalog;
 mod collide;
 mod context;
@@ -37,6 +38,7 @@ pub fn main() -> u8 {
         Command::Generate(cmd) => generate::run(cmd),
         Command::Collide(a) => collide::run(&ctx, a),
         Command::Ik(a) => ik::run(&ctx, a),
+        Command::Bus(cmd) => bus::run(&ctx, cmd),
     };
     let code = match result {
         Ok(code) => code,
