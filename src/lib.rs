@@ -8,6 +8,7 @@ pub mod diag;
 pub mod exit;
 pub mod fsutil;
 pub mod kinematics;
+pub mod render;
 mod ron_file;
 pub mod ron_tree;
 pub mod scheme;
