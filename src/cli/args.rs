@@ -59,6 +59,9 @@ pub enum Command {
     /// Generate man pages or shell completions.
     #[command(subcommand)]
     Generate(GenerateCommand),
+    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
+    /// sheet, or every scheme of a batch into a directory.
+    Render(RenderArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -124,4 +127,61 @@ pub enum GenerateCommand {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Views: iso, front (from -y), back, left, right or side (from +x), top, bottom.\n\
+Exit codes: 0 written; 1 the scheme or joint values are wrong; 2 usage error, unreadable input or unwritable output.\n\
+Nothing is left behind on failure: files are written to a temporary name and renamed."
+)]
+pub struct RenderArgs {
+    /// Scheme files (RON); several need --out-dir.
+    #[arg(required = true, value_name = "SCHEME")]
+    pub schemes: Vec<PathBuf>,
+    /// Output file (.png).
+    #[arg(
+        short,
+        long,
+        value_name = "FILE",
+        required_unless_present = "out_dir",
+        conflicts_with = "out_dir"
+    )]
+    pub output: Option<PathBuf>,
+    /// Render every scheme at its home pose into DIR, one PNG per scheme.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Joint values "j1 j2 ..." (deg for rotation modules, mm for linear);
+    /// default the scheme's home pose.
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: Option<String>,
+    /// Picture size in pixels (default 800x600; 1200x900 for sheets).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Viewpoint: azimuth and elevation in degrees (azimuth from +x towards
+    /// +y), or a view name.
+    #[arg(
+        long,
+        value_name = "AZ,EL",
+        allow_hyphen_values = true,
+        conflicts_with = "views"
+    )]
+    pub view: Option<String>,
+    /// Camera distance from the scene's centre (mm); the picture is always
+    /// framed to fit, so this sets the strength of the perspective.
+    #[arg(long, value_name = "MM")]
+    pub distance: Option<f64>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+    /// Several viewpoints in one sheet, e.g. `iso,front,side,top` (the
+    /// default when given without a value).
+    #[arg(long, value_name = "NAMES", num_args = 0..=1, default_missing_value = "iso,front,side,top")]
+    pub views: Option<String>,
+    /// The assembly sheet: the scheme built up module by module.
+    #[arg(long, conflicts_with_all = ["views", "joints"])]
+    pub assembly: bool,
+    /// Leave out module numbers.
+    #[arg(long)]
+    pub no_labels: bool,
 }

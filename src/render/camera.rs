@@ -18,11 +18,18 @@ pub struct View {
 
 impl View {
     pub const fn new(azimuth: f64, elevation: f64) -> View {
-        View { azimuth, elevation, distance: None, ortho: false }
+        View {
+            azimuth,
+            elevation,
+            distance: None,
+            ortho: false,
+        }
     }
 
     /// Named viewpoints, for `--views`.
-    pub const NAMES: [&'static str; 8] = ["iso", "front", "back", "left", "right", "side", "top", "bottom"];
+    pub const NAMES: [&'static str; 8] = [
+        "iso", "front", "back", "left", "right", "side", "top", "bottom",
+    ];
 
     /// A named viewpoint: `front` looks from -y (x to the right), `side`
     /// (= `right`) from +x, `top` from above (x right, y up).
@@ -60,7 +67,11 @@ pub struct Viewport {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CameraError {
     #[error("--distance {distance} mm puts the camera inside the scene (its radius is {radius:.0} mm); use more than {min:.0} mm")]
-    TooClose { distance: f64, radius: f64, min: f64 },
+    TooClose {
+        distance: f64,
+        radius: f64,
+        min: f64,
+    },
     #[error("the viewport is empty")]
     EmptyViewport,
 }
@@ -84,16 +95,27 @@ const MARGIN: f64 = 0.06;
 
 impl Camera {
     /// Places the camera for `view` and frames `points` inside `viewport`.
-    pub fn fit(view: &View, points: &[Point3<f64>], viewport: Viewport) -> Result<Camera, CameraError> {
+    pub fn fit(
+        view: &View,
+        points: &[Point3<f64>],
+        viewport: Viewport,
+    ) -> Result<Camera, CameraError> {
         if !(viewport.w >= 1.0 && viewport.h >= 1.0) {
             return Err(CameraError::EmptyViewport);
         }
         let (lo, hi) = bounds(points);
         let target = nalgebra::center(&lo, &hi);
-        let radius = points.iter().map(|p| (p - target).norm()).fold(1.0, f64::max);
+        let radius = points
+            .iter()
+            .map(|p| (p - target).norm())
+            .fold(1.0, f64::max);
         let distance = match view.distance {
             Some(d) if d <= radius * 1.02 => {
-                return Err(CameraError::TooClose { distance: d, radius, min: radius * 1.02 })
+                return Err(CameraError::TooClose {
+                    distance: d,
+                    radius,
+                    min: radius * 1.02,
+                })
             }
             Some(d) => d,
             None => radius * 3.2,
@@ -129,7 +151,10 @@ impl Camera {
         let span_y = (y1 - y0).max(1e-9);
         cam.scale = ((w * (1.0 - 2.0 * MARGIN)) / span_x).min((h * (1.0 - 2.0 * MARGIN)) / span_y);
         cam.centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        cam.origin = (f64::from(viewport.x) + 0.5 * w, f64::from(viewport.y) + 0.5 * h);
+        cam.origin = (
+            f64::from(viewport.x) + 0.5 * w,
+            f64::from(viewport.y) + 0.5 * h,
+        );
         Ok(cam)
     }
 
@@ -204,7 +229,12 @@ mod tests {
 
     #[test]
     fn every_point_lands_inside_the_viewport() {
-        let vp = Viewport { x: 10.0, y: 20.0, w: 160.0, h: 120.0 };
+        let vp = Viewport {
+            x: 10.0,
+            y: 20.0,
+            w: 160.0,
+            h: 120.0,
+        };
         for name in View::NAMES {
             for ortho in [false, true] {
                 let mut view = View::named(name).unwrap();
@@ -212,7 +242,10 @@ mod tests {
                 let cam = Camera::fit(&view, &cube(), vp).unwrap();
                 for p in cube() {
                     let (x, y) = cam.project(&p);
-                    assert!(x >= vp.x && x <= vp.x + vp.w && y >= vp.y && y <= vp.y + vp.h, "{name} {ortho}: {x},{y}");
+                    assert!(
+                        x >= vp.x && x <= vp.x + vp.w && y >= vp.y && y <= vp.y + vp.h,
+                        "{name} {ortho}: {x},{y}"
+                    );
                 }
             }
         }
@@ -220,18 +253,43 @@ mod tests {
 
     #[test]
     fn named_views_look_as_documented() {
-        let vp = Viewport { x: 0.0, y: 0.0, w: 100.0, h: 100.0 };
+        let vp = Viewport {
+            x: 0.0,
+            y: 0.0,
+            w: 100.0,
+            h: 100.0,
+        };
         let front = Camera::fit(&View::named("front").unwrap(), &cube(), vp).unwrap();
-        assert!(front.project(&Point3::new(300.0, 0.0, 0.0)).0 > front.project(&Point3::new(-100.0, 0.0, 0.0)).0);
-        assert!(front.project(&Point3::new(0.0, 0.0, 500.0)).1 < front.project(&Point3::new(0.0, 0.0, 0.0)).1);
+        assert!(
+            front.project(&Point3::new(300.0, 0.0, 0.0)).0
+                > front.project(&Point3::new(-100.0, 0.0, 0.0)).0
+        );
+        assert!(
+            front.project(&Point3::new(0.0, 0.0, 500.0)).1
+                < front.project(&Point3::new(0.0, 0.0, 0.0)).1
+        );
         let top = Camera::fit(&View::named("top").unwrap(), &cube(), vp).unwrap();
-        assert!(top.project(&Point3::new(0.0, 50.0, 0.0)).1 < top.project(&Point3::new(0.0, -50.0, 0.0)).1);
+        assert!(
+            top.project(&Point3::new(0.0, 50.0, 0.0)).1
+                < top.project(&Point3::new(0.0, -50.0, 0.0)).1
+        );
     }
 
     #[test]
     fn too_close_is_an_error() {
-        let vp = Viewport { x: 0.0, y: 0.0, w: 100.0, h: 100.0 };
-        let view = View { distance: Some(10.0), ..View::default() };
-        assert!(matches!(Camera::fit(&view, &cube(), vp), Err(CameraError::TooClose { .. })));
+        let vp = Viewport {
+            x: 0.0,
+            y: 0.0,
+            w: 100.0,
+            h: 100.0,
+        };
+        let view = View {
+            distance: Some(10.0),
+            ..View::default()
+        };
+        assert!(matches!(
+            Camera::fit(&view, &cube(), vp),
+            Err(CameraError::TooClose { .. })
+        ));
     }
 }

@@ -19,12 +19,14 @@ pub fn encode(frames: &[Pixmap], fps: u32) -> Result<Vec<u8>, RenderError> {
     let mut buf = Vec::new();
     {
         let mut enc = GifEncoder::new_with_speed(&mut buf, SPEED);
-        enc.set_repeat(Repeat::Infinite).map_err(|e| RenderError::Encode(e.to_string()))?;
+        enc.set_repeat(Repeat::Infinite)
+            .map_err(|e| RenderError::Encode(e.to_string()))?;
         for pm in frames {
             let img = RgbaImage::from_raw(pm.width(), pm.height(), pm.data().to_vec())
                 .ok_or_else(|| RenderError::Encode("frame buffer size".into()))?;
             let frame = Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(1000, fps));
-            enc.encode_frame(frame).map_err(|e| RenderError::Encode(e.to_string()))?;
+            enc.encode_frame(frame)
+                .map_err(|e| RenderError::Encode(e.to_string()))?;
         }
     }
     Ok(buf)
@@ -33,5 +35,8 @@ pub fn encode(frames: &[Pixmap], fps: u32) -> Result<Vec<u8>, RenderError> {
 /// Encodes `frames` and writes them to `path` through a temporary file.
 pub fn write(path: &Path, frames: &[Pixmap], fps: u32) -> Result<(), RenderError> {
     let bytes = encode(frames, fps)?;
-    crate::fsutil::write_atomic(path, &bytes).map_err(|e| RenderError::Write { path: path.to_path_buf(), message: e.to_string() })
+    crate::fsutil::write_atomic(path, &bytes).map_err(|e| RenderError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }

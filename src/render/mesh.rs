@@ -53,7 +53,12 @@ impl Mesh {
     fn push(&mut self, pts: &[Point3<f64>], normal: Vector3<f64>, owner: Owner) {
         let start = self.points.len() as u32;
         self.points.extend_from_slice(pts);
-        self.faces.push(Face { start, len: pts.len() as u32, normal, owner });
+        self.faces.push(Face {
+            start,
+            len: pts.len() as u32,
+            normal,
+            owner,
+        });
     }
 
     /// Adds `shape` (given in the frame `pose`) as polygons.
@@ -68,7 +73,11 @@ impl Mesh {
                 let (a, b) = (pose * Point3::from(*from), pose * Point3::from(*to));
                 self.add_cylinder(a, b, *radius, false, owner);
                 let axis = b - a;
-                let axis = if axis.norm() > 1e-9 { axis.normalize() } else { Vector3::z() };
+                let axis = if axis.norm() > 1e-9 {
+                    axis.normalize()
+                } else {
+                    Vector3::z()
+                };
                 self.add_sphere(a, *radius, Some(-axis), owner);
                 self.add_sphere(b, *radius, Some(axis), owner);
             }
@@ -141,7 +150,11 @@ impl Mesh {
             for s in 0..rings {
                 let p0 = a + axis * (s as f64 / rings as f64);
                 let p1 = a + axis * ((s + 1) as f64 / rings as f64);
-                self.push(&[p0 + d0 * r, p0 + d1 * r, p1 + d1 * r, p1 + d0 * r], mid, owner);
+                self.push(
+                    &[p0 + d0 * r, p0 + d1 * r, p1 + d1 * r, p1 + d0 * r],
+                    mid,
+                    owner,
+                );
             }
         }
         if caps {
@@ -188,7 +201,11 @@ fn segments(r: f64) -> usize {
 
 /// Two unit vectors completing `w` to a right-handed frame (u x v = w).
 fn perpendiculars(w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let helper = if w.z.abs() < 0.9 { Vector3::z() } else { Vector3::x() };
+    let helper = if w.z.abs() < 0.9 {
+        Vector3::z()
+    } else {
+        Vector3::x()
+    };
     let u = helper.cross(w).normalize();
     let v = w.cross(&u);
     (u, v)
@@ -207,10 +224,36 @@ mod tests {
     fn normals_point_outward_and_match_winding() {
         let owner = Owner::Obstacle(0);
         let shapes = [
-            (Shape::Box { center: [1.0, 2.0, 3.0], size: [100.0, 60.0, 30.0] }, Point3::new(1.0, 2.0, 3.0)),
-            (Shape::Cylinder { from: [0.0, 0.0, 0.0], to: [0.0, 0.0, 100.0], radius: 20.0 }, Point3::new(0.0, 0.0, 50.0)),
-            (Shape::Sphere { center: [5.0, 0.0, 0.0], radius: 30.0 }, Point3::new(5.0, 0.0, 0.0)),
-            (Shape::Capsule { from: [0.0, 0.0, 0.0], to: [100.0, 0.0, 0.0], radius: 10.0 }, Point3::new(50.0, 0.0, 0.0)),
+            (
+                Shape::Box {
+                    center: [1.0, 2.0, 3.0],
+                    size: [100.0, 60.0, 30.0],
+                },
+                Point3::new(1.0, 2.0, 3.0),
+            ),
+            (
+                Shape::Cylinder {
+                    from: [0.0, 0.0, 0.0],
+                    to: [0.0, 0.0, 100.0],
+                    radius: 20.0,
+                },
+                Point3::new(0.0, 0.0, 50.0),
+            ),
+            (
+                Shape::Sphere {
+                    center: [5.0, 0.0, 0.0],
+                    radius: 30.0,
+                },
+                Point3::new(5.0, 0.0, 0.0),
+            ),
+            (
+                Shape::Capsule {
+                    from: [0.0, 0.0, 0.0],
+                    to: [100.0, 0.0, 0.0],
+                    radius: 10.0,
+                },
+                Point3::new(50.0, 0.0, 0.0),
+            ),
         ];
         for (shape, inside) in shapes {
             let mut m = Mesh::default();
@@ -218,13 +261,20 @@ mod tests {
             assert!(!m.faces.is_empty());
             for f in &m.faces {
                 let c = centroid(&m, f);
-                assert!(f.normal.dot(&(c - inside)) > 0.0, "{shape:?}: inward normal");
+                assert!(
+                    f.normal.dot(&(c - inside)) > 0.0,
+                    "{shape:?}: inward normal"
+                );
                 let p = m.face_points(f);
                 // Newell's normal of the outline agrees with the stored one.
                 let mut nw = Vector3::zeros();
                 for i in 0..p.len() {
                     let (a, b) = (p[i], p[(i + 1) % p.len()]);
-                    nw += Vector3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
+                    nw += Vector3::new(
+                        (a.y - b.y) * (a.z + b.z),
+                        (a.z - b.z) * (a.x + b.x),
+                        (a.x - b.x) * (a.y + b.y),
+                    );
                 }
                 if nw.norm() > 1e-9 {
                     assert!(nw.dot(&f.normal) > 0.0, "{shape:?}: winding");
@@ -236,7 +286,14 @@ mod tests {
     #[test]
     fn long_faces_are_tiled() {
         let mut m = Mesh::default();
-        m.add_shape(&Shape::Box { center: [0.0; 3], size: [300.0, 40.0, 40.0] }, &Iso::identity(), Owner::Obstacle(0));
+        m.add_shape(
+            &Shape::Box {
+                center: [0.0; 3],
+                size: [300.0, 40.0, 40.0],
+            },
+            &Iso::identity(),
+            Owner::Obstacle(0),
+        );
         for f in &m.faces {
             let p = m.face_points(f);
             for i in 0..p.len() {

@@ -70,7 +70,13 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Options {
-        Options { width: 800, height: 600, views: vec![("iso".into(), View::default())], layers: Layers::default(), caption: true }
+        Options {
+            width: 800,
+            height: 600,
+            views: vec![("iso".into(), View::default())],
+            layers: Layers::default(),
+            caption: true,
+        }
     }
 }
 
@@ -122,7 +128,10 @@ pub fn joints_text(chain: &Chain, q: &[f64]) -> String {
 
 fn new_pixmap(w: u32, h: u32) -> Result<Pixmap, RenderError> {
     check_size(w, h)?;
-    let mut pm = Pixmap::new(w, h).ok_or(RenderError::Size { width: w, height: h })?;
+    let mut pm = Pixmap::new(w, h).ok_or(RenderError::Size {
+        width: w,
+        height: h,
+    })?;
     let b = shade::BACKGROUND;
     pm.fill(tiny_skia::Color::from_rgba8(b[0], b[1], b[2], 255));
     Ok(pm)
@@ -138,7 +147,12 @@ fn panels(n: usize, area: Viewport) -> Vec<Viewport> {
     let rows = n.div_ceil(cols).max(1);
     let (pw, ph) = (area.w / cols as f32, area.h / rows as f32);
     (0..n)
-        .map(|i| Viewport { x: area.x + (i % cols) as f32 * pw, y: area.y + (i / cols) as f32 * ph, w: pw, h: ph })
+        .map(|i| Viewport {
+            x: area.x + (i % cols) as f32 * pw,
+            y: area.y + (i / cols) as f32 * ph,
+            w: pw,
+            h: ph,
+        })
         .collect()
 }
 
@@ -148,7 +162,12 @@ fn caption(pm: &mut Pixmap, lines: &[String]) -> Viewport {
     let size = caption_size(pm.width(), pm.height());
     let lines: Vec<&String> = lines.iter().filter(|l| !l.is_empty()).collect();
     if lines.is_empty() {
-        return Viewport { x: 0.0, y: 0.0, w, h };
+        return Viewport {
+            x: 0.0,
+            y: 0.0,
+            w,
+            h,
+        };
     }
     let line_h = size * 1.35;
     let strip = line_h * lines.len() as f32 + size * 0.6;
@@ -165,7 +184,12 @@ fn caption(pm: &mut Pixmap, lines: &[String]) -> Viewport {
         let y = h - strip + size * 0.3 + line_h * i as f32 + text::ascent(size);
         text::draw(pm, l, size * 0.6, y, size, shade::TEXT);
     }
-    Viewport { x: 0.0, y: 0.0, w, h: h - strip }
+    Viewport {
+        x: 0.0,
+        y: 0.0,
+        w,
+        h: h - strip,
+    }
 }
 
 /// Draws `scene` into the panels of `opts.views` within `area`, each camera
@@ -182,8 +206,20 @@ fn draw_views(
     let size = caption_size(pm.width(), pm.height()) * 0.9;
     for ((name, view), vp) in opts.views.iter().zip(vps) {
         let inner = if titles {
-            text::draw(pm, name, vp.x + size * 0.6, vp.y + size * 1.3, size, shade::TEXT);
-            Viewport { x: vp.x, y: vp.y + size * 1.4, w: vp.w, h: vp.h - size * 1.4 }
+            text::draw(
+                pm,
+                name,
+                vp.x + size * 0.6,
+                vp.y + size * 1.3,
+                size,
+                shade::TEXT,
+            );
+            Viewport {
+                x: vp.x,
+                y: vp.y + size * 1.4,
+                w: vp.w,
+                h: vp.h - size * 1.4,
+            }
         } else {
             vp
         };
@@ -223,7 +259,13 @@ pub fn render_pose(arm: Arm<'_>, shot: &Shot, opts: &Options) -> Result<Pixmap, 
     draw_scene(arm, &scene, &fit, shot, opts)
 }
 
-fn draw_scene(arm: Arm<'_>, scene: &Scene, fit: &[Point3<f64>], shot: &Shot, opts: &Options) -> Result<Pixmap, RenderError> {
+fn draw_scene(
+    arm: Arm<'_>,
+    scene: &Scene,
+    fit: &[Point3<f64>],
+    shot: &Shot,
+    opts: &Options,
+) -> Result<Pixmap, RenderError> {
     if opts.views.is_empty() {
         return Err(RenderError::Empty("no views".into()));
     }
@@ -236,7 +278,12 @@ fn draw_scene(arm: Arm<'_>, scene: &Scene, fit: &[Point3<f64>], shot: &Shot, opt
         }
         caption(&mut pm, &[head, shot.note.clone()])
     } else {
-        Viewport { x: 0.0, y: 0.0, w: opts.width as f32, h: opts.height as f32 }
+        Viewport {
+            x: 0.0,
+            y: 0.0,
+            w: opts.width as f32,
+            h: opts.height as f32,
+        }
     };
     draw_views(&mut pm, scene, fit, area, opts, opts.views.len() > 1)?;
     Ok(pm)
@@ -245,7 +292,11 @@ fn draw_scene(arm: Arm<'_>, scene: &Scene, fit: &[Point3<f64>], shot: &Shot, opt
 /// Frames of an animation: every shot drawn by the same cameras (framing
 /// the union of all poses and one floor), so the arm moves and the view
 /// stays put. Frames are drawn in parallel.
-pub fn render_frames(arm: Arm<'_>, shots: &[Shot], opts: &Options) -> Result<Vec<Pixmap>, RenderError> {
+pub fn render_frames(
+    arm: Arm<'_>,
+    shots: &[Shot],
+    opts: &Options,
+) -> Result<Vec<Pixmap>, RenderError> {
     if shots.is_empty() {
         return Err(RenderError::Empty("no frames".into()));
     }
@@ -257,7 +308,10 @@ pub fn render_frames(arm: Arm<'_>, shots: &[Shot], opts: &Options) -> Result<Vec
             Scene::posed(arm.catalog, arm.chain, arm.scheme, &frames, &s.highlight)
         })
         .collect();
-    let floor = scenes.iter().filter_map(|s| s.floor).reduce(|a, b| a.union(&b));
+    let floor = scenes
+        .iter()
+        .filter_map(|s| s.floor)
+        .reduce(|a, b| a.union(&b));
     let mut fit = Vec::new();
     for s in &scenes {
         // Corners of each pose's bounds keep the union small but exact
@@ -287,8 +341,15 @@ pub fn prefix(catalog: &Catalog, scheme: &Scheme, chain: &Chain, count: usize) -
     let modules: Vec<ModuleRef> = scheme.modules[..count].to_vec();
     let mut s = Scheme::from_modules(scheme.name.clone(), modules);
     let joints = chain.joints.iter().filter(|j| j.module <= count).count();
-    s.home = (0..joints).map(|i| scheme.home.get(i).copied().unwrap_or(0.0)).collect();
-    s.joints = scheme.joints.iter().filter(|o| o.joint <= joints).cloned().collect();
+    s.home = (0..joints)
+        .map(|i| scheme.home.get(i).copied().unwrap_or(0.0))
+        .collect();
+    s.joints = scheme
+        .joints
+        .iter()
+        .filter(|o| o.joint <= joints)
+        .cloned()
+        .collect();
     s.tool.place = catalog
         .module(scheme.modules[count - 1].kind)
         .and_then(|t| t.places.first())
@@ -311,14 +372,31 @@ pub fn render_assembly(arm: Arm<'_>, opts: &Options) -> Result<Pixmap, RenderErr
     let view = opts.views.first().map(|v| v.1).unwrap_or_default();
     let mut pm = new_pixmap(opts.width, opts.height)?;
     let area = if opts.caption {
-        caption(&mut pm, &[format!("{}: assembly, {} modules, at home", arm.scheme.name, n)])
+        caption(
+            &mut pm,
+            &[format!(
+                "{}: assembly, {} modules, at home",
+                arm.scheme.name, n
+            )],
+        )
     } else {
-        Viewport { x: 0.0, y: 0.0, w: opts.width as f32, h: opts.height as f32 }
+        Viewport {
+            x: 0.0,
+            y: 0.0,
+            w: opts.width as f32,
+            h: opts.height as f32,
+        }
     };
     let full = {
         let mut frames = Frames::new(arm.chain);
         arm.chain.fk_all(&arm.chain.home(), &mut frames);
-        Scene::posed(arm.catalog, arm.chain, arm.scheme, &frames, &Highlight::default())
+        Scene::posed(
+            arm.catalog,
+            arm.chain,
+            arm.scheme,
+            &frames,
+            &Highlight::default(),
+        )
     };
     let fit = full.fit_points();
     let vps = panels(n, area);
@@ -326,16 +404,32 @@ pub fn render_assembly(arm: Arm<'_>, opts: &Options) -> Result<Pixmap, RenderErr
     for (k, vp) in vps.iter().enumerate() {
         let count = k + 1;
         let sub = prefix(arm.catalog, arm.scheme, arm.chain, count);
-        let chain = Chain::build(arm.catalog, &sub).map_err(|e| RenderError::Empty(e.to_string()))?;
+        let chain =
+            Chain::build(arm.catalog, &sub).map_err(|e| RenderError::Empty(e.to_string()))?;
         let mut frames = Frames::new(&chain);
         chain.fk_all(&chain.home(), &mut frames);
         let mut scene = Scene::posed(arm.catalog, &chain, &sub, &frames, &Highlight::default());
         scene.floor = full.floor;
         let m = &arm.scheme.modules[k];
         let ty = arm.catalog.module(m.kind).map_or("?", |t| t.name.as_str());
-        let title = format!("{count}: type {} {ty}, place {}, orient. {}", m.kind, m.place, m.orientation);
-        text::draw(&mut pm, &title, vp.x + size * 0.5, vp.y + size * 1.3, size, shade::TEXT);
-        let inner = Viewport { x: vp.x, y: vp.y + size * 1.5, w: vp.w, h: vp.h - size * 1.5 };
+        let title = format!(
+            "{count}: type {} {ty}, place {}, orient. {}",
+            m.kind, m.place, m.orientation
+        );
+        text::draw(
+            &mut pm,
+            &title,
+            vp.x + size * 0.5,
+            vp.y + size * 1.3,
+            size,
+            shade::TEXT,
+        );
+        let inner = Viewport {
+            x: vp.x,
+            y: vp.y + size * 1.5,
+            w: vp.w,
+            h: vp.h - size * 1.5,
+        };
         let cam = Camera::fit(&view, &fit, inner)?;
         raster::draw(&mut pm, &scene, &cam, *vp, opts.layers);
     }
@@ -356,7 +450,11 @@ pub fn interpolate(waypoints: &[Vec<f64>], frames: usize) -> Vec<Vec<f64>> {
                     let t = f as f64 / (frames - 1) as f64 * (n - 1) as f64;
                     let i = (t.floor() as usize).min(n - 2);
                     let s = t - i as f64;
-                    waypoints[i].iter().zip(&waypoints[i + 1]).map(|(a, b)| a + (b - a) * s).collect()
+                    waypoints[i]
+                        .iter()
+                        .zip(&waypoints[i + 1])
+                        .map(|(a, b)| a + (b - a) * s)
+                        .collect()
                 })
                 .collect()
         }

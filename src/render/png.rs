@@ -32,5 +32,8 @@ pub fn encode(pm: &Pixmap) -> Result<Vec<u8>, RenderError> {
 /// Encodes `pm` and writes it to `path` through a temporary file.
 pub fn write(path: &Path, pm: &Pixmap) -> Result<(), RenderError> {
     let bytes = encode(pm)?;
-    crate::fsutil::write_atomic(path, &bytes).map_err(|e| RenderError::Write { path: path.to_path_buf(), message: e.to_string() })
+    crate::fsutil::write_atomic(path, &bytes).map_err(|e| RenderError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }

@@ -23,13 +23,20 @@ pub struct Layers {
 
 impl Default for Layers {
     fn default() -> Layers {
-        Layers { labels: true, shadows: true }
+        Layers {
+            labels: true,
+            shadows: true,
+        }
     }
 }
 
 enum Item {
     Face(usize),
-    Axis { axis: usize, a: Point3<f64>, b: Point3<f64> },
+    Axis {
+        axis: usize,
+        a: Point3<f64>,
+        b: Point3<f64>,
+    },
 }
 
 /// Paints `scene` as seen by `cam` into `pm`, clipped to `vp`.
@@ -42,19 +49,43 @@ pub fn draw(pm: &mut Pixmap, scene: &Scene, cam: &Camera, vp: Viewport, layers: 
 
     if let Some(floor) = &scene.floor {
         let corners = floor.corners();
-        fill(pm, &corners.map(|p| cam.project(&p)), shade::FLOOR, 255, mask);
+        fill(
+            pm,
+            &corners.map(|p| cam.project(&p)),
+            shade::FLOOR,
+            255,
+            mask,
+        );
         let mut grid = PathBuilder::new();
         let mut axis_lines = PathBuilder::new();
         let mut x = floor.min[0];
         while x <= floor.max[0] + 1e-6 {
-            let pb = if x.abs() < 1e-6 { &mut axis_lines } else { &mut grid };
-            segment(pb, cam, Point3::new(x, floor.min[1], 0.0), Point3::new(x, floor.max[1], 0.0));
+            let pb = if x.abs() < 1e-6 {
+                &mut axis_lines
+            } else {
+                &mut grid
+            };
+            segment(
+                pb,
+                cam,
+                Point3::new(x, floor.min[1], 0.0),
+                Point3::new(x, floor.max[1], 0.0),
+            );
             x += floor.step;
         }
         let mut y = floor.min[1];
         while y <= floor.max[1] + 1e-6 {
-            let pb = if y.abs() < 1e-6 { &mut axis_lines } else { &mut grid };
-            segment(pb, cam, Point3::new(floor.min[0], y, 0.0), Point3::new(floor.max[0], y, 0.0));
+            let pb = if y.abs() < 1e-6 {
+                &mut axis_lines
+            } else {
+                &mut grid
+            };
+            segment(
+                pb,
+                cam,
+                Point3::new(floor.min[0], y, 0.0),
+                Point3::new(floor.max[0], y, 0.0),
+            );
             y += floor.step;
         }
         stroke(pm, grid, shade::GRID, 0.8 * unit, mask);
@@ -71,13 +102,22 @@ pub fn draw(pm: &mut Pixmap, scene: &Scene, cam: &Camera, vp: Viewport, layers: 
             if pts.iter().any(|p| p.z < 0.0) {
                 continue;
             }
-            polygon(&mut pb, pts.iter().map(|p| cam.project(&Point3::new(p.x, p.y, 0.0))));
+            polygon(
+                &mut pb,
+                pts.iter().map(|p| cam.project(&Point3::new(p.x, p.y, 0.0))),
+            );
         }
         if let Some(path) = pb.finish() {
             let mut paint = Paint::default();
             paint.set_color_rgba8(40, 46, 60, 34);
             paint.anti_alias = true;
-            pm.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), mask);
+            pm.fill_path(
+                &path,
+                &paint,
+                FillRule::Winding,
+                Transform::identity(),
+                mask,
+            );
         }
     }
 
@@ -96,23 +136,41 @@ pub fn draw(pm: &mut Pixmap, scene: &Scene, cam: &Camera, vp: Viewport, layers: 
         for k in 0..PIECES {
             let a = Point3::origin() + dir * (k as f64 / PIECES as f64);
             let b = Point3::origin() + dir * ((k + 1) as f64 / PIECES as f64);
-            items.push((cam.depth(&nalgebra::center(&a, &b)), Item::Axis { axis, a, b }));
+            items.push((
+                cam.depth(&nalgebra::center(&a, &b)),
+                Item::Axis { axis, a, b },
+            ));
         }
     }
     items.sort_by(|a, b| b.0.total_cmp(&a.0));
 
-    let seam = Stroke { width: 0.9, ..Stroke::default() };
-    let mut paint = Paint { anti_alias: true, ..Paint::default() };
+    let seam = Stroke {
+        width: 0.9,
+        ..Stroke::default()
+    };
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
     for (_, item) in &items {
         match item {
             Item::Face(i) => {
                 let f = &scene.mesh.faces[*i];
                 let rgb = light.shade(scene.colors[*i], &f.normal);
                 let mut pb = PathBuilder::new();
-                polygon(&mut pb, scene.mesh.face_points(f).iter().map(|p| cam.project(p)));
+                polygon(
+                    &mut pb,
+                    scene.mesh.face_points(f).iter().map(|p| cam.project(p)),
+                );
                 if let Some(path) = pb.finish() {
                     paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
-                    pm.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), mask);
+                    pm.fill_path(
+                        &path,
+                        &paint,
+                        FillRule::Winding,
+                        Transform::identity(),
+                        mask,
+                    );
                     // The same colour along the outline hides anti-aliasing
                     // seams between neighbouring polygons.
                     pm.stroke_path(&path, &paint, &seam, Transform::identity(), mask);
@@ -147,19 +205,61 @@ pub fn draw(pm: &mut Pixmap, scene: &Scene, cam: &Camera, vp: Viewport, layers: 
 
     if layers.labels {
         let size = (11.0 * unit).max(9.0);
+        let mut placed: Vec<(f32, f32, f32)> = Vec::new();
         for label in &scene.labels {
             let (x, y) = cam.project(&label.at);
             let w = text::width(&label.text, size);
-            let r = 0.5 * size + 2.0;
-            let (cx, cy) = (x + 0.9 * r, y - 0.9 * r);
-            if let Some(circle) = PathBuilder::from_circle(cx, cy, r.max(0.5 * w + 3.0)) {
-                let mut p = Paint { anti_alias: true, ..Paint::default() };
+            let r = (0.5 * size + 2.0).max(0.5 * w + 3.0);
+            // Beside the module, moved round it until it clears the
+            // labels already placed.
+            let free = |cx: f32, cy: f32| {
+                placed
+                    .iter()
+                    .all(|(px, py, pr)| (cx - px).hypot(cy - py) > 0.95 * (r + pr))
+            };
+            let offsets = [
+                (0.9, -0.9),
+                (-0.9, -0.9),
+                (0.9, 0.9),
+                (-0.9, 0.9),
+                (2.0, 0.0),
+                (-2.0, 0.0),
+                (0.0, -2.0),
+                (0.0, 2.0),
+            ];
+            let (cx, cy) = offsets
+                .iter()
+                .map(|(dx, dy)| (x + dx * r, y + dy * r))
+                .find(|(cx, cy)| free(*cx, *cy))
+                .unwrap_or((x + 0.9 * r, y - 0.9 * r));
+            placed.push((cx, cy, r));
+            if let Some(circle) = PathBuilder::from_circle(cx, cy, r) {
+                let mut p = Paint {
+                    anti_alias: true,
+                    ..Paint::default()
+                };
                 p.set_color_rgba8(255, 255, 255, 230);
                 pm.fill_path(&circle, &p, FillRule::Winding, Transform::identity(), mask);
                 p.set_color_rgba8(shade::TEXT[0], shade::TEXT[1], shade::TEXT[2], 255);
-                pm.stroke_path(&circle, &p, &Stroke { width: 0.8 * unit, ..Stroke::default() }, Transform::identity(), mask);
+                pm.stroke_path(
+                    &circle,
+                    &p,
+                    &Stroke {
+                        width: 0.8 * unit,
+                        ..Stroke::default()
+                    },
+                    Transform::identity(),
+                    mask,
+                );
             }
-            text::draw(pm, &label.text, cx - 0.5 * w, cy + 0.36 * size, size, shade::TEXT);
+            text::draw(
+                pm,
+                &label.text,
+                cx - 0.5 * w,
+                cy + 0.36 * size,
+                size,
+                shade::TEXT,
+            );
         }
     }
 }
@@ -170,7 +270,12 @@ fn clip_mask(pm: &Pixmap, vp: Viewport) -> Option<tiny_skia::Mask> {
     }
     let mut mask = tiny_skia::Mask::new(pm.width(), pm.height())?;
     let rect = Rect::from_xywh(vp.x, vp.y, vp.w, vp.h)?;
-    mask.fill_path(&PathBuilder::from_rect(rect), FillRule::Winding, false, Transform::identity());
+    mask.fill_path(
+        &PathBuilder::from_rect(rect),
+        FillRule::Winding,
+        false,
+        Transform::identity(),
+    );
     Some(mask)
 }
 
@@ -196,28 +301,53 @@ fn segment(pb: &mut PathBuilder, cam: &Camera, a: Point3<f64>, b: Point3<f64>) {
 }
 
 /// Fills a polygon in one colour.
-pub fn fill(pm: &mut Pixmap, pts: &[(f32, f32)], rgb: Rgb, alpha: u8, mask: Option<&tiny_skia::Mask>) {
+pub fn fill(
+    pm: &mut Pixmap,
+    pts: &[(f32, f32)],
+    rgb: Rgb,
+    alpha: u8,
+    mask: Option<&tiny_skia::Mask>,
+) {
     let mut pb = PathBuilder::new();
     polygon(&mut pb, pts.iter().copied());
     if let Some(path) = pb.finish() {
-        let mut paint = Paint { anti_alias: true, ..Paint::default() };
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
         paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], alpha);
-        pm.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), mask);
+        pm.fill_path(
+            &path,
+            &paint,
+            FillRule::Winding,
+            Transform::identity(),
+            mask,
+        );
     }
 }
 
 fn stroke(pm: &mut Pixmap, pb: PathBuilder, rgb: Rgb, width: f32, mask: Option<&tiny_skia::Mask>) {
     if let Some(path) = pb.finish() {
-        let mut paint = Paint { anti_alias: true, ..Paint::default() };
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
         paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
-        let s = Stroke { width, line_cap: LineCap::Round, ..Stroke::default() };
+        let s = Stroke {
+            width,
+            line_cap: LineCap::Round,
+            ..Stroke::default()
+        };
         pm.stroke_path(&path, &paint, &s, Transform::identity(), mask);
     }
 }
 
 fn dot(pm: &mut Pixmap, (x, y): (f32, f32), r: f32, rgb: Rgb, mask: Option<&tiny_skia::Mask>) {
     if let Some(c) = PathBuilder::from_circle(x, y, r) {
-        let mut paint = Paint { anti_alias: true, ..Paint::default() };
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
         paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
         pm.fill_path(&c, &paint, FillRule::Winding, Transform::identity(), mask);
     }

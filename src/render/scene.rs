@@ -30,7 +30,11 @@ impl Floor {
         }
         let snap_lo = |v: f64| ((v - 60.0) / step).floor() * step;
         let snap_hi = |v: f64| ((v + 60.0) / step).ceil() * step;
-        Floor { min: [snap_lo(lo[0]), snap_lo(lo[1])], max: [snap_hi(hi[0]), snap_hi(hi[1])], step }
+        Floor {
+            min: [snap_lo(lo[0]), snap_lo(lo[1])],
+            max: [snap_hi(hi[0]), snap_hi(hi[1])],
+            step,
+        }
     }
 
     /// The floor covering both.
@@ -101,26 +105,46 @@ impl Scene {
         frames: &Frames,
         highlight: &Highlight,
     ) -> Scene {
-        let mut scene = Scene { axes: 120.0, ..Scene::default() };
+        let mut scene = Scene {
+            axes: 120.0,
+            ..Scene::default()
+        };
         for (i, link) in chain.modules.iter().enumerate() {
-            let Some(ty) = catalog.module(link.type_id) else { continue };
+            let Some(ty) = catalog.module(link.type_id) else {
+                continue;
+            };
             let red = highlight.modules.contains(&i);
             let before = scene.mesh.points.len();
             for (b, body) in ty.bodies.iter().enumerate() {
                 let pose = frames.part(i, body.part);
-                scene.mesh.add_shape(&body.shape, pose, Owner::Module { module: i, body: b });
-                let color = if red { shade::COLLISION } else { shade::body_color(ty.id, body.part, &body.name) };
+                scene
+                    .mesh
+                    .add_shape(&body.shape, pose, Owner::Module { module: i, body: b });
+                let color = if red {
+                    shade::COLLISION
+                } else {
+                    shade::body_color(ty.id, body.part, &body.name)
+                };
                 scene.colors.resize(scene.mesh.faces.len(), color);
             }
             if i > 0 && scene.mesh.points.len() > before {
                 let pts = &scene.mesh.points[before..];
                 let (lo, hi) = super::camera::bounds(pts);
-                scene.labels.push(Label { at: nalgebra::center(&lo, &hi), text: i.to_string() });
+                scene.labels.push(Label {
+                    at: nalgebra::center(&lo, &hi),
+                    text: i.to_string(),
+                });
             }
         }
         for (k, ob) in scheme.obstacles.iter().enumerate() {
-            scene.mesh.add_shape(&ob.shape, &Iso::identity(), Owner::Obstacle(k));
-            let color = if highlight.obstacles.contains(&k) { shade::COLLISION } else { shade::OBSTACLE };
+            scene
+                .mesh
+                .add_shape(&ob.shape, &Iso::identity(), Owner::Obstacle(k));
+            let color = if highlight.obstacles.contains(&k) {
+                shade::COLLISION
+            } else {
+                shade::OBSTACLE
+            };
             scene.colors.resize(scene.mesh.faces.len(), color);
         }
         scene.floor = Some(Floor::around(&scene.mesh.points));
@@ -136,7 +160,11 @@ impl Scene {
         if let Some(f) = &self.floor {
             v.extend_from_slice(&f.corners());
         }
-        v.extend([Point3::new(self.axes, 0.0, 0.0), Point3::new(0.0, self.axes, 0.0), Point3::new(0.0, 0.0, self.axes)]);
+        v.extend([
+            Point3::new(self.axes, 0.0, 0.0),
+            Point3::new(0.0, self.axes, 0.0),
+            Point3::new(0.0, 0.0, self.axes),
+        ]);
         if let Some(t) = &self.tool {
             for i in 0..3 {
                 v.push(t * Point3::from(nalgebra::Vector3::ith(i, super::raster::TRIAD)));

@@ -54,8 +54,14 @@ pub fn body_color(type_id: u8, part: Part, body_name: &str) -> Rgb {
         }
         // Other catalogues' types: a stable hue per type number.
         n => {
-            const PALETTE: [Rgb; 6] =
-                [[132, 96, 196], [44, 160, 170], [196, 120, 60], [110, 140, 60], [160, 90, 140], [90, 110, 170]];
+            const PALETTE: [Rgb; 6] = [
+                [132, 96, 196],
+                [44, 160, 170],
+                [196, 120, 60],
+                [110, 140, 60],
+                [160, 90, 140],
+                [90, 110, 170],
+            ];
             PALETTE[usize::from(n) % PALETTE.len()]
         }
     }
@@ -71,13 +77,17 @@ pub struct Light {
 impl Light {
     pub fn for_camera(cam: &Camera) -> Light {
         let key = (cam.right * -0.45 + cam.up * 0.75 - cam.forward * 0.55).normalize();
-        Light { key, head: -cam.forward }
+        Light {
+            key,
+            head: -cam.forward,
+        }
     }
 
     /// The colour of a face with outward `normal`.
     #[inline]
     pub fn shade(&self, base: Rgb, normal: &Vector3<f64>) -> Rgb {
-        let k = 0.34 + 0.58 * normal.dot(&self.key).max(0.0) + 0.22 * normal.dot(&self.head).max(0.0);
+        let k =
+            0.34 + 0.58 * normal.dot(&self.key).max(0.0) + 0.22 * normal.dot(&self.head).max(0.0);
         base.map(|c| (f64::from(c) * k).round().clamp(0.0, 255.0) as u8)
     }
 }

@@ -53,7 +53,9 @@ pub fn draw(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, size: f32, color: R
             let mut last: Option<ab_glyph::Point> = None;
             for curve in &outline.curves {
                 let start = match curve {
-                    OutlineCurve::Line(a, _) | OutlineCurve::Quad(a, _, _) | OutlineCurve::Cubic(a, _, _, _) => *a,
+                    OutlineCurve::Line(a, _)
+                    | OutlineCurve::Quad(a, _, _)
+                    | OutlineCurve::Cubic(a, _, _, _) => *a,
                 };
                 if last != Some(start) {
                     if last.is_some() {
@@ -91,7 +93,13 @@ pub fn draw(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, size: f32, color: R
         let mut paint = Paint::default();
         paint.set_color_rgba8(color[0], color[1], color[2], 255);
         paint.anti_alias = true;
-        pixmap.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+        pixmap.fill_path(
+            &path,
+            &paint,
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
     }
     pen - x
 }
