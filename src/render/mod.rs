@@ -171,6 +171,7 @@ fn caption(pm: &mut Pixmap, lines: &[String]) -> Viewport {
     }
     let line_h = size * 1.35;
     let strip = line_h * lines.len() as f32 + size * 0.6;
+    let strip = strip.round();
     if let Some(r) = Rect::from_xywh(0.0, h - strip, w, strip) {
         let mut paint = tiny_skia::Paint::default();
         paint.set_color_rgba8(255, 255, 255, 255);
@@ -237,13 +238,15 @@ fn divide(pm: &mut Pixmap, vps: &[Viewport]) {
     let mut paint = tiny_skia::Paint::default();
     paint.set_color_rgba8(214, 218, 224, 255);
     for vp in vps {
-        if vp.x > 0.5 {
-            if let Some(r) = Rect::from_xywh(vp.x, vp.y, 1.0, vp.h) {
+        // Whole pixels: the lines stay crisp.
+        let (x, y, w, h) = (vp.x.round(), vp.y.round(), vp.w.round(), vp.h.round());
+        if x > 0.5 {
+            if let Some(r) = Rect::from_xywh(x, y, 1.0, h) {
                 pm.fill_rect(r, &paint, tiny_skia::Transform::identity(), None);
             }
         }
-        if vp.y > 0.5 {
-            if let Some(r) = Rect::from_xywh(vp.x, vp.y, vp.w, 1.0) {
+        if y > 0.5 {
+            if let Some(r) = Rect::from_xywh(x, y, w, 1.0) {
                 pm.fill_rect(r, &paint, tiny_skia::Transform::identity(), None);
             }
         }

@@ -204,7 +204,7 @@ pub fn draw(pm: &mut Pixmap, scene: &Scene, cam: &Camera, vp: Viewport, layers: 
     }
 
     if layers.labels {
-        let size = (11.0 * unit).max(9.0);
+        let size = (11.0 * unit).max(7.0);
         let mut placed: Vec<(f32, f32, f32)> = Vec::new();
         for label in &scene.labels {
             let (x, y) = cam.project(&label.at);
