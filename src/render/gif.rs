@@ -1,10 +1,12 @@
 //! Animated GIF output: one frame per pixmap at a fixed frame rate,
-//! looping, written atomically.
+//! looping, written atomically. Palette quantisation and LZW compression
+//! run per frame in parallel (the gif crate, which the image crate's
+//! encoder wraps, exposes both steps); only the final write is sequential.
 
 use std::path::Path;
 
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame, RgbaImage};
+use gif::{Encoder, Frame, Repeat};
+use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 use super::RenderError;
@@ -13,20 +15,40 @@ use super::RenderError;
 /// have few colours, so the fast end looks the same.
 const SPEED: i32 = 20;
 
-/// Encodes `frames` (all the same size) as a looping GIF at `fps`.
+fn encode_error(e: impl std::fmt::Display) -> RenderError {
+    RenderError::Encode(e.to_string())
+}
+
+/// Encodes `frames` (all the same size) as a looping GIF at `fps`
+/// (1..=100; GIF delays are whole hundredths of a second).
 pub fn encode(frames: &[Pixmap], fps: u32) -> Result<Vec<u8>, RenderError> {
-    let fps = fps.max(1);
+    let first = frames
+        .first()
+        .ok_or_else(|| RenderError::Empty("no frames".into()))?;
+    let (w, h) = (first.width(), first.height());
+    let (gw, gh) = (
+        u16::try_from(w).map_err(encode_error)?,
+        u16::try_from(h).map_err(encode_error)?,
+    );
+    let delay = (100 / fps.clamp(1, 100)) as u16;
+    let encoded: Vec<Frame<'static>> = frames
+        .par_iter()
+        .map(|pm| {
+            if (pm.width(), pm.height()) != (w, h) {
+                return Err(RenderError::Encode("frames differ in size".into()));
+            }
+            let mut frame = Frame::from_rgb_speed(gw, gh, &super::png::rgb(pm), SPEED);
+            frame.delay = delay;
+            frame.make_lzw_pre_encoded();
+            Ok(frame)
+        })
+        .collect::<Result<_, _>>()?;
     let mut buf = Vec::new();
     {
-        let mut enc = GifEncoder::new_with_speed(&mut buf, SPEED);
-        enc.set_repeat(Repeat::Infinite)
-            .map_err(|e| RenderError::Encode(e.to_string()))?;
-        for pm in frames {
-            let img = RgbaImage::from_raw(pm.width(), pm.height(), pm.data().to_vec())
-                .ok_or_else(|| RenderError::Encode("frame buffer size".into()))?;
-            let frame = Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(1000, fps));
-            enc.encode_frame(frame)
-                .map_err(|e| RenderError::Encode(e.to_string()))?;
+        let mut enc = Encoder::new(&mut buf, gw, gh, &[]).map_err(encode_error)?;
+        enc.set_repeat(Repeat::Infinite).map_err(encode_error)?;
+        for f in &encoded {
+            enc.write_lzw_pre_encoded_frame(f).map_err(encode_error)?;
         }
     }
     Ok(buf)
