@@ -10,6 +10,7 @@ mod context;
 mod fk;
 mod generate;
 mod ik;
+mod render;
 mod scheme;
 
 use std::io::Write;
@@ -27,7 +28,11 @@ pub fn main() -> u8 {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { exit::USAGE } else { exit::OK };
+            return if e.use_stderr() {
+                exit::USAGE
+            } else {
+                exit::OK
+            };
         }
     };
     let ctx = Context::new(&cli);
@@ -39,6 +44,7 @@ pub fn main() -> u8 {
         Command::Collide(a) => collide::run(&ctx, a),
         Command::Ik(a) => ik::run(&ctx, a),
         Command::Bus(cmd) => bus::run(&ctx, cmd),
+        Command::Render(a) => render::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,
