@@ -8,6 +8,8 @@ pub mod diag;
 pub mod exit;
 pub mod fsutil;
 pub mod kinematics;
+pub mod program;
 mod ron_file;
 pub mod ron_tree;
 pub mod scheme;
+pub mod sim;

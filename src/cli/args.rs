@@ -59,6 +59,9 @@ pub enum Command {
     /// Generate man pages or shell completions.
     #[command(subcommand)]
     Generate(GenerateCommand),
+    /// Dry-run a motion program without motors: every command shown as it
+    /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
+    Check(CheckArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -124,4 +127,25 @@ pub enum GenerateCommand {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file (RON) with the taught arrays; default the program's
+    /// `USES "file"` (relative to the program).
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Wait for Enter before each command (the paper's STEP); `q` aborts.
+    #[arg(long)]
+    pub step: bool,
+    /// Input script: lines `TIME IN N ON|OFF` (default: every awaited
+    /// input arrives at once, `IF IN` reads OFF).
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
 }

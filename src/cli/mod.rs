@@ -4,6 +4,7 @@
 
 mod args;
 mod catalog;
+mod check;
 mod context;
 mod fk;
 mod generate;
@@ -24,7 +25,11 @@ pub fn main() -> u8 {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { exit::USAGE } else { exit::OK };
+            return if e.use_stderr() {
+                exit::USAGE
+            } else {
+                exit::OK
+            };
         }
     };
     let ctx = Context::new(&cli);
@@ -33,6 +38,7 @@ pub fn main() -> u8 {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Check(a) => check::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

@@ -1,0 +1,261 @@
+//! `modarm check`: the dry run. Parses and checks the program, then runs it
+//! on the kinematic model, printing every command as it executes (human
+//! lines, or JSON lines with `--format json`) and a summary.
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use crate::diag::{Diagnostic, Report, Severity};
+use crate::exit;
+use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
+use crate::program::{codes, inputs::Inputs, CheckEnv, Positions};
+
+use super::args::CheckArgs;
+use super::{Context, Failure};
+
+pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
+    let (_catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let source = ctx.read(&a.program)?;
+    let (program, mut diags) = crate::program::parse(&source.text);
+
+    let pos_path: Option<PathBuf> = a.positions.clone().or_else(|| {
+        program
+            .uses
+            .as_ref()
+            .map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f))
+    });
+    let positions = match &pos_path {
+        None => Positions::for_scheme(&scheme),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                Failure::Usage(format!("cannot read positions file {}: {e}", p.display()))
+            })?;
+            match Positions::parse(&text) {
+                Ok(pos) => pos,
+                Err(e) => {
+                    let mut d = Diagnostic::error(codes::POSITIONS_FILE, format!("positions file {}:{e}", p.display()))
+                        .help("a positions file is RON: (scheme: \"..\", matrix: [[..],[..],[..]], arrays: {\"NAME\": [Some((joints: [..], world: (x, y, z, rx, ry, rz))), None]})");
+                    if let Some((_, span)) = &program.uses {
+                        d = d.at(span.clone()).label("named here");
+                    } else {
+                        d = d.place("--positions");
+                    }
+                    diags.push(d);
+                    Positions::for_scheme(&scheme)
+                }
+            }
+        }
+    };
+    let same_scheme = positions.matches(&scheme);
+    if !same_scheme {
+        let mut d = Diagnostic::warning(
+            codes::OTHER_SCHEME,
+            format!("the positions were taught on scheme `{}` with another matrix", positions.scheme),
+        )
+        .help(format!(
+            "taught joint values are ignored; their world poses are used on `{}` (matrix {:?}). Re-teach to be sure",
+            scheme.name,
+            crate::scheme::matrix::Matrix::of(&scheme).rows()
+        ));
+        d = match &program.uses {
+            Some((_, span)) => d.at(span.clone()).label("taught on another scheme"),
+            None => d.place("--positions"),
+        };
+        diags.push(d);
+    }
+    let inputs = match &a.inputs {
+        None => Inputs::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                Failure::Usage(format!("cannot read input script {}: {e}", p.display()))
+            })?;
+            Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))?
+        }
+    };
+    diags.extend(crate::program::check(
+        &program,
+        CheckEnv {
+            dof: Some(chain.dof()),
+            positions: Some(&positions),
+        },
+    ));
+    diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
+
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let warnings = diags
+        .iter()
+        .filter(|d| d.severity == Severity::Warning)
+        .count() as u64;
+    let errors = diags.len() as u64 - warnings;
+    let report = Report::new(source.clone(), diags);
+    if ctx.json() {
+        for d in report.to_json() {
+            let mut v = serde_json::to_value(&d).expect("json");
+            v["type"] = json!("diagnostic");
+            let _ = writeln!(out, "{v}");
+        }
+    } else if !report.items.is_empty() {
+        eprint!("{}", report.render(ctx.color));
+    }
+    if errors > 0 {
+        let summary = Summary {
+            problems: errors,
+            warnings,
+            ..Summary::default()
+        };
+        finish(ctx, &mut out, &summary, false);
+        return Ok(exit::INVALID);
+    }
+
+    let setup = RunSetup {
+        chain: &chain,
+        text: &source.text,
+        positions: Some(&positions),
+        same_scheme,
+        planner: crate::sim::planner(&chain, &scheme),
+        inputs: &inputs,
+    };
+    let mut summary = {
+        let mut sink = Printer {
+            json: ctx.json(),
+            step: a.step,
+            out: &mut out,
+        };
+        Machine::new(&program, setup).run(&program, &mut sink)
+    };
+    summary.warnings += warnings;
+    finish(ctx, &mut out, &summary, true);
+    Ok(if summary.problems > 0 || summary.aborted {
+        exit::INVALID
+    } else {
+        exit::OK
+    })
+}
+
+fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
+    if ctx.json() {
+        let mut v = serde_json::to_value(s).expect("json");
+        v["type"] = json!("summary");
+        v["ran"] = json!(ran);
+        v["clean"] = json!(s.problems == 0 && !s.aborted);
+        let _ = writeln!(out, "{v}");
+    } else {
+        if !ran {
+            let _ = writeln!(out, "not run: the program has {} error(s)", s.problems);
+        }
+        let _ = writeln!(
+            out,
+            "summary: {} commands, {} motions, {} problems, {} warnings, cycle time {:.2} s, path length {:.1} mm{}{}",
+            s.commands,
+            s.motions,
+            s.problems,
+            s.warnings,
+            s.cycle_time,
+            s.path_length,
+            if s.stopped { ", ended by STOP" } else { "" },
+            if s.aborted { ", ABORTED in step mode" } else { "" },
+        );
+    }
+    let _ = out.flush();
+}
+
+/// Prints the run as it happens.
+struct Printer<'w, W: Write> {
+    json: bool,
+    step: bool,
+    out: &'w mut W,
+}
+
+impl<W: Write> Sink for Printer<'_, W> {
+    fn before(&mut self, cmd: &Command) -> bool {
+        if !self.step {
+            return true;
+        }
+        let _ = self.out.flush();
+        eprint!(
+            "step  line {:>4}: {}   [Enter = run, q = abort] ",
+            cmd.line, cmd.text
+        );
+        let _ = std::io::stderr().flush();
+        let mut answer = String::new();
+        match std::io::stdin().lock().read_line(&mut answer) {
+            Ok(0) | Err(_) => false,
+            Ok(_) => !answer.trim().eq_ignore_ascii_case("q"),
+        }
+    }
+
+    fn done(&mut self, cmd: &Command, o: &Outcome) {
+        if self.json {
+            let v = json!({
+                "type": "command", "line": cmd.line, "col": cmd.col, "text": cmd.text, "depth": cmd.depth,
+                "time": round3(cmd.time), "duration": round3(o.duration), "result": o.result, "ok": o.ok,
+            });
+            let _ = writeln!(self.out, "{v}");
+        } else {
+            let indent = "  ".repeat(cmd.depth.min(20));
+            let text = format!("{indent}{}", cmd.text);
+            let _ = writeln!(
+                self.out,
+                "{:>5}  {:<44} {:<28} t={:.2} s",
+                cmd.line,
+                text,
+                if o.ok {
+                    o.result.clone()
+                } else {
+                    format!("FAILED: {}", o.result)
+                },
+                cmd.time + o.duration
+            );
+        }
+    }
+
+    fn problem(&mut self, p: &Problem) {
+        if self.json {
+            let mut v = serde_json::to_value(p).expect("json");
+            v["type"] = json!("problem");
+            v["time"] = json!(round3(p.time));
+            v["fraction"] = json!(round3(p.fraction));
+            let _ = writeln!(self.out, "{v}");
+        } else {
+            let sev = match p.severity {
+                Severity::Error => "error",
+                Severity::Warning => "warning",
+            };
+            let mut who = String::new();
+            if let Some(j) = p.joint {
+                who = format!(" joint J{j}");
+            }
+            if !p.modules.is_empty() {
+                let m: Vec<String> = p.modules.iter().map(|m| m.to_string()).collect();
+                who.push_str(&format!(
+                    " module{} {}",
+                    if m.len() > 1 { "s" } else { "" },
+                    m.join(", ")
+                ));
+            }
+            let _ = writeln!(
+                self.out,
+                "       {sev}[{}]: line {}:{} `{}`: {} ({}t={:.2} s, {:.0}% of the move)",
+                p.kind,
+                p.line,
+                p.col,
+                p.command,
+                p.message,
+                if who.is_empty() {
+                    String::new()
+                } else {
+                    format!("{};", who.trim_start()) + " "
+                },
+                p.time,
+                p.fraction * 100.0
+            );
+        }
+    }
+}
+
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}

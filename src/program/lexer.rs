@@ -1,0 +1,147 @@
+//! The lexer: program text to tokens with byte spans. `;` starts a comment
+//! that runs to the end of the line. Bad characters are reported and
+//! skipped so every error of a line can still be found.
+
+use crate::diag::Diagnostic;
+
+use super::codes;
+use super::token::{Token, TokenKind};
+
+/// Splits `text` into tokens (always ending with `Eof`) and the lexical
+/// errors met on the way.
+pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
+    let mut tokens = Vec::new();
+    let mut diags = Vec::new();
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    while i < text.len() {
+        let c = text[i..].chars().next().unwrap_or('\0');
+        let start = i;
+        let single = |k: TokenKind| Some((k, start + 1));
+        let tok = match c {
+            '\n' => single(TokenKind::Newline),
+            ' ' | '\t' | '\r' => {
+                i += 1;
+                continue;
+            }
+            ';' => {
+                i = text[i..].find('\n').map_or(text.len(), |n| i + n);
+                continue;
+            }
+            '(' => single(TokenKind::LParen),
+            ')' => single(TokenKind::RParen),
+            '[' => single(TokenKind::LBracket),
+            ']' => single(TokenKind::RBracket),
+            ',' => single(TokenKind::Comma),
+            '=' => single(TokenKind::Eq),
+            '+' => single(TokenKind::Plus),
+            '-' => single(TokenKind::Minus),
+            '*' => single(TokenKind::Star),
+            '/' => single(TokenKind::Slash),
+            '"' => {
+                let rest = &text[i + 1..];
+                let line_end = rest.find('\n').unwrap_or(rest.len());
+                match rest[..line_end].find('"') {
+                    Some(n) => Some((TokenKind::Str(rest[..n].to_string()), i + 1 + n + 1)),
+                    None => {
+                        let end = i + 1 + line_end;
+                        diags.push(
+                            Diagnostic::error(codes::UNTERMINATED_STRING, "unterminated string")
+                                .at(start..end)
+                                .label("this string has no closing `\"`")
+                                .help("strings end on the line they start: add a `\"`"),
+                        );
+                        Some((
+                            TokenKind::Str(rest[..line_end].trim_end_matches('\r').to_string()),
+                            end,
+                        ))
+                    }
+                }
+            }
+            '0'..='9' | '.' => {
+                let mut end = i;
+                while end < bytes.len() && bytes[end].is_ascii_digit() {
+                    end += 1;
+                }
+                if end < bytes.len() && bytes[end] == b'.' {
+                    end += 1;
+                    while end < bytes.len() && bytes[end].is_ascii_digit() {
+                        end += 1;
+                    }
+                }
+                let word = &text[i..end];
+                match word.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Some((TokenKind::Number(v), end)),
+                    _ => {
+                        diags.push(
+                            Diagnostic::error(
+                                codes::BAD_NUMBER,
+                                format!("`{word}` is not a number"),
+                            )
+                            .at(start..end)
+                            .label("not a number")
+                            .help("numbers are written like 12, -3.5 or .25"),
+                        );
+                        Some((TokenKind::Number(0.0), end))
+                    }
+                }
+            }
+            c if c.is_alphabetic() || c == '_' => {
+                let end = text[i..]
+                    .char_indices()
+                    .find(|(_, c)| !(c.is_alphanumeric() || *c == '_'))
+                    .map_or(text.len(), |(n, _)| i + n);
+                Some((TokenKind::Ident(text[i..end].to_string()), end))
+            }
+            other => {
+                let end = i + other.len_utf8();
+                diags.push(
+                    Diagnostic::error(codes::BAD_CHAR, format!("unexpected character {other:?}"))
+                        .at(start..end)
+                        .label("not part of the language")
+                        .help("comments start with `;`, strings are in double quotes"),
+                );
+                i = end;
+                continue;
+            }
+        };
+        if let Some((kind, end)) = tok {
+            tokens.push(Token {
+                kind,
+                span: start..end,
+            });
+            i = end;
+        }
+    }
+    tokens.push(Token {
+        kind: TokenKind::Eof,
+        span: text.len()..text.len(),
+    });
+    (tokens, diags)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comments_numbers_and_strings() {
+        let (t, d) = lex("MoveJ p[1] ; go\nPRINT \"hi\" 1.5");
+        assert!(d.is_empty());
+        let kinds: Vec<_> = t.iter().map(|t| t.kind.clone()).collect();
+        assert_eq!(kinds[0], TokenKind::Ident("MoveJ".into()));
+        assert_eq!(kinds[3], TokenKind::Number(1.0));
+        assert_eq!(kinds[5], TokenKind::Newline);
+        assert_eq!(kinds[7], TokenKind::Str("hi".into()));
+        assert_eq!(kinds[8], TokenKind::Number(1.5));
+        assert_eq!(t[0].span, 0..5);
+    }
+
+    #[test]
+    fn bad_characters_are_reported_and_skipped() {
+        let (t, d) = lex("DELAY @1\nPRINT \"open");
+        assert_eq!(d.len(), 2);
+        assert_eq!(d[0].span, Some(6..7));
+        assert!(matches!(t[1].kind, TokenKind::Number(_)));
+    }
+}

@@ -1,0 +1,67 @@
+//! Tokens of the motion-program language. Keywords are not separate token
+//! kinds: an identifier is compared case-insensitively where the grammar
+//! expects a keyword, so a misspelt keyword can be told apart from a name
+//! and offered a "did you mean".
+
+use std::ops::Range;
+
+/// Byte range into the program text.
+pub type Span = Range<usize>;
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum TokenKind {
+    /// A name or a keyword, as written.
+    Ident(String),
+    Number(f64),
+    /// A double-quoted string, quotes removed.
+    Str(String),
+    LParen,
+    RParen,
+    LBracket,
+    RBracket,
+    Comma,
+    Eq,
+    Plus,
+    Minus,
+    Star,
+    Slash,
+    /// End of a line (comments are dropped by the lexer).
+    Newline,
+    Eof,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Token {
+    pub kind: TokenKind,
+    pub span: Span,
+}
+
+impl Token {
+    /// True when the token is the keyword `kw` (given in upper case).
+    pub fn is_kw(&self, kw: &str) -> bool {
+        matches!(&self.kind, TokenKind::Ident(s) if s.eq_ignore_ascii_case(kw))
+    }
+}
+
+impl TokenKind {
+    /// How the token is named in "expected X, found Y".
+    pub fn describe(&self) -> String {
+        match self {
+            TokenKind::Ident(s) => format!("`{s}`"),
+            TokenKind::Number(n) => format!("number `{n}`"),
+            TokenKind::Str(_) => "a string".into(),
+            TokenKind::LParen => "`(`".into(),
+            TokenKind::RParen => "`)`".into(),
+            TokenKind::LBracket => "`[`".into(),
+            TokenKind::RBracket => "`]`".into(),
+            TokenKind::Comma => "`,`".into(),
+            TokenKind::Eq => "`=`".into(),
+            TokenKind::Plus => "`+`".into(),
+            TokenKind::Minus => "`-`".into(),
+            TokenKind::Star => "`*`".into(),
+            TokenKind::Slash => "`/`".into(),
+            TokenKind::Newline => "end of line".into(),
+            TokenKind::Eof => "end of file".into(),
+        }
+    }
+}
