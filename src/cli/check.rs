@@ -123,6 +123,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
             json: ctx.json(),
             step: a.step,
             out: &mut out,
+            pending: Vec::new(),
         };
         Machine::new(&program, setup).run(&program, &mut sink)
     };
@@ -167,6 +168,8 @@ struct Printer<'w, W: Write> {
     json: bool,
     step: bool,
     out: &'w mut W,
+    /// Problems of the running command, printed after its line.
+    pending: Vec<Problem>,
 }
 
 impl<W: Write> Sink for Printer<'_, W> {
@@ -187,7 +190,12 @@ impl<W: Write> Sink for Printer<'_, W> {
         }
     }
 
+    fn problem(&mut self, p: &Problem) {
+        self.pending.push(p.clone());
+    }
+
     fn done(&mut self, cmd: &Command, o: &Outcome) {
+        let pending = std::mem::take(&mut self.pending);
         if self.json {
             let v = json!({
                 "type": "command", "line": cmd.line, "col": cmd.col, "text": cmd.text, "depth": cmd.depth,
@@ -195,6 +203,13 @@ impl<W: Write> Sink for Printer<'_, W> {
             });
             let _ = writeln!(self.out, "{v}");
         } else {
+            let result = if o.ok {
+                o.result.clone()
+            } else {
+                let mut kinds: Vec<&str> = pending.iter().map(|p| p.kind).collect();
+                kinds.dedup();
+                format!("FAILED ({})", kinds.join(", "))
+            };
             let indent = "  ".repeat(cmd.depth.min(20));
             let text = format!("{indent}{}", cmd.text);
             let _ = writeln!(
@@ -202,17 +217,18 @@ impl<W: Write> Sink for Printer<'_, W> {
                 "{:>5}  {:<44} {:<28} t={:.2} s",
                 cmd.line,
                 text,
-                if o.ok {
-                    o.result.clone()
-                } else {
-                    format!("FAILED: {}", o.result)
-                },
+                result,
                 cmd.time + o.duration
             );
         }
+        for p in &pending {
+            self.print_problem(p);
+        }
     }
+}
 
-    fn problem(&mut self, p: &Problem) {
+impl<W: Write> Printer<'_, W> {
+    fn print_problem(&mut self, p: &Problem) {
         if self.json {
             let mut v = serde_json::to_value(p).expect("json");
             v["type"] = json!("problem");
@@ -224,31 +240,14 @@ impl<W: Write> Sink for Printer<'_, W> {
                 Severity::Error => "error",
                 Severity::Warning => "warning",
             };
-            let mut who = String::new();
-            if let Some(j) = p.joint {
-                who = format!(" joint J{j}");
-            }
-            if !p.modules.is_empty() {
-                let m: Vec<String> = p.modules.iter().map(|m| m.to_string()).collect();
-                who.push_str(&format!(
-                    " module{} {}",
-                    if m.len() > 1 { "s" } else { "" },
-                    m.join(", ")
-                ));
-            }
             let _ = writeln!(
                 self.out,
-                "       {sev}[{}]: line {}:{} `{}`: {} ({}t={:.2} s, {:.0}% of the move)",
+                "       {sev}[{}]: line {}:{} `{}`: {} (t={:.2} s, {:.0}% of the move)",
                 p.kind,
                 p.line,
                 p.col,
                 p.command,
                 p.message,
-                if who.is_empty() {
-                    String::new()
-                } else {
-                    format!("{};", who.trim_start()) + " "
-                },
                 p.time,
                 p.fraction * 100.0
             );

@@ -800,12 +800,11 @@ impl<'a> Machine<'a> {
             if let Some(c) = col.sweep(&from, &goal) {
                 let time = self.t + profile.time_at(c.fraction);
                 let msg = format!(
-                    "collision of {} ({} {:.1} mm, limit {:.1} mm) at {:.0}% of the move",
+                    "collision of {} ({} {:.1} mm, limit {:.1} mm)",
                     c.describe(),
                     c.check,
                     c.distance,
                     c.limit,
-                    c.fraction * 100.0
                 );
                 self.problem(
                     sink,
@@ -876,12 +875,11 @@ impl<'a> Machine<'a> {
             if let Some((i, v)) = chain.out_of_limits(q) {
                 let j = &chain.joints[i];
                 let msg = format!(
-                    "J{} (module {}) reaches {:.2} {} at {:.0}% of the line, outside its limits {:.1}..{:.1} {}",
+                    "J{} (module {}) reaches {:.2} {} mid-line, outside its limits {:.1}..{:.1} {}",
                     i + 1,
                     j.module,
                     j.to_user(v),
                     j.unit(),
-                    fraction * 100.0,
                     j.to_user(j.min),
                     j.to_user(j.max),
                     j.unit()
@@ -902,12 +900,11 @@ impl<'a> Machine<'a> {
                         hit = true;
                         let f = (k as f64 + c.fraction) / samples as f64;
                         let msg = format!(
-                            "collision of {} ({} {:.1} mm, limit {:.1} mm) at {:.0}% of the line",
+                            "collision of {} ({} {:.1} mm, limit {:.1} mm) on the line",
                             c.describe(),
                             c.check,
                             c.distance,
                             c.limit,
-                            f * 100.0
                         );
                         let ex = Extra {
                             joint: None,
