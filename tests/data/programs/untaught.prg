@@ -1,0 +1,6 @@
+USES "untaught.positions.ron"
+COORD SLOT[3]
+MOVEJ SLOT[1]
+FOR k = 1 TO 3
+  MOVEJ SLOT[k]
+END
