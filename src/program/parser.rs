@@ -21,6 +21,9 @@ pub const COMMANDS: &[&str] = &[
     "ELSE", "END", "SUB", "CALL",
 ];
 
+/// Deepest block nesting accepted (keeps every later pass's recursion shallow).
+pub const MAX_DEPTH: usize = 100;
+
 /// The allowed SPEED fractions (the pendant's quarter steps).
 pub const SPEEDS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 
@@ -226,6 +229,15 @@ fn apply(
                 );
             }
             push_stmt(Stmt { kind, span }, stack, program);
+        }
+        Line::Open(_) if stack.len() >= MAX_DEPTH => {
+            diags.push(
+                Diagnostic::error(codes::MISPLACED, format!("blocks nested deeper than {MAX_DEPTH}"))
+                    .at(span.clone())
+                    .label("too deep")
+                    .help("split the program into subroutines"),
+            );
+            stack.push(Block { kind: BlockKind::Broken, span, body: Vec::new(), otherwise: None });
         }
         Line::Open(kind) => {
             if matches!(kind, BlockKind::Sub { .. }) && !stack.is_empty() {
