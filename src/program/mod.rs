@@ -27,3 +27,30 @@ pub fn compile(text: &str, env: CheckEnv) -> (ast::Program, Vec<Diagnostic>) {
     diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
     (program, diags)
 }
+
+/// Compiles and dry-runs `text` on `chain` with the default planner of
+/// [`crate::sim::planner`]; events go to `sink`. Static errors stop it
+/// before any motion (they are returned).
+pub fn dry_run(
+    text: &str,
+    chain: &crate::kinematics::Chain,
+    scheme: &crate::scheme::Scheme,
+    positions: &Positions,
+    inputs: &inputs::Inputs,
+    sink: &mut dyn interp::Sink,
+) -> Result<interp::Summary, Vec<Diagnostic>> {
+    let env = CheckEnv { dof: Some(chain.dof()), positions: Some(positions) };
+    let (program, diags) = compile(text, env);
+    if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
+        return Err(diags);
+    }
+    let setup = interp::RunSetup {
+        chain,
+        text,
+        positions: Some(positions),
+        same_scheme: positions.matches(scheme),
+        planner: crate::sim::planner(chain, scheme),
+        inputs,
+    };
+    Ok(interp::Machine::new(&program, setup).run(&program, sink))
+}
