@@ -134,11 +134,9 @@ fn untaught_array_elements_are_caught_statically_and_at_run_time() {
         .stderr(predicate::str::contains("error[E0509]"))
         .stderr(predicate::str::contains(":2:7: `SLOT[2]` has not been taught yet"));
     // Through a loop index it is found while running, with its line.
-    modarm()
-        .args(["check", "schemes/arm6.ron", "tests/data/programs/untaught.prg"])
-        .assert()
-        .code(1)
-        .stdout(predicate::str::contains("error[not-taught]: line 5:3 `MOVEJ SLOT[k]`: SLOT[2] has not been taught yet"));
+    modarm().args(["check", "schemes/arm6.ron", "tests/data/programs/untaught.prg"]).assert().code(1).stdout(
+        predicate::str::contains("error[not-taught]: line 5:3 `MOVEJ SLOT[k]`: SLOT[2] has not been taught yet"),
+    );
 }
 
 #[test]
@@ -191,7 +189,8 @@ fn json_diagnostics_when_the_program_does_not_parse() {
         .assert()
         .code(1);
     let lines = json_lines(&out.get_output().stdout);
-    let codes: Vec<&str> = lines.iter().filter(|v| v["type"] == "diagnostic").map(|v| v["code"].as_str().unwrap()).collect();
+    let codes: Vec<&str> =
+        lines.iter().filter(|v| v["type"] == "diagnostic").map(|v| v["code"].as_str().unwrap()).collect();
     assert!(codes.contains(&"E0503") && codes.contains(&"E0512") && codes.contains(&"E0505"), "{codes:?}");
     assert_eq!(lines.last().unwrap()["ran"], false);
 }
@@ -211,10 +210,7 @@ fn positions_from_another_scheme_warn() {
 #[test]
 fn unreadable_files_exit_2() {
     modarm().args(["check", "schemes/arm6.ron", "programs/nope.prg"]).assert().code(2);
-    modarm()
-        .args(["check", "schemes/arm6.ron", "programs/cell_cycle.prg", "--positions", "nope.ron"])
-        .assert()
-        .code(2);
+    modarm().args(["check", "schemes/arm6.ron", "programs/cell_cycle.prg", "--positions", "nope.ron"]).assert().code(2);
 }
 
 #[test]

@@ -20,18 +20,15 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let source = ctx.read(&a.program)?;
     let (program, mut diags) = crate::program::parse(&source.text);
 
-    let pos_path: Option<PathBuf> = a.positions.clone().or_else(|| {
-        program
-            .uses
-            .as_ref()
-            .map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f))
-    });
+    let pos_path: Option<PathBuf> = a
+        .positions
+        .clone()
+        .or_else(|| program.uses.as_ref().map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f)));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                Failure::Usage(format!("cannot read positions file {}: {e}", p.display()))
-            })?;
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
             match Positions::parse(&text) {
                 Ok(pos) => pos,
                 Err(e) => {
@@ -68,27 +65,17 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let inputs = match &a.inputs {
         None => Inputs::default(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                Failure::Usage(format!("cannot read input script {}: {e}", p.display()))
-            })?;
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
             Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))?
         }
     };
-    diags.extend(crate::program::check(
-        &program,
-        CheckEnv {
-            dof: Some(chain.dof()),
-            positions: Some(&positions),
-        },
-    ));
+    diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
     diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
 
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
-    let warnings = diags
-        .iter()
-        .filter(|d| d.severity == Severity::Warning)
-        .count() as u64;
+    let warnings = diags.iter().filter(|d| d.severity == Severity::Warning).count() as u64;
     let errors = diags.len() as u64 - warnings;
     let report = Report::new(source.clone(), diags);
     if ctx.json() {
@@ -101,11 +88,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         eprint!("{}", report.render(ctx.color));
     }
     if errors > 0 {
-        let summary = Summary {
-            problems: errors,
-            warnings,
-            ..Summary::default()
-        };
+        let summary = Summary { problems: errors, warnings, ..Summary::default() };
         finish(ctx, &mut out, &summary, false);
         return Ok(exit::INVALID);
     }
@@ -119,21 +102,12 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         inputs: &inputs,
     };
     let mut summary = {
-        let mut sink = Printer {
-            json: ctx.json(),
-            step: a.step,
-            out: &mut out,
-            pending: Vec::new(),
-        };
+        let mut sink = Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new() };
         Machine::new(&program, setup).run(&program, &mut sink)
     };
     summary.warnings += warnings;
     finish(ctx, &mut out, &summary, true);
-    Ok(if summary.problems > 0 || summary.aborted {
-        exit::INVALID
-    } else {
-        exit::OK
-    })
+    Ok(if summary.problems > 0 || summary.aborted { exit::INVALID } else { exit::OK })
 }
 
 fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
@@ -178,10 +152,7 @@ impl<W: Write> Sink for Printer<'_, W> {
             return true;
         }
         let _ = self.out.flush();
-        eprint!(
-            "step  line {:>4}: {}   [Enter = run, q = abort] ",
-            cmd.line, cmd.text
-        );
+        eprint!("step  line {:>4}: {}   [Enter = run, q = abort] ", cmd.line, cmd.text);
         let _ = std::io::stderr().flush();
         let mut answer = String::new();
         match std::io::stdin().lock().read_line(&mut answer) {
@@ -212,14 +183,7 @@ impl<W: Write> Sink for Printer<'_, W> {
             };
             let indent = "  ".repeat(cmd.depth.min(20));
             let text = format!("{indent}{}", cmd.text);
-            let _ = writeln!(
-                self.out,
-                "{:>5}  {:<44} {:<28} t={:.2} s",
-                cmd.line,
-                text,
-                result,
-                cmd.time + o.duration
-            );
+            let _ = writeln!(self.out, "{:>5}  {:<44} {:<28} t={:.2} s", cmd.line, text, result, cmd.time + o.duration);
         }
         for p in &pending {
             self.print_problem(p);

@@ -13,11 +13,7 @@ pub struct Name {
 
 impl Name {
     pub fn new(text: &str, span: Span) -> Name {
-        Name {
-            text: text.to_string(),
-            key: text.to_ascii_uppercase(),
-            span,
-        }
+        Name { text: text.to_string(), key: text.to_ascii_uppercase(), span }
     }
 }
 
@@ -47,11 +43,7 @@ pub struct Expr {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Target {
     /// A POINT, or an element of a COORD array.
-    Named {
-        name: Name,
-        index: Option<Expr>,
-        span: Span,
-    },
+    Named { name: Name, index: Option<Expr>, span: Span },
     /// `J(j1, ...)`: joint values, deg / mm.
     Joints { values: Vec<Expr>, span: Span },
     /// `W(x, y, z, rx, ry, rz)`: a world pose, mm / deg.
@@ -61,9 +53,7 @@ pub enum Target {
 impl Target {
     pub fn span(&self) -> Span {
         match self {
-            Target::Named { span, .. }
-            | Target::Joints { span, .. }
-            | Target::World { span, .. } => span.clone(),
+            Target::Named { span, .. } | Target::Joints { span, .. } | Target::World { span, .. } => span.clone(),
         }
     }
 }
@@ -98,79 +88,26 @@ pub struct AxisStep {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum StmtKind {
-    Point {
-        name: Name,
-        value: Target,
-    },
-    Coord {
-        name: Name,
-        size: usize,
-        size_span: Span,
-    },
-    MoveJ {
-        target: Target,
-        speed: Option<Speed>,
-    },
-    MoveL {
-        target: Target,
-        speed: Option<Speed>,
-    },
-    MoveJoint {
-        steps: Vec<JointStep>,
-        speed: Option<Speed>,
-    },
-    MoveRel {
-        frame: Frame,
-        steps: Vec<AxisStep>,
-        speed: Option<Speed>,
-    },
-    Appro {
-        straight: bool,
-        target: Target,
-        distance: Expr,
-        speed: Option<Speed>,
-    },
-    Depart {
-        straight: bool,
-        distance: Expr,
-        speed: Option<Speed>,
-    },
-    Home {
-        speed: Option<Speed>,
-    },
+    Point { name: Name, value: Target },
+    Coord { name: Name, size: usize, size_span: Span },
+    MoveJ { target: Target, speed: Option<Speed> },
+    MoveL { target: Target, speed: Option<Speed> },
+    MoveJoint { steps: Vec<JointStep>, speed: Option<Speed> },
+    MoveRel { frame: Frame, steps: Vec<AxisStep>, speed: Option<Speed> },
+    Appro { straight: bool, target: Target, distance: Expr, speed: Option<Speed> },
+    Depart { straight: bool, distance: Expr, speed: Option<Speed> },
+    Home { speed: Option<Speed> },
     Speed(Speed),
     Delay(Expr),
-    Out {
-        output: Expr,
-        on: bool,
-    },
-    WaitIn {
-        input: Expr,
-        on: bool,
-        timeout: Option<Expr>,
-    },
-    Grip {
-        close: bool,
-    },
+    Out { output: Expr, on: bool },
+    WaitIn { input: Expr, on: bool, timeout: Option<Expr> },
+    Grip { close: bool },
     Print(String),
     Pause(String),
     Stop,
-    For {
-        var: Name,
-        from: Expr,
-        to: Expr,
-        body: Vec<Stmt>,
-    },
-    Loop {
-        count: Expr,
-        body: Vec<Stmt>,
-    },
-    If {
-        input: Expr,
-        on: bool,
-        then: Vec<Stmt>,
-        otherwise: Vec<Stmt>,
-    },
+    For { var: Name, from: Expr, to: Expr, body: Vec<Stmt> },
+    Loop { count: Expr, body: Vec<Stmt> },
+    If { input: Expr, on: bool, then: Vec<Stmt>, otherwise: Vec<Stmt> },
     Call(Name),
 }
 

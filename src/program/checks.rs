@@ -33,22 +33,16 @@ impl<'p> Symbols<'p> {
     pub fn collect(program: &'p Program, diags: &mut Vec<Diagnostic>) -> Symbols<'p> {
         let mut s = Symbols::default();
         let mut seen: HashMap<String, &Name> = HashMap::new();
-        let dup = |name: &'p Name,
-                   seen: &mut HashMap<String, &'p Name>,
-                   diags: &mut Vec<Diagnostic>|
-         -> bool {
+        let dup = |name: &'p Name, seen: &mut HashMap<String, &'p Name>, diags: &mut Vec<Diagnostic>| -> bool {
             if let Some(first) = seen.get(&name.key) {
                 diags.push(
-                    Diagnostic::error(
-                        codes::DUPLICATE,
-                        format!("`{}` is defined twice", name.text),
-                    )
-                    .at(name.span.clone())
-                    .label("second definition")
-                    .help(format!(
-                        "the first `{}` is at byte {}; rename one of them",
-                        first.text, first.span.start
-                    )),
+                    Diagnostic::error(codes::DUPLICATE, format!("`{}` is defined twice", name.text))
+                        .at(name.span.clone())
+                        .label("second definition")
+                        .help(format!(
+                            "the first `{}` is at byte {}; rename one of them",
+                            first.text, first.span.start
+                        )),
                 );
                 return true;
             }
@@ -87,9 +81,7 @@ pub fn visit<'p>(body: &'p [Stmt], f: &mut impl FnMut(&'p Stmt)) {
         f(st);
         match &st.kind {
             StmtKind::For { body, .. } | StmtKind::Loop { body, .. } => visit(body, f),
-            StmtKind::If {
-                then, otherwise, ..
-            } => {
+            StmtKind::If { then, otherwise, .. } => {
                 visit(then, f);
                 visit(otherwise, f);
             }
@@ -102,12 +94,7 @@ pub fn visit<'p>(body: &'p [Stmt], f: &mut impl FnMut(&'p Stmt)) {
 pub fn check(program: &Program, env: CheckEnv) -> Vec<Diagnostic> {
     let mut diags = Vec::new();
     let syms = Symbols::collect(program, &mut diags);
-    let mut c = Checker {
-        syms: &syms,
-        env,
-        diags: &mut diags,
-        scope: Vec::new(),
-    };
+    let mut c = Checker { syms: &syms, env, diags: &mut diags, scope: Vec::new() };
     c.body(&program.body);
     for sub in &program.subs {
         c.body(&sub.body);
@@ -142,9 +129,7 @@ impl Checker<'_, '_> {
             | StmtKind::Stop => {}
             StmtKind::Speed(_) | StmtKind::Home { .. } => {}
             StmtKind::MoveJ { target, .. } | StmtKind::MoveL { target, .. } => self.target(target),
-            StmtKind::Appro {
-                target, distance, ..
-            } => {
+            StmtKind::Appro { target, distance, .. } => {
                 self.target(target);
                 self.expr(distance);
             }
@@ -154,13 +139,10 @@ impl Checker<'_, '_> {
                     if let Some(dof) = self.env.dof {
                         if s.joint > dof {
                             self.diags.push(
-                                Diagnostic::error(
-                                    codes::JOINT_NUMBER,
-                                    format!("the scheme has no joint J{}", s.joint),
-                                )
-                                .at(s.joint_span.clone())
-                                .label(format!("joints are J1..J{dof}"))
-                                .help(format!("this scheme has {dof} actuated joints")),
+                                Diagnostic::error(codes::JOINT_NUMBER, format!("the scheme has no joint J{}", s.joint))
+                                    .at(s.joint_span.clone())
+                                    .label(format!("joints are J1..J{dof}"))
+                                    .help(format!("this scheme has {dof} actuated joints")),
                             );
                         }
                     }
@@ -176,12 +158,7 @@ impl Checker<'_, '_> {
                     self.non_negative(t, "a TIMEOUT");
                 }
             }
-            StmtKind::If {
-                input,
-                then,
-                otherwise,
-                ..
-            } => {
+            StmtKind::If { input, then, otherwise, .. } => {
                 self.signal(input);
                 self.body(then);
                 self.body(otherwise);
@@ -195,12 +172,7 @@ impl Checker<'_, '_> {
                 }
                 self.body(body);
             }
-            StmtKind::For {
-                var,
-                from,
-                to,
-                body,
-            } => {
+            StmtKind::For { var, from, to, body } => {
                 self.expr(from);
                 self.expr(to);
                 self.scope.push(var.key.clone());
@@ -209,18 +181,10 @@ impl Checker<'_, '_> {
             }
             StmtKind::Call(name) => {
                 if !self.syms.subs.contains_key(&name.key) {
-                    let mut d = Diagnostic::error(
-                        codes::UNKNOWN_SUB,
-                        format!("no SUB named `{}`", name.text),
-                    )
-                    .at(name.span.clone())
-                    .label("unknown subroutine");
-                    let subs: Vec<&str> = self
-                        .syms
-                        .subs
-                        .values()
-                        .map(|s| s.name.text.as_str())
-                        .collect();
+                    let mut d = Diagnostic::error(codes::UNKNOWN_SUB, format!("no SUB named `{}`", name.text))
+                        .at(name.span.clone())
+                        .label("unknown subroutine");
+                    let subs: Vec<&str> = self.syms.subs.values().map(|s| s.name.text.as_str()).collect();
                     d = match did_you_mean(&name.text, subs.iter().copied()) {
                         Some(s) => d.help(format!("did you mean `{s}`?")),
                         None if subs.is_empty() => d.help("define it with `SUB name` ... `END`"),
@@ -260,17 +224,12 @@ impl Checker<'_, '_> {
             ExprKind::Num(_) => {}
             ExprKind::Var(n) => {
                 if !self.scope.contains(&n.key) {
-                    let mut d = Diagnostic::error(
-                        codes::UNKNOWN_VARIABLE,
-                        format!("no variable `{}` here", n.text),
-                    )
-                    .at(n.span.clone())
-                    .label("not a loop variable in scope");
+                    let mut d = Diagnostic::error(codes::UNKNOWN_VARIABLE, format!("no variable `{}` here", n.text))
+                        .at(n.span.clone())
+                        .label("not a loop variable in scope");
                     d = match did_you_mean(&n.text, self.scope.iter().map(String::as_str)) {
                         Some(v) => d.help(format!("did you mean `{}`?", v.to_ascii_lowercase())),
-                        None => d.help(
-                            "values are numbers or FOR loop variables, e.g. `FOR i = 1 TO 4`",
-                        ),
+                        None => d.help("values are numbers or FOR loop variables, e.g. `FOR i = 1 TO 4`"),
                     };
                     self.diags.push(d);
                 }
@@ -290,10 +249,15 @@ impl Checker<'_, '_> {
                 if let Some(dof) = self.env.dof {
                     if values.len() != dof {
                         self.diags.push(
-                            Diagnostic::error(codes::ARITY, format!("J() has {} values, the scheme has {dof} joints", values.len()))
-                                .at(span.clone())
-                                .label(format!("expected {dof} values"))
-                                .help(format!("give one value per joint J1..J{dof} (deg for rotation modules, mm for linear)")),
+                            Diagnostic::error(
+                                codes::ARITY,
+                                format!("J() has {} values, the scheme has {dof} joints", values.len()),
+                            )
+                            .at(span.clone())
+                            .label(format!("expected {dof} values"))
+                            .help(format!(
+                                "give one value per joint J1..J{dof} (deg for rotation modules, mm for linear)"
+                            )),
                         );
                     }
                 }
@@ -302,13 +266,10 @@ impl Checker<'_, '_> {
                 values.iter().for_each(|e| self.expr(e));
                 if values.len() != 6 {
                     self.diags.push(
-                        Diagnostic::error(
-                            codes::ARITY,
-                            format!("W() has {} values, a pose has 6", values.len()),
-                        )
-                        .at(span.clone())
-                        .label("expected 6 values")
-                        .help("write `W(x, y, z, rx, ry, rz)` in mm and deg"),
+                        Diagnostic::error(codes::ARITY, format!("W() has {} values, a pose has 6", values.len()))
+                            .at(span.clone())
+                            .label("expected 6 values")
+                            .help("write `W(x, y, z, rx, ry, rz)` in mm and deg"),
                     );
                 }
             }
@@ -319,24 +280,18 @@ impl Checker<'_, '_> {
                 if self.syms.points.contains_key(&name.key) {
                     if index.is_some() {
                         self.diags.push(
-                            Diagnostic::error(
-                                codes::INDEX_USE,
-                                format!("`{}` is a POINT, not an array", name.text),
-                            )
-                            .at(span.clone())
-                            .label("indexed point")
-                            .help(format!("write `{}` without `[..]`", name.text)),
+                            Diagnostic::error(codes::INDEX_USE, format!("`{}` is a POINT, not an array", name.text))
+                                .at(span.clone())
+                                .label("indexed point")
+                                .help(format!("write `{}` without `[..]`", name.text)),
                         );
                     }
                     return;
                 }
                 let Some((_, size)) = self.syms.arrays.get(&name.key).copied() else {
-                    let mut d = Diagnostic::error(
-                        codes::UNDEFINED_NAME,
-                        format!("`{}` is not defined", name.text),
-                    )
-                    .at(name.span.clone())
-                    .label("no POINT or COORD of this name");
+                    let mut d = Diagnostic::error(codes::UNDEFINED_NAME, format!("`{}` is not defined", name.text))
+                        .at(name.span.clone())
+                        .label("no POINT or COORD of this name");
                     let names: Vec<&str> = self
                         .syms
                         .points
@@ -353,16 +308,10 @@ impl Checker<'_, '_> {
                 };
                 let Some(index) = index else {
                     self.diags.push(
-                        Diagnostic::error(
-                            codes::INDEX_USE,
-                            format!("`{}` is an array of {size} positions", name.text),
-                        )
-                        .at(span.clone())
-                        .label("missing index")
-                        .help(format!(
-                            "pick one element, e.g. `{}[1]` (arrays count from 1)",
-                            name.text
-                        )),
+                        Diagnostic::error(codes::INDEX_USE, format!("`{}` is an array of {size} positions", name.text))
+                            .at(span.clone())
+                            .label("missing index")
+                            .help(format!("pick one element, e.g. `{}[1]` (arrays count from 1)", name.text)),
                     );
                     return;
                 };
@@ -375,20 +324,20 @@ impl Checker<'_, '_> {
                         )
                         .at(index.span.clone())
                         .label("out of range")
-                        .help(format!(
-                            "`COORD {}[{size}]` has elements 1 to {size}",
-                            name.text
-                        )),
+                        .help(format!("`COORD {}[{size}]` has elements 1 to {size}", name.text)),
                     );
                     return;
                 }
                 if let Some(pos) = self.env.positions {
                     if pos.get(&name.key, v as usize).is_none() {
                         self.diags.push(
-                            Diagnostic::error(codes::NOT_TAUGHT, format!("`{}[{v}]` has not been taught yet", name.text))
-                                .at(span.clone())
-                                .label("no taught position")
-                                .help("teach it with the pendant (HOLD), or check that the right positions file is used"),
+                            Diagnostic::error(
+                                codes::NOT_TAUGHT,
+                                format!("`{}[{v}]` has not been taught yet", name.text),
+                            )
+                            .at(span.clone())
+                            .label("no taught position")
+                            .help("teach it with the pendant (HOLD), or check that the right positions file is used"),
                         );
                     }
                 }
@@ -426,11 +375,7 @@ fn recursion(program: &Program, syms: &Symbols, diags: &mut Vec<Diagnostic>) {
         });
         v
     }
-    let graph: HashMap<&str, Vec<&Name>> = syms
-        .subs
-        .iter()
-        .map(|(k, s)| (k.as_str(), calls_of(&s.body)))
-        .collect();
+    let graph: HashMap<&str, Vec<&Name>> = syms.subs.iter().map(|(k, s)| (k.as_str(), calls_of(&s.body))).collect();
     // Iterative DFS from each SUB; a call back to a SUB on the current path is recursion.
     let mut reported = std::collections::HashSet::new();
     for sub in &program.subs {
@@ -461,16 +406,8 @@ fn recursion(program: &Program, syms: &Symbols, diags: &mut Vec<Diagnostic>) {
                 let mut members: Vec<&str> = path[at..].to_vec();
                 members.sort_unstable();
                 if reported.insert(members) {
-                    let text = |k: &str| {
-                        syms.subs
-                            .get(k)
-                            .map_or(k.to_string(), |s| s.name.text.clone())
-                    };
-                    let cycle: Vec<String> = path[at..]
-                        .iter()
-                        .chain(std::iter::once(&key))
-                        .map(|s| text(s))
-                        .collect();
+                    let text = |k: &str| syms.subs.get(k).map_or(k.to_string(), |s| s.name.text.clone());
+                    let cycle: Vec<String> = path[at..].iter().chain(std::iter::once(&key)).map(|s| text(s)).collect();
                     diags.push(
                         Diagnostic::error(codes::RECURSION, format!("recursive call: {}", cycle.join(" -> ")))
                             .at(callee.span.clone())

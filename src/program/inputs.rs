@@ -19,25 +19,12 @@ impl Inputs {
                 continue;
             }
             let w: Vec<&str> = line.split_whitespace().collect();
-            let bad = || {
-                format!(
-                    "line {}: expected `TIME IN N ON|OFF` (e.g. `2.5 IN 3 ON`), found `{line}`",
-                    n + 1
-                )
-            };
+            let bad = || format!("line {}: expected `TIME IN N ON|OFF` (e.g. `2.5 IN 3 ON`), found `{line}`", n + 1);
             if w.len() != 4 || !w[1].eq_ignore_ascii_case("IN") {
                 return Err(bad());
             }
-            let t: f64 = w[0]
-                .parse()
-                .ok()
-                .filter(|t: &f64| t.is_finite() && *t >= 0.0)
-                .ok_or_else(bad)?;
-            let input: u32 = w[2]
-                .parse()
-                .ok()
-                .filter(|i| (1..=64).contains(i))
-                .ok_or_else(bad)?;
+            let t: f64 = w[0].parse().ok().filter(|t: &f64| t.is_finite() && *t >= 0.0).ok_or_else(bad)?;
+            let input: u32 = w[2].parse().ok().filter(|i| (1..=64).contains(i)).ok_or_else(bad)?;
             let on = match w[3].to_ascii_uppercase().as_str() {
                 "ON" => true,
                 "OFF" => false,
@@ -56,11 +43,7 @@ impl Inputs {
 
     /// State of input `n` at time `t` (OFF before its first change).
     pub fn state(&self, n: u32, t: f64) -> bool {
-        self.changes
-            .iter()
-            .rev()
-            .find(|c| c.1 == n && c.0 <= t)
-            .is_some_and(|c| c.2)
+        self.changes.iter().rev().find(|c| c.1 == n && c.0 <= t).is_some_and(|c| c.2)
     }
 
     /// Seconds from `t` until input `n` is `on` (0 if it is already);
@@ -69,10 +52,7 @@ impl Inputs {
         if !self.scripted(n) || self.state(n, t) == on {
             return Some(0.0);
         }
-        self.changes
-            .iter()
-            .find(|c| c.1 == n && c.0 > t && c.2 == on)
-            .map(|c| c.0 - t)
+        self.changes.iter().find(|c| c.1 == n && c.0 > t && c.2 == on).map(|c| c.0 - t)
     }
 }
 

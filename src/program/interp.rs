@@ -207,28 +207,11 @@ impl<'a> Machine<'a> {
 
     fn command(&self, st: &Stmt) -> Command<'a> {
         let (line, col) = self.lines.line_col(self.text, st.span.start);
-        Command {
-            line,
-            col,
-            text: self.text.get(st.span.clone()).unwrap_or(""),
-            depth: self.depth,
-            time: self.t,
-        }
+        Command { line, col, text: self.text.get(st.span.clone()).unwrap_or(""), depth: self.depth, time: self.t }
     }
 
-    fn problem(
-        &mut self,
-        sink: &mut dyn Sink,
-        cmd: &Command,
-        kind: &'static str,
-        message: String,
-        extra: Extra,
-    ) {
-        let severity = if kind == "singular" {
-            Severity::Warning
-        } else {
-            Severity::Error
-        };
+    fn problem(&mut self, sink: &mut dyn Sink, cmd: &Command, kind: &'static str, message: String, extra: Extra) {
+        let severity = if kind == "singular" { Severity::Warning } else { Severity::Error };
         match severity {
             Severity::Error => {
                 self.summary.problems += 1;
@@ -286,12 +269,7 @@ impl<'a> Machine<'a> {
                     None => "not moved".into(),
                 }
             }
-            StmtKind::Appro {
-                straight,
-                target,
-                distance,
-                speed,
-            } => {
+            StmtKind::Appro { straight, target, distance, speed } => {
                 let speed = self.speed_of(speed);
                 let d = self.eval(distance);
                 let pose = match self.goal(target, &cmd, sink) {
@@ -307,11 +285,7 @@ impl<'a> Machine<'a> {
                     None => "not moved".into(),
                 }
             }
-            StmtKind::Depart {
-                straight,
-                distance,
-                speed,
-            } => {
+            StmtKind::Depart { straight, distance, speed } => {
                 let speed = self.speed_of(speed);
                 let d = self.eval(distance);
                 let back = self.chain.fk_tool(&self.q) * Translation3::new(0.0, 0.0, -d);
@@ -328,21 +302,13 @@ impl<'a> Machine<'a> {
                 }
                 self.joint_move(q, speed, &cmd, sink)
             }
-            StmtKind::MoveRel {
-                frame,
-                steps,
-                speed,
-            } => {
+            StmtKind::MoveRel { frame, steps, speed } => {
                 let speed = self.speed_of(speed);
                 let mut v = [0.0; 6];
                 for s in steps {
                     v[s.axis] = self.eval(&s.delta);
                 }
-                let rot = Rotation3::from_euler_angles(
-                    v[3].to_radians(),
-                    v[4].to_radians(),
-                    v[5].to_radians(),
-                );
+                let rot = Rotation3::from_euler_angles(v[3].to_radians(), v[4].to_radians(), v[5].to_radians());
                 let cur = self.chain.fk_tool(&self.q);
                 let goal = match frame {
                     Frame::Tool => cur * Iso::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
@@ -367,13 +333,7 @@ impl<'a> Machine<'a> {
                     self.t += s;
                     format!("waited {s} s")
                 } else {
-                    self.problem(
-                        sink,
-                        &cmd,
-                        "bad-value",
-                        format!("DELAY {s} is not a time >= 0"),
-                        Extra::default(),
-                    );
+                    self.problem(sink, &cmd, "bad-value", format!("DELAY {s} is not a time >= 0"), Extra::default());
                     "not waited".into()
                 }
             }
@@ -383,11 +343,7 @@ impl<'a> Machine<'a> {
             }
             StmtKind::WaitIn { input, on, timeout } => {
                 let n = self.eval(input);
-                let n = if n.fract() == 0.0 && (1.0..=64.0).contains(&n) {
-                    n as u32
-                } else {
-                    0
-                };
+                let n = if n.fract() == 0.0 && (1.0..=64.0).contains(&n) { n as u32 } else { 0 };
                 let timeout = timeout.as_ref().map(|e| self.eval(e));
                 match (self.inputs.wait(n, *on, self.t), timeout) {
                     (Some(w), Some(to)) if w > to => {
@@ -403,11 +359,7 @@ impl<'a> Machine<'a> {
                     }
                     (Some(w), _) => {
                         self.t += w;
-                        let how = if self.inputs.scripted(n) {
-                            "scripted"
-                        } else {
-                            "simulated"
-                        };
+                        let how = if self.inputs.scripted(n) { "scripted" } else { "simulated" };
                         format!("IN {n} {} ({how})", on_off(*on))
                     }
                     (None, Some(to)) => {
@@ -426,7 +378,10 @@ impl<'a> Machine<'a> {
                             sink,
                             &cmd,
                             "wait-forever",
-                            format!("IN {n} never turns {} in the input script: the program would hang here", on_off(*on)),
+                            format!(
+                                "IN {n} never turns {} in the input script: the program would hang here",
+                                on_off(*on)
+                            ),
                             Extra::default(),
                         );
                         "would wait forever".into()
@@ -440,23 +395,14 @@ impl<'a> Machine<'a> {
                 flow = Flow::Stop;
                 "stop".into()
             }
-            StmtKind::If {
-                input,
-                on,
-                then,
-                otherwise,
-            } => {
+            StmtKind::If { input, on, then, otherwise } => {
                 let n = self.eval(input);
                 let state = n.fract() == 0.0 && n >= 1.0 && self.inputs.state(n as u32, self.t);
                 let taken = state == *on;
                 sink.done(
                     &cmd,
                     &Outcome {
-                        result: format!(
-                            "IN {n} is {}: {}",
-                            on_off(state),
-                            if taken { "THEN" } else { "ELSE" }
-                        ),
+                        result: format!("IN {n} is {}: {}", on_off(state), if taken { "THEN" } else { "ELSE" }),
                         duration: 0.0,
                         ok: true,
                     },
@@ -468,19 +414,8 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Loop { count, body } => {
                 let n = self.eval(count);
-                let n = if n.is_finite() && n >= 0.0 {
-                    n.floor() as u64
-                } else {
-                    0
-                };
-                sink.done(
-                    &cmd,
-                    &Outcome {
-                        result: format!("{n} times"),
-                        duration: 0.0,
-                        ok: true,
-                    },
-                );
+                let n = if n.is_finite() && n >= 0.0 { n.floor() as u64 } else { 0 };
+                sink.done(&cmd, &Outcome { result: format!("{n} times"), duration: 0.0, ok: true });
                 self.depth += 1;
                 for _ in 0..n {
                     match self.body(body, sink) {
@@ -494,26 +429,10 @@ impl<'a> Machine<'a> {
                 self.depth -= 1;
                 return Flow::Next;
             }
-            StmtKind::For {
-                var,
-                from,
-                to,
-                body,
-            } => {
+            StmtKind::For { var, from, to, body } => {
                 let (a, b) = (self.eval(from).round(), self.eval(to).round());
-                let (a, b) = if a.is_finite() && b.is_finite() {
-                    (a as i64, b as i64)
-                } else {
-                    (1, 0)
-                };
-                sink.done(
-                    &cmd,
-                    &Outcome {
-                        result: format!("{} = {a} to {b}", var.text),
-                        duration: 0.0,
-                        ok: true,
-                    },
-                );
+                let (a, b) = if a.is_finite() && b.is_finite() { (a as i64, b as i64) } else { (1, 0) };
+                sink.done(&cmd, &Outcome { result: format!("{} = {a} to {b}", var.text), duration: 0.0, ok: true });
                 self.depth += 1;
                 self.vars.push((var.key.clone(), 0.0));
                 let mut f = Flow::Next;
@@ -530,21 +449,8 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Call(name) => {
                 let Some(sub) = self.syms.subs.get(&name.key).copied() else {
-                    self.problem(
-                        sink,
-                        &cmd,
-                        "unknown-sub",
-                        format!("no SUB named `{}`", name.text),
-                        Extra::default(),
-                    );
-                    sink.done(
-                        &cmd,
-                        &Outcome {
-                            result: "not called".into(),
-                            duration: 0.0,
-                            ok: false,
-                        },
-                    );
+                    self.problem(sink, &cmd, "unknown-sub", format!("no SUB named `{}`", name.text), Extra::default());
+                    sink.done(&cmd, &Outcome { result: "not called".into(), duration: 0.0, ok: false });
                     return Flow::Next;
                 };
                 if self.depth > 200 {
@@ -557,28 +463,14 @@ impl<'a> Machine<'a> {
                     );
                     return Flow::Stop;
                 }
-                sink.done(
-                    &cmd,
-                    &Outcome {
-                        result: format!("call {}", sub.name.text),
-                        duration: 0.0,
-                        ok: true,
-                    },
-                );
+                sink.done(&cmd, &Outcome { result: format!("call {}", sub.name.text), duration: 0.0, ok: true });
                 self.depth += 1;
                 let f = self.body(&sub.body, sink);
                 self.depth -= 1;
                 return f;
             }
         };
-        sink.done(
-            &cmd,
-            &Outcome {
-                result,
-                duration: self.t - start,
-                ok: !self.failed,
-            },
-        );
+        sink.done(&cmd, &Outcome { result, duration: self.t - start, ok: !self.failed });
         flow
     }
 
@@ -589,12 +481,7 @@ impl<'a> Machine<'a> {
     fn eval(&self, e: &Expr) -> f64 {
         match &e.kind {
             ExprKind::Num(n) => *n,
-            ExprKind::Var(n) => self
-                .vars
-                .iter()
-                .rev()
-                .find(|v| v.0 == n.key)
-                .map_or(f64::NAN, |v| v.1),
+            ExprKind::Var(n) => self.vars.iter().rev().find(|v| v.0 == n.key).map_or(f64::NAN, |v| v.1),
             ExprKind::Neg(a) => -self.eval(a),
             ExprKind::Bin(op, a, b) => {
                 let (a, b) = (self.eval(a), self.eval(b));
@@ -627,22 +514,10 @@ impl<'a> Machine<'a> {
             Target::World { values, .. } => {
                 let v: Vec<f64> = values.iter().map(|e| self.eval(e)).collect();
                 if v.len() != 6 || v.iter().any(|v| !v.is_finite()) {
-                    self.problem(
-                        sink,
-                        cmd,
-                        "bad-value",
-                        "W() needs 6 finite values".into(),
-                        Extra::default(),
-                    );
+                    self.problem(sink, cmd, "bad-value", "W() needs 6 finite values".into(), Extra::default());
                     return None;
                 }
-                Some(Goal::Pose(
-                    Pose {
-                        xyz: [v[0], v[1], v[2]],
-                        rpy: [v[3], v[4], v[5]],
-                    }
-                    .to_iso(),
-                ))
+                Some(Goal::Pose(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }.to_iso()))
             }
             Target::Named { name, index, .. } => {
                 if let Some((_, value)) = self.syms.points.get(&name.key).copied() {
@@ -675,13 +550,7 @@ impl<'a> Machine<'a> {
                     Some(Goal::Joints(self.chain.from_user(&taught.joints)))
                 } else {
                     let w = taught.world;
-                    Some(Goal::Pose(
-                        Pose {
-                            xyz: [w[0], w[1], w[2]],
-                            rpy: [w[3], w[4], w[5]],
-                        }
-                        .to_iso(),
-                    ))
+                    Some(Goal::Pose(Pose { xyz: [w[0], w[1], w[2]], rpy: [w[3], w[4], w[5]] }.to_iso()))
                 }
             }
         }
@@ -700,11 +569,7 @@ impl<'a> Machine<'a> {
                     Pose::from_iso(pose),
                     m.position_mm,
                     m.angle_deg,
-                    if m.message.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({})", m.message)
-                    }
+                    if m.message.is_empty() { String::new() } else { format!(" ({})", m.message) }
                 );
                 self.problem(sink, cmd, "unreachable", msg, Extra::default());
                 None
@@ -722,14 +587,7 @@ impl<'a> Machine<'a> {
         );
     }
 
-    fn cartesian(
-        &mut self,
-        pose: &Iso,
-        straight: bool,
-        speed: f64,
-        cmd: &Command,
-        sink: &mut dyn Sink,
-    ) -> String {
+    fn cartesian(&mut self, pose: &Iso, straight: bool, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
         if straight {
             return self.line_move(pose, speed, cmd, sink);
         }
@@ -740,13 +598,7 @@ impl<'a> Machine<'a> {
     }
 
     /// Joint-interpolated move to `goal`: limits, timing, sweep.
-    fn joint_move(
-        &mut self,
-        goal: Vec<f64>,
-        speed: f64,
-        cmd: &Command,
-        sink: &mut dyn Sink,
-    ) -> String {
+    fn joint_move(&mut self, goal: Vec<f64>, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
         self.summary.motions += 1;
         let chain = self.chain;
         let from = std::mem::take(&mut self.q);
@@ -755,11 +607,8 @@ impl<'a> Machine<'a> {
             let g = goal[i];
             if !(g >= j.min - 1e-9 && g <= j.max + 1e-9) {
                 let lim = if g > j.max { j.max } else { j.min };
-                let fraction = if (g - from[i]).abs() > 0.0 {
-                    ((lim - from[i]) / (g - from[i])).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
+                let fraction =
+                    if (g - from[i]).abs() > 0.0 { ((lim - from[i]) / (g - from[i])).clamp(0.0, 1.0) } else { 0.0 };
                 let msg = format!(
                     "J{} (module {}) would go to {:.2} {}, outside its limits {:.1}..{:.1} {}",
                     i + 1,
@@ -775,12 +624,7 @@ impl<'a> Machine<'a> {
                     cmd,
                     "joint-limit",
                     msg,
-                    Extra {
-                        joint: Some(i),
-                        modules: vec![j.module],
-                        fraction,
-                        ..Extra::default()
-                    },
+                    Extra { joint: Some(i), modules: vec![j.module], fraction, ..Extra::default() },
                 );
                 self.q = from;
                 return "not moved".into();
@@ -811,12 +655,7 @@ impl<'a> Machine<'a> {
                     cmd,
                     "collision",
                     msg,
-                    Extra {
-                        modules: c.modules(),
-                        fraction: c.fraction,
-                        time: Some(time),
-                        ..Extra::default()
-                    },
+                    Extra { modules: c.modules(), fraction: c.fraction, time: Some(time), ..Extra::default() },
                 );
             }
         }
@@ -884,12 +723,7 @@ impl<'a> Machine<'a> {
                     j.to_user(j.max),
                     j.unit()
                 );
-                let ex = Extra {
-                    joint: Some(i),
-                    modules: vec![j.module],
-                    fraction,
-                    time: Some(self.t + seg_t),
-                };
+                let ex = Extra { joint: Some(i), modules: vec![j.module], fraction, time: Some(self.t + seg_t) };
                 self.problem(sink, cmd, "joint-limit", msg, ex);
                 stopped_at = Some(fraction);
                 break;
@@ -926,10 +760,7 @@ impl<'a> Machine<'a> {
         if let (Err(fail), None) = (&followed, stopped_at) {
             let ex = Extra {
                 joint: fail.joint,
-                modules: fail
-                    .joint
-                    .map(|j| vec![chain.joints[j].module])
-                    .unwrap_or_default(),
+                modules: fail.joint.map(|j| vec![chain.joints[j].module]).unwrap_or_default(),
                 fraction: fail.fraction,
                 time: None,
             };
@@ -937,11 +768,7 @@ impl<'a> Machine<'a> {
                 sink,
                 cmd,
                 "line-not-followable",
-                format!(
-                    "the straight line cannot be followed past {:.0}%: {}",
-                    fail.fraction * 100.0,
-                    fail.message
-                ),
+                format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message),
                 ex,
             );
         }

@@ -51,10 +51,7 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                                 .label("this string has no closing `\"`")
                                 .help("strings end on the line they start: add a `\"`"),
                         );
-                        Some((
-                            TokenKind::Str(rest[..line_end].trim_end_matches('\r').to_string()),
-                            end,
-                        ))
+                        Some((TokenKind::Str(rest[..line_end].trim_end_matches('\r').to_string()), end))
                     }
                 }
             }
@@ -74,13 +71,10 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                     Ok(v) if v.is_finite() => Some((TokenKind::Number(v), end)),
                     _ => {
                         diags.push(
-                            Diagnostic::error(
-                                codes::BAD_NUMBER,
-                                format!("`{word}` is not a number"),
-                            )
-                            .at(start..end)
-                            .label("not a number")
-                            .help("numbers are written like 12, -3.5 or .25"),
+                            Diagnostic::error(codes::BAD_NUMBER, format!("`{word}` is not a number"))
+                                .at(start..end)
+                                .label("not a number")
+                                .help("numbers are written like 12, -3.5 or .25"),
                         );
                         Some((TokenKind::Number(0.0), end))
                     }
@@ -106,17 +100,11 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
             }
         };
         if let Some((kind, end)) = tok {
-            tokens.push(Token {
-                kind,
-                span: start..end,
-            });
+            tokens.push(Token { kind, span: start..end });
             i = end;
         }
     }
-    tokens.push(Token {
-        kind: TokenKind::Eof,
-        span: text.len()..text.len(),
-    });
+    tokens.push(Token { kind: TokenKind::Eof, span: text.len()..text.len() });
     (tokens, diags)
 }
 

@@ -16,9 +16,8 @@ use super::token::{Span, Token, TokenKind};
 
 /// Every command keyword, for "did you mean".
 pub const COMMANDS: &[&str] = &[
-    "POINT", "COORD", "USES", "MOVEJ", "MOVEL", "MOVE", "APPRO", "APPROS", "DEPART", "DEPARTS",
-    "HOME", "SPEED", "DELAY", "OUT", "WAIT", "GRIP", "PRINT", "PAUSE", "STOP", "FOR", "LOOP", "IF",
-    "ELSE", "END", "SUB", "CALL",
+    "POINT", "COORD", "USES", "MOVEJ", "MOVEL", "MOVE", "APPRO", "APPROS", "DEPART", "DEPARTS", "HOME", "SPEED",
+    "DELAY", "OUT", "WAIT", "GRIP", "PRINT", "PAUSE", "STOP", "FOR", "LOOP", "IF", "ELSE", "END", "SUB", "CALL",
 ];
 
 /// Deepest block nesting accepted (keeps every later pass's recursion shallow).
@@ -32,10 +31,7 @@ pub const SPEEDS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
     let (tokens, mut diags) = lex(text);
     // A line with a lexical error gets no parse error on top of it.
-    let lex_errors: Vec<usize> = diags
-        .iter()
-        .filter_map(|d| d.span.as_ref().map(|s| s.start))
-        .collect();
+    let lex_errors: Vec<usize> = diags.iter().filter_map(|d| d.span.as_ref().map(|s| s.start)).collect();
     let mut program = Program::default();
     let mut stack: Vec<Block> = Vec::new();
     for line in tokens.split(|t| t.kind == TokenKind::Newline) {
@@ -44,20 +40,10 @@ pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
             continue;
         }
         let span = line[0].span.start..line[line.len() - 1].span.end;
-        let mut p = LineParser {
-            toks: &line,
-            pos: 0,
-            end: span.end,
-        };
-        let opener = ["FOR", "LOOP", "IF", "SUB"]
-            .iter()
-            .any(|k| line[0].is_kw(k));
-        let line_end = text[span.start..]
-            .find('\n')
-            .map_or(text.len(), |n| span.start + n);
-        let lexically_bad = lex_errors
-            .iter()
-            .any(|o| (span.start..line_end).contains(o));
+        let mut p = LineParser { toks: &line, pos: 0, end: span.end };
+        let opener = ["FOR", "LOOP", "IF", "SUB"].iter().any(|k| line[0].is_kw(k));
+        let line_end = text[span.start..].find('\n').map_or(text.len(), |n| span.start + n);
+        let lexically_bad = lex_errors.iter().any(|o| (span.start..line_end).contains(o));
         let mut diags_line = Vec::new();
         let diags_all = &mut diags;
         match p.line() {
@@ -82,12 +68,7 @@ pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
             Err(d) => {
                 diags_line.push(d);
                 if opener {
-                    stack.push(Block {
-                        kind: BlockKind::Broken,
-                        span,
-                        body: Vec::new(),
-                        otherwise: None,
-                    });
+                    stack.push(Block { kind: BlockKind::Broken, span, body: Vec::new(), otherwise: None });
                 }
             }
         }
@@ -99,15 +80,10 @@ pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
         if !matches!(b.kind, BlockKind::Broken) {
             let what = b.kind.keyword();
             diags.push(
-                Diagnostic::error(
-                    codes::MISSING_END,
-                    format!("this {what} block is never closed"),
-                )
-                .at(b.span.clone())
-                .label("opened here")
-                .help(format!(
-                    "add `END` after the last command of the {what} block"
-                )),
+                Diagnostic::error(codes::MISSING_END, format!("this {what} block is never closed"))
+                    .at(b.span.clone())
+                    .label("opened here")
+                    .help(format!("add `END` after the last command of the {what} block")),
             );
         }
         close(b, &mut stack, &mut program);
@@ -178,28 +154,13 @@ fn push_stmt(stmt: Stmt, stack: &mut [Block], program: &mut Program) {
 fn close(b: Block, stack: &mut [Block], program: &mut Program) {
     let span = b.span;
     let kind = match b.kind {
-        BlockKind::For { var, from, to } => StmtKind::For {
-            var,
-            from,
-            to,
-            body: b.body,
-        },
-        BlockKind::Loop { count } => StmtKind::Loop {
-            count,
-            body: b.body,
-        },
-        BlockKind::If { input, on } => StmtKind::If {
-            input,
-            on,
-            then: b.body,
-            otherwise: b.otherwise.unwrap_or_default(),
-        },
+        BlockKind::For { var, from, to } => StmtKind::For { var, from, to, body: b.body },
+        BlockKind::Loop { count } => StmtKind::Loop { count, body: b.body },
+        BlockKind::If { input, on } => {
+            StmtKind::If { input, on, then: b.body, otherwise: b.otherwise.unwrap_or_default() }
+        }
         BlockKind::Sub { name } => {
-            program.subs.push(Sub {
-                name,
-                body: b.body,
-                span,
-            });
+            program.subs.push(Sub { name, body: b.body, span });
             return;
         }
         BlockKind::Broken => return,
@@ -207,25 +168,15 @@ fn close(b: Block, stack: &mut [Block], program: &mut Program) {
     push_stmt(Stmt { kind, span }, stack, program);
 }
 
-fn apply(
-    l: Line,
-    span: Span,
-    stack: &mut Vec<Block>,
-    program: &mut Program,
-    diags: &mut Vec<Diagnostic>,
-) {
+fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, diags: &mut Vec<Diagnostic>) {
     match l {
         Line::Stmt(kind) => {
-            if matches!(kind, StmtKind::Point { .. } | StmtKind::Coord { .. }) && !stack.is_empty()
-            {
+            if matches!(kind, StmtKind::Point { .. } | StmtKind::Coord { .. }) && !stack.is_empty() {
                 diags.push(
-                    Diagnostic::error(
-                        codes::MISPLACED,
-                        "POINT and COORD declare names for the whole program",
-                    )
-                    .at(span.clone())
-                    .label("inside a block")
-                    .help("move this declaration to the top level, outside FOR/LOOP/IF/SUB"),
+                    Diagnostic::error(codes::MISPLACED, "POINT and COORD declare names for the whole program")
+                        .at(span.clone())
+                        .label("inside a block")
+                        .help("move this declaration to the top level, outside FOR/LOOP/IF/SUB"),
                 );
             }
             push_stmt(Stmt { kind, span }, stack, program);
@@ -242,21 +193,13 @@ fn apply(
         Line::Open(kind) => {
             if matches!(kind, BlockKind::Sub { .. }) && !stack.is_empty() {
                 diags.push(
-                    Diagnostic::error(
-                        codes::MISPLACED,
-                        "a SUB cannot be defined inside another block",
-                    )
-                    .at(span.clone())
-                    .label("nested SUB")
-                    .help("define subroutines at the top level and CALL them"),
+                    Diagnostic::error(codes::MISPLACED, "a SUB cannot be defined inside another block")
+                        .at(span.clone())
+                        .label("nested SUB")
+                        .help("define subroutines at the top level and CALL them"),
                 );
             }
-            stack.push(Block {
-                kind,
-                span,
-                body: Vec::new(),
-                otherwise: None,
-            });
+            stack.push(Block { kind, span, body: Vec::new(), otherwise: None });
         }
         Line::Else => match stack.last_mut() {
             Some(b) if matches!(b.kind, BlockKind::If { .. }) && b.otherwise.is_none() => {
@@ -282,9 +225,7 @@ fn apply(
                 Diagnostic::error(codes::UNBALANCED_END, "END without an open block")
                     .at(span)
                     .label("nothing to close")
-                    .help(
-                        "END closes FOR, LOOP, IF or SUB; remove this END or open a block above it",
-                    ),
+                    .help("END closes FOR, LOOP, IF or SUB; remove this END or open a block above it"),
             ),
         },
         Line::Uses(file) => {
@@ -299,10 +240,7 @@ fn apply(
                     Diagnostic::error(codes::DUPLICATE, "a second USES")
                         .at(span)
                         .label("second positions file")
-                        .help(format!(
-                            "the positions file is already named at byte {}; keep one USES",
-                            first.start
-                        )),
+                        .help(format!("the positions file is already named at byte {}; keep one USES", first.start)),
                 );
             } else {
                 program.uses = Some((file, span));
@@ -336,18 +274,14 @@ impl LineParser<'_> {
     }
 
     fn found(&self) -> String {
-        self.peek()
-            .map_or("end of line".into(), |t| t.kind.describe())
+        self.peek().map_or("end of line".into(), |t| t.kind.describe())
     }
 
     fn error(&self, expected: &str, help: &str) -> Diagnostic {
-        Diagnostic::error(
-            codes::EXPECTED,
-            format!("expected {expected}, found {}", self.found()),
-        )
-        .at(self.here())
-        .label(format!("expected {expected}"))
-        .help(help.to_string())
+        Diagnostic::error(codes::EXPECTED, format!("expected {expected}, found {}", self.found()))
+            .at(self.here())
+            .label(format!("expected {expected}"))
+            .help(help.to_string())
     }
 
     fn at_kw(&self, kw: &str) -> bool {
@@ -376,24 +310,16 @@ impl LineParser<'_> {
 
     /// Expects one of `kws` (upper case); a near miss gets a suggestion.
     fn keyword(&mut self, kws: &[&'static str], help: &str) -> PResult<&'static str> {
-        let want = kws
-            .iter()
-            .map(|k| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(" or ");
+        let want = kws.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(" or ");
         match self.peek() {
-            Some(Token {
-                kind: TokenKind::Ident(s),
-                span,
-            }) => {
+            Some(Token { kind: TokenKind::Ident(s), span }) => {
                 if let Some(k) = kws.iter().find(|k| s.eq_ignore_ascii_case(k)) {
                     self.pos += 1;
                     return Ok(k);
                 }
-                let mut d =
-                    Diagnostic::error(codes::EXPECTED, format!("expected {want}, found `{s}`"))
-                        .at(span.clone())
-                        .label(format!("expected {want}"));
+                let mut d = Diagnostic::error(codes::EXPECTED, format!("expected {want}, found `{s}`"))
+                    .at(span.clone())
+                    .label(format!("expected {want}"));
                 d = match did_you_mean(s, kws.iter().copied()) {
                     Some(k) => d.help(format!("did you mean `{k}`? {help}")),
                     None => d.help(help.to_string()),
@@ -406,10 +332,7 @@ impl LineParser<'_> {
 
     fn ident(&mut self, what: &str, help: &str) -> PResult<Name> {
         match self.peek() {
-            Some(Token {
-                kind: TokenKind::Ident(s),
-                span,
-            }) => {
+            Some(Token { kind: TokenKind::Ident(s), span }) => {
                 let n = Name::new(s, span.clone());
                 self.pos += 1;
                 Ok(n)
@@ -420,10 +343,7 @@ impl LineParser<'_> {
 
     fn string(&mut self, help: &str) -> PResult<String> {
         match self.peek() {
-            Some(Token {
-                kind: TokenKind::Str(s),
-                ..
-            }) => {
+            Some(Token { kind: TokenKind::Str(s), .. }) => {
                 let s = s.clone();
                 self.pos += 1;
                 Ok(s)
@@ -435,10 +355,7 @@ impl LineParser<'_> {
     fn finish(&self) -> PResult<()> {
         match self.peek() {
             None => Ok(()),
-            Some(_) => Err(self.error(
-                "end of line",
-                "one command per line; comments start with `;`",
-            )),
+            Some(_) => Err(self.error("end of line", "one command per line; comments start with `;`")),
         }
     }
 
@@ -455,14 +372,9 @@ impl LineParser<'_> {
         let stmt = |k| Ok(Line::Stmt(k));
         match upper.as_str() {
             "POINT" => {
-                let name = self.ident(
-                    "a point name",
-                    "write `POINT name = J(...)` or `POINT name = W(x, y, z, rx, ry, rz)`",
-                )?;
-                self.expect(
-                    TokenKind::Eq,
-                    "write `POINT name = J(...)` or `POINT name = W(...)`",
-                )?;
+                let name =
+                    self.ident("a point name", "write `POINT name = J(...)` or `POINT name = W(x, y, z, rx, ry, rz)`")?;
+                self.expect(TokenKind::Eq, "write `POINT name = J(...)` or `POINT name = W(...)`")?;
                 let value = self.target()?;
                 if matches!(value, Target::Named { .. }) {
                     return Err(Diagnostic::error(codes::EXPECTED, "a POINT is given as `J(...)` or `W(...)`")
@@ -473,16 +385,12 @@ impl LineParser<'_> {
                 stmt(StmtKind::Point { name, value })
             }
             "COORD" => {
-                let name = self.ident(
-                    "an array name",
-                    "write `COORD name[n]`, n the number of positions to teach",
-                )?;
+                let name = self.ident("an array name", "write `COORD name[n]`, n the number of positions to teach")?;
                 self.expect(TokenKind::LBracket, "write `COORD name[n]`")?;
                 let (size, size_span) = match self.peek() {
-                    Some(Token {
-                        kind: TokenKind::Number(n),
-                        span,
-                    }) if *n >= 1.0 && n.fract() == 0.0 && *n <= 100_000.0 => {
+                    Some(Token { kind: TokenKind::Number(n), span })
+                        if *n >= 1.0 && n.fract() == 0.0 && *n <= 100_000.0 =>
+                    {
                         let r = (*n as usize, span.clone());
                         self.pos += 1;
                         r
@@ -495,57 +403,33 @@ impl LineParser<'_> {
                     }
                 };
                 self.expect(TokenKind::RBracket, "close the size with `]`")?;
-                stmt(StmtKind::Coord {
-                    name,
-                    size,
-                    size_span,
-                })
+                stmt(StmtKind::Coord { name, size, size_span })
             }
             "USES" => Ok(Line::Uses(self.string("write `USES \"positions.ron\"`")?)),
             "MOVEJ" => {
                 let target = self.target()?;
-                stmt(StmtKind::MoveJ {
-                    target,
-                    speed: self.speed_suffix()?,
-                })
+                stmt(StmtKind::MoveJ { target, speed: self.speed_suffix()? })
             }
             "MOVEL" => {
                 let target = self.target()?;
-                stmt(StmtKind::MoveL {
-                    target,
-                    speed: self.speed_suffix()?,
-                })
+                stmt(StmtKind::MoveL { target, speed: self.speed_suffix()? })
             }
             "MOVE" => self.relative(),
             "APPRO" | "APPROS" => {
                 let target = self.target()?;
                 let distance = self.expr()?;
-                stmt(StmtKind::Appro {
-                    straight: upper == "APPROS",
-                    target,
-                    distance,
-                    speed: self.speed_suffix()?,
-                })
+                stmt(StmtKind::Appro { straight: upper == "APPROS", target, distance, speed: self.speed_suffix()? })
             }
             "DEPART" | "DEPARTS" => {
                 let distance = self.expr()?;
-                stmt(StmtKind::Depart {
-                    straight: upper == "DEPARTS",
-                    distance,
-                    speed: self.speed_suffix()?,
-                })
+                stmt(StmtKind::Depart { straight: upper == "DEPARTS", distance, speed: self.speed_suffix()? })
             }
-            "HOME" => stmt(StmtKind::Home {
-                speed: self.speed_suffix()?,
-            }),
+            "HOME" => stmt(StmtKind::Home { speed: self.speed_suffix()? }),
             "SPEED" => stmt(StmtKind::Speed(self.speed()?)),
             "DELAY" => stmt(StmtKind::Delay(self.expr()?)),
             "OUT" => {
                 let output = self.expr()?;
-                stmt(StmtKind::Out {
-                    output,
-                    on: self.on_off()?,
-                })
+                stmt(StmtKind::Out { output, on: self.on_off()? })
             }
             "WAIT" => {
                 self.keyword(&["IN"], "write `WAIT IN n ON|OFF [TIMEOUT s]`")?;
@@ -561,17 +445,11 @@ impl LineParser<'_> {
             }
             "GRIP" => {
                 let k = self.keyword(&["OPEN", "CLOSE"], "write `GRIP OPEN` or `GRIP CLOSE`")?;
-                stmt(StmtKind::Grip {
-                    close: k == "CLOSE",
-                })
+                stmt(StmtKind::Grip { close: k == "CLOSE" })
             }
             "PRINT" => stmt(StmtKind::Print(self.string("write `PRINT \"text\"`")?)),
             "PAUSE" => {
-                let text = if self.peek().is_some() {
-                    self.string("write `PAUSE \"text\"`")?
-                } else {
-                    String::new()
-                };
+                let text = if self.peek().is_some() { self.string("write `PAUSE \"text\"`")? } else { String::new() };
                 stmt(StmtKind::Pause(text))
             }
             "STOP" => stmt(StmtKind::Stop),
@@ -583,9 +461,7 @@ impl LineParser<'_> {
                 let to = self.expr()?;
                 Ok(Line::Open(BlockKind::For { var, from, to }))
             }
-            "LOOP" => Ok(Line::Open(BlockKind::Loop {
-                count: self.expr()?,
-            })),
+            "LOOP" => Ok(Line::Open(BlockKind::Loop { count: self.expr()? })),
             "IF" => {
                 self.keyword(&["IN"], "write `IF IN n ON THEN`")?;
                 let input = self.expr()?;
@@ -593,19 +469,14 @@ impl LineParser<'_> {
                 self.keyword(&["THEN"], "write `IF IN n ON THEN`")?;
                 Ok(Line::Open(BlockKind::If { input, on }))
             }
-            "SUB" => Ok(Line::Open(BlockKind::Sub {
-                name: self.ident("a subroutine name", "write `SUB name`")?,
-            })),
+            "SUB" => Ok(Line::Open(BlockKind::Sub { name: self.ident("a subroutine name", "write `SUB name`")? })),
             "ELSE" => Ok(Line::Else),
             "END" => Ok(Line::End),
-            "CALL" => stmt(StmtKind::Call(
-                self.ident("a subroutine name", "write `CALL name`")?,
-            )),
+            "CALL" => stmt(StmtKind::Call(self.ident("a subroutine name", "write `CALL name`")?)),
             _ => {
-                let mut d =
-                    Diagnostic::error(codes::UNKNOWN_COMMAND, format!("unknown command `{word}`"))
-                        .at(first.span.clone())
-                        .label("not a command");
+                let mut d = Diagnostic::error(codes::UNKNOWN_COMMAND, format!("unknown command `{word}`"))
+                    .at(first.span.clone())
+                    .label("not a command");
                 d = match did_you_mean(word, COMMANDS.iter().copied()) {
                     Some(k) => d.help(format!("did you mean `{k}`?")),
                     None => d.help(format!("commands are: {}", COMMANDS.join(", "))),
@@ -622,90 +493,51 @@ impl LineParser<'_> {
         )?;
         if frame == "JOINT" {
             let mut steps: Vec<JointStep> = Vec::new();
-            while let Some(Token {
-                kind: TokenKind::Ident(s),
-                span,
-            }) = self.peek()
-            {
+            while let Some(Token { kind: TokenKind::Ident(s), span }) = self.peek() {
                 if s.eq_ignore_ascii_case("SPEED") {
                     break;
                 }
                 let joint = joint_number(s).ok_or_else(|| {
-                    Diagnostic::error(
-                        codes::EXPECTED,
-                        format!("expected a joint `J1`..`J8`, found `{s}`"),
-                    )
-                    .at(span.clone())
-                    .label("not a joint name")
-                    .help("write the joint and its step, e.g. `MOVE JOINT J2 +10 J3 -5` (deg / mm)")
+                    Diagnostic::error(codes::EXPECTED, format!("expected a joint `J1`..`J8`, found `{s}`"))
+                        .at(span.clone())
+                        .label("not a joint name")
+                        .help("write the joint and its step, e.g. `MOVE JOINT J2 +10 J3 -5` (deg / mm)")
                 })?;
                 let joint_span = span.clone();
                 self.pos += 1;
                 if steps.iter().any(|s| s.joint == joint) {
-                    return Err(Diagnostic::error(
-                        codes::DUPLICATE,
-                        format!("J{joint} is given twice"),
-                    )
-                    .at(joint_span)
-                    .label("again here")
-                    .help("give each joint at most once per MOVE JOINT"));
+                    return Err(Diagnostic::error(codes::DUPLICATE, format!("J{joint} is given twice"))
+                        .at(joint_span)
+                        .label("again here")
+                        .help("give each joint at most once per MOVE JOINT"));
                 }
                 let delta = self.expr()?;
-                steps.push(JointStep {
-                    joint,
-                    joint_span,
-                    delta,
-                });
+                steps.push(JointStep { joint, joint_span, delta });
             }
             if steps.is_empty() {
-                return Err(self.error(
-                    "a joint step like `J2 +10`",
-                    "write `MOVE JOINT J2 +10 J3 -5` (deg / mm)",
-                ));
+                return Err(self.error("a joint step like `J2 +10`", "write `MOVE JOINT J2 +10 J3 -5` (deg / mm)"));
             }
-            return Ok(Line::Stmt(StmtKind::MoveJoint {
-                steps,
-                speed: self.speed_suffix()?,
-            }));
+            return Ok(Line::Stmt(StmtKind::MoveJoint { steps, speed: self.speed_suffix()? }));
         }
         const AXES: [&str; 6] = ["DX", "DY", "DZ", "RX", "RY", "RZ"];
         let mut steps: Vec<AxisStep> = Vec::new();
         while self.peek().is_some() && !self.at_kw("SPEED") {
             let span = self.here();
-            let k = self.keyword(
-                &AXES,
-                "write axis steps like `DX 10 DZ -5 RZ 90` (mm / deg)",
-            )?;
+            let k = self.keyword(&AXES, "write axis steps like `DX 10 DZ -5 RZ 90` (mm / deg)")?;
             let axis = AXES.iter().position(|a| *a == k).expect("axis in table");
             if steps.iter().any(|s| s.axis == axis) {
-                return Err(
-                    Diagnostic::error(codes::DUPLICATE, format!("{k} is given twice"))
-                        .at(span)
-                        .label("again here")
-                        .help("give each axis at most once per MOVE"),
-                );
+                return Err(Diagnostic::error(codes::DUPLICATE, format!("{k} is given twice"))
+                    .at(span)
+                    .label("again here")
+                    .help("give each axis at most once per MOVE"));
             }
-            steps.push(AxisStep {
-                axis,
-                delta: self.expr()?,
-            });
+            steps.push(AxisStep { axis, delta: self.expr()? });
         }
         if steps.is_empty() {
-            return Err(self.error(
-                "an axis step like `DZ -20`",
-                "axes: DX DY DZ (mm), RX RY RZ (deg)",
-            ));
+            return Err(self.error("an axis step like `DZ -20`", "axes: DX DY DZ (mm), RX RY RZ (deg)"));
         }
-        let frame = if frame == "WORLD" {
-            Frame::World
-        } else {
-            Frame::Tool
-        };
-        Ok(Line::Stmt(StmtKind::MoveRel {
-            frame,
-            steps,
-            speed: self.speed_suffix()?,
-        }))
+        let frame = if frame == "WORLD" { Frame::World } else { Frame::Tool };
+        Ok(Line::Stmt(StmtKind::MoveRel { frame, steps, speed: self.speed_suffix()? }))
     }
 
     fn on_off(&mut self) -> PResult<bool> {
@@ -726,10 +558,7 @@ impl LineParser<'_> {
         let help = "SPEED is a fraction of the modules' maximum speed: 1/4, 1/2, 3/4 or 1";
         let start = self.here();
         let num = match self.peek() {
-            Some(Token {
-                kind: TokenKind::Number(n),
-                ..
-            }) => *n,
+            Some(Token { kind: TokenKind::Number(n), .. }) => *n,
             _ => return Err(self.error("a speed 1/4, 1/2, 3/4 or 1", help)),
         };
         self.pos += 1;
@@ -737,10 +566,7 @@ impl LineParser<'_> {
         let mut value = num;
         if self.eat(&TokenKind::Slash) {
             match self.next() {
-                Some(Token {
-                    kind: TokenKind::Number(d),
-                    span: ds,
-                }) => {
+                Some(Token { kind: TokenKind::Number(d), span: ds }) => {
                     span = start.start..ds.end;
                     value = if *d == 0.0 { f64::NAN } else { num / d };
                 }
@@ -752,20 +578,17 @@ impl LineParser<'_> {
         }
         match SPEEDS.iter().find(|s| (value - **s).abs() < 1e-9) {
             Some(s) => Ok(Speed { fraction: *s, span }),
-            None => Err(
-                Diagnostic::error(codes::BAD_SPEED, "speed must be 1/4, 1/2, 3/4 or 1")
-                    .at(span)
-                    .label("not one of the pendant's speed steps")
-                    .help(help),
-            ),
+            None => Err(Diagnostic::error(codes::BAD_SPEED, "speed must be 1/4, 1/2, 3/4 or 1")
+                .at(span)
+                .label("not one of the pendant's speed steps")
+                .help(help)),
         }
     }
 
     fn target(&mut self) -> PResult<Target> {
         let help = "a target is a point name, an array element `NAME[i]`, `J(j1, ...)` or `W(x, y, z, rx, ry, rz)`";
         let name = self.ident("a target", help)?;
-        let literal = (name.key == "J" || name.key == "W")
-            && self.peek().is_some_and(|t| t.kind == TokenKind::LParen);
+        let literal = (name.key == "J" || name.key == "W") && self.peek().is_some_and(|t| t.kind == TokenKind::LParen);
         if literal {
             self.pos += 1;
             let mut values = Vec::new();
@@ -775,25 +598,16 @@ impl LineParser<'_> {
                     if self.eat(&TokenKind::RParen) {
                         break;
                     }
-                    self.expect(
-                        TokenKind::Comma,
-                        "separate values with `,` and close with `)`",
-                    )?;
+                    self.expect(TokenKind::Comma, "separate values with `,` and close with `)`")?;
                 }
             }
             let span = name.span.start..self.toks[self.pos - 1].span.end;
-            return Ok(if name.key == "J" {
-                Target::Joints { values, span }
-            } else {
-                Target::World { values, span }
-            });
+            return Ok(if name.key == "J" { Target::Joints { values, span } } else { Target::World { values, span } });
         }
         let mut span = name.span.clone();
         let index = if self.eat(&TokenKind::LBracket) {
             let e = self.expr()?;
-            span.end = self
-                .expect(TokenKind::RBracket, "close the index with `]`")?
-                .end;
+            span.end = self.expect(TokenKind::RBracket, "close the index with `]`")?.end;
             Some(e)
         } else {
             None
@@ -816,10 +630,7 @@ impl LineParser<'_> {
             self.pos += 1;
             let rhs = self.term(depth)?;
             let span = lhs.span.start..rhs.span.end;
-            lhs = Expr {
-                kind: ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+            lhs = Expr { kind: ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span };
         }
     }
 
@@ -834,54 +645,34 @@ impl LineParser<'_> {
             self.pos += 1;
             let rhs = self.factor(depth)?;
             let span = lhs.span.start..rhs.span.end;
-            lhs = Expr {
-                kind: ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+            lhs = Expr { kind: ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span };
         }
     }
 
     fn factor(&mut self, depth: usize) -> PResult<Expr> {
         // Bounded so a line of 100k `(` or `-` cannot overflow the stack.
         if depth > 64 {
-            return Err(
-                Diagnostic::error(codes::EXPECTED, "expression nested too deeply")
-                    .at(self.here())
-                    .help("at most 64 levels"),
-            );
+            return Err(Diagnostic::error(codes::EXPECTED, "expression nested too deeply")
+                .at(self.here())
+                .help("at most 64 levels"));
         }
         let t = match self.peek() {
             Some(t) => t.clone(),
             None => {
-                return Err(self.error(
-                    "a value",
-                    "a value is a number, a loop variable or an expression like `i+1`",
-                ))
+                return Err(self.error("a value", "a value is a number, a loop variable or an expression like `i+1`"))
             }
         };
         self.pos += 1;
         match &t.kind {
-            TokenKind::Number(n) => Ok(Expr {
-                kind: ExprKind::Num(*n),
-                span: t.span,
-            }),
-            TokenKind::Ident(s) => Ok(Expr {
-                kind: ExprKind::Var(Name::new(s, t.span.clone())),
-                span: t.span,
-            }),
+            TokenKind::Number(n) => Ok(Expr { kind: ExprKind::Num(*n), span: t.span }),
+            TokenKind::Ident(s) => Ok(Expr { kind: ExprKind::Var(Name::new(s, t.span.clone())), span: t.span }),
             TokenKind::Minus | TokenKind::Plus => {
                 let inner = self.factor(depth + 1)?;
                 let span = t.span.start..inner.span.end;
                 if t.kind == TokenKind::Plus {
-                    return Ok(Expr {
-                        kind: inner.kind,
-                        span,
-                    });
+                    return Ok(Expr { kind: inner.kind, span });
                 }
-                Ok(Expr {
-                    kind: ExprKind::Neg(Box::new(inner)),
-                    span,
-                })
+                Ok(Expr { kind: ExprKind::Neg(Box::new(inner)), span })
             }
             TokenKind::LParen => {
                 let mut e = self.expr_at(depth + 1)?;
@@ -891,10 +682,7 @@ impl LineParser<'_> {
             }
             _ => {
                 self.pos -= 1;
-                Err(self.error(
-                    "a value",
-                    "a value is a number, a loop variable or an expression like `i+1`",
-                ))
+                Err(self.error("a value", "a value is a number, a loop variable or an expression like `i+1`"))
             }
         }
     }

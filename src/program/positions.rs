@@ -41,29 +41,21 @@ pub struct Positions {
 impl Positions {
     /// An empty file for `scheme`.
     pub fn for_scheme(scheme: &Scheme) -> Positions {
-        Positions {
-            scheme: scheme.name.clone(),
-            matrix: Matrix::of(scheme).rows().to_vec(),
-            arrays: BTreeMap::new(),
-        }
+        Positions { scheme: scheme.name.clone(), matrix: Matrix::of(scheme).rows().to_vec(), arrays: BTreeMap::new() }
     }
 
     /// Parses RON text; the error carries line:col.
     pub fn parse(text: &str) -> Result<Positions, String> {
-        ron::from_str(text)
-            .map_err(|e| format!("{}:{}: {}", e.position.line, e.position.col, e.code))
+        ron::from_str(text).map_err(|e| format!("{}:{}: {}", e.position.line, e.position.col, e.code))
     }
 
     pub fn load(path: &Path) -> Result<Positions, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         Positions::parse(&text).map_err(|e| format!("{}:{e}", path.display()))
     }
 
     pub fn to_ron(&self) -> String {
-        let cfg = ron::ser::PrettyConfig::new()
-            .depth_limit(4)
-            .indentor("  ".into());
+        let cfg = ron::ser::PrettyConfig::new().depth_limit(4).indentor("  ".into());
         ron::ser::to_string_pretty(self, cfg).expect("positions serialize")
     }
 
@@ -79,10 +71,7 @@ impl Positions {
 
     /// Element `index` (1-based) of array `name`, if taught.
     pub fn get(&self, name: &str, index: usize) -> Option<&Taught> {
-        self.arrays
-            .get(&name.to_ascii_uppercase())?
-            .get(index.checked_sub(1)?)?
-            .as_ref()
+        self.arrays.get(&name.to_ascii_uppercase())?.get(index.checked_sub(1)?)?.as_ref()
     }
 
     /// Makes sure array `name` has at least `size` elements.
@@ -99,13 +88,9 @@ impl Positions {
         let index = index.max(1);
         self.declare(name, index);
         let p = Pose::from_iso(&chain.fk_tool(q));
-        let taught = Taught {
-            joints: chain.to_user(q),
-            world: [p.xyz[0], p.xyz[1], p.xyz[2], p.rpy[0], p.rpy[1], p.rpy[2]],
-        };
-        self.arrays
-            .get_mut(&name.to_ascii_uppercase())
-            .expect("declared")[index - 1] = Some(taught);
+        let taught =
+            Taught { joints: chain.to_user(q), world: [p.xyz[0], p.xyz[1], p.xyz[2], p.rpy[0], p.rpy[1], p.rpy[2]] };
+        self.arrays.get_mut(&name.to_ascii_uppercase()).expect("declared")[index - 1] = Some(taught);
     }
 }
 
@@ -115,16 +100,11 @@ mod tests {
 
     #[test]
     fn round_trips_through_ron() {
-        let mut p = Positions {
-            scheme: "s".into(),
-            matrix: vec![vec![1, 2], vec![1, 1], vec![1, 1]],
-            ..Default::default()
-        };
+        let mut p =
+            Positions { scheme: "s".into(), matrix: vec![vec![1, 2], vec![1, 1], vec![1, 1]], ..Default::default() };
         p.declare("pick", 3);
-        p.arrays.get_mut("PICK").unwrap()[1] = Some(Taught {
-            joints: vec![1.0, 2.0],
-            world: [1.0, 2.0, 3.0, 0.0, 0.0, 90.0],
-        });
+        p.arrays.get_mut("PICK").unwrap()[1] =
+            Some(Taught { joints: vec![1.0, 2.0], world: [1.0, 2.0, 3.0, 0.0, 0.0, 90.0] });
         let back = Positions::parse(&p.to_ron()).unwrap();
         assert_eq!(back, p);
         assert!(back.get("Pick", 2).is_some());

@@ -3,10 +3,7 @@
 
 /// The candidate nearest to `word`, when at most a third of its letters
 /// (and at least one) would need to change.
-pub fn did_you_mean<'a>(
-    word: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Option<&'a str> {
+pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let w = word.to_ascii_uppercase();
     let limit = (w.chars().count() / 3).max(1);
     candidates

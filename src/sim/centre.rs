@@ -21,11 +21,7 @@ pub struct CentreCheck<'a> {
 impl<'a> CentreCheck<'a> {
     pub fn new(chain: &'a Chain, scheme: &Scheme) -> CentreCheck<'a> {
         let allowed = |a: usize, b: usize| {
-            scheme
-                .collision
-                .allowed
-                .iter()
-                .any(|&(x, y)| (x == a && y == b) || (x == b && y == a))
+            scheme.collision.allowed.iter().any(|&(x, y)| (x == a && y == b) || (x == b && y == a))
         };
         let mut pairs = Vec::new();
         for k in 0..chain.centres.len() {

@@ -12,8 +12,5 @@ use crate::scheme::Scheme;
 /// The planner the dry run uses for `scheme`: the best Cartesian solver
 /// and collision checker this build has.
 pub fn planner<'a>(chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
-    plan::Planner {
-        cartesian: None,
-        collision: Some(Box::new(centre::CentreCheck::new(chain, scheme))),
-    }
+    plan::Planner { cartesian: None, collision: Some(Box::new(centre::CentreCheck::new(chain, scheme))) }
 }

@@ -61,11 +61,7 @@ impl Contact {
     /// "modules 3 and 7", "module 5 and the floor", ...
     pub fn describe(&self) -> String {
         match &self.other {
-            Other::Module(m) => format!(
-                "modules {} and {}",
-                self.module.min(*m),
-                self.module.max(*m)
-            ),
+            Other::Module(m) => format!("modules {} and {}", self.module.min(*m), self.module.max(*m)),
             Other::Floor => format!("module {} and the floor", self.module),
             Other::Obstacle(n) => format!("module {} and obstacle `{n}`", self.module),
         }

@@ -32,10 +32,7 @@ impl Profile {
     /// The synchronised profile of a joint move: per joint distance,
     /// speed and acceleration limits; the slowest joint sets the shape.
     pub fn sync(dist: &[f64], speed: &[f64], accel: &[f64]) -> Profile {
-        let mut best = Profile {
-            duration: 0.0,
-            ramp: 0.0,
-        };
+        let mut best = Profile { duration: 0.0, ramp: 0.0 };
         for i in 0..dist.len() {
             let (duration, ramp) = trapezoid(dist[i], speed[i], accel[i]);
             if duration > best.duration {
