@@ -71,6 +71,9 @@ pub enum Command {
     /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
     /// sheet, or every scheme of a batch into a directory.
     Render(RenderArgs),
+    /// Dry-run a motion program without motors: every command shown as it
+    /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
+    Check(CheckArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -198,6 +201,9 @@ pub struct CollideArgs {
     /// List every checked pair with its distance, not only the collisions.
     #[arg(long)]
     pub all: bool,
+}
+
+#[derive(Debug, Args)]
 #[command(after_help = "Views: iso, front (from -y), back, left, right or side (from +x), top, bottom.\n\
 Exit codes: 0 written; 1 the scheme or joint values are wrong; 2 usage error, unreadable input or unwritable output.\n\
 Nothing is left behind on failure: files are written to a temporary name and renamed.")]
@@ -239,4 +245,25 @@ pub struct RenderArgs {
     /// Leave out module numbers.
     #[arg(long)]
     pub no_labels: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file (RON) with the taught arrays; default the program's
+    /// `USES "file"` (relative to the program).
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Wait for Enter before each command (the paper's STEP); `q` aborts.
+    #[arg(long)]
+    pub step: bool,
+    /// Input script: lines `TIME IN N ON|OFF` (default: every awaited
+    /// input arrives at once, `IF IN` reads OFF).
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
 }
