@@ -225,3 +225,42 @@ fn an_unopenable_port_is_a_usage_error() {
     let p = Path::new("/nonexistent/tty");
     modarm().args(["bus", "scan", "--port"]).arg(p).assert().code(2).stderr(predicates::str::contains("cannot open"));
 }
+
+#[test]
+fn run_executes_a_program_and_the_drives_end_at_its_last_point() {
+    let emu = Emulator::start(3, &[]);
+    let out = modarm().args(["run", SCHEME, "tests/data/programs/bus_run.prg", "--port", emu.port()]).output().unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    for line in ["line    5: MOVEJ a", "line    6: DELAY 0.2", "line    7: MOVEJ b SPEED 1/2"] {
+        assert!(err.contains(line), "{err}");
+    }
+    let counts_per_deg = 7111.111111111111f64;
+    for (d, want) in status(emu.port()).iter().zip([-1.0, 2.0, 2.0]) {
+        assert_eq!(d["reached"], true);
+        assert_eq!(d["actual"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
+    }
+    // Not at the program's start (home) any more: a second run is refused.
+    let out = modarm().args(["run", SCHEME, "tests/data/programs/bus_run.prg", "--port", emu.port()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    assert!(text(&out.stderr).contains("the program starts at"), "{}", text(&out.stderr));
+}
+
+#[test]
+fn a_program_whose_dry_run_fails_never_reaches_the_bus() {
+    let emu = Emulator::start(3, &[]);
+    let dir = tempfile::tempdir().unwrap();
+    let trace = dir.path().join("trace.txt");
+    let out = modarm()
+        .args(["run", SCHEME, "tests/data/programs/bus_limit.prg", "--port", emu.port(), "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("joint-limit") && err.contains("not started"), "{err}");
+    assert!(!trace.exists(), "the port was opened");
+    for d in status(emu.port()) {
+        assert_eq!(d["target"], 0);
+    }
+}

@@ -38,6 +38,8 @@ pub struct Segment {
     /// Fraction of every joint's max speed (the program's SPEED).
     pub speed: f64,
     pub waypoints: Vec<Waypoint>,
+    /// Seconds to wait after the waypoints (DELAY), drives watched.
+    pub dwell: f64,
 }
 
 /// Limits of the executor.
@@ -103,6 +105,8 @@ pub enum StopReason {
     Stall { elapsed: f64, expected: f64, waiting_for: Vec<u8> },
     /// Ctrl-C, SIGTERM or the user.
     Interrupted,
+    /// Before any motion: the drives are not where the plan starts.
+    NotAtStart { joint: usize, at: f64, want: f64, unit: &'static str },
 }
 
 impl StopReason {
@@ -134,6 +138,11 @@ impl std::fmt::Display for StopReason {
                 waiting_for
             ),
             StopReason::Interrupted => write!(f, "interrupted"),
+            StopReason::NotAtStart { joint, at, want, unit } => write!(
+                f,
+                "J{} is at {at:.3} {unit}, the program starts at {want:.3} {unit} (move there first, e.g. `modarm bus move`)",
+                joint + 1
+            ),
         }
     }
 }
@@ -172,6 +181,9 @@ pub struct Executor<'a, T: Transport> {
     chain: &'a Chain,
     mapping: Mapping,
     pub settings: Settings,
+    /// Where the plan starts (internal units): the drives must be there
+    /// (within the tolerance) before anything moves.
+    pub expect_start: Option<Vec<f64>>,
     interrupt: &'a AtomicBool,
     frames: Frames,
     /// Last SAP 4 / 5 values sent per axis.
@@ -189,6 +201,7 @@ impl<'a, T: Transport> Executor<'a, T> {
             chain,
             mapping,
             settings: Settings::default(),
+            expect_start: None,
             interrupt,
             frames: Frames::new(chain),
             sent: vec![(0, 0); n],
@@ -219,6 +232,14 @@ impl<'a, T: Transport> Executor<'a, T> {
         let result = (|| {
             let mut from = self.read_counts()?;
             self.last_q = Some(self.mapping.to_joints(&from));
+            if let (Some(want), Some(at)) = (&self.expect_start, &self.last_q) {
+                for (i, j) in self.chain.joints.iter().enumerate() {
+                    let (w, a) = (j.to_user(want[i]), j.to_user(at[i]));
+                    if (w - a).abs() > self.settings.tolerance {
+                        return Err(StopReason::NotAtStart { joint: i, at: a, want: w, unit: j.unit() });
+                    }
+                }
+            }
             for (i, seg) in segments.iter().enumerate() {
                 current = Some((i, seg.line));
                 if self.interrupt.load(Ordering::Relaxed) || !monitor.before_segment(i, seg) {
@@ -230,6 +251,7 @@ impl<'a, T: Transport> Executor<'a, T> {
                     self.move_once(&from, &to, wp.duration, monitor, (i, seg, w as f64, n))?;
                     from = to;
                 }
+                self.dwell(seg.dwell, monitor)?;
                 monitor.progress(i, seg, 1.0);
             }
             Ok(())
@@ -282,23 +304,38 @@ impl<'a, T: Transport> Executor<'a, T> {
         let delta: Vec<f64> = from.iter().zip(to).map(|(a, b)| (*b as f64 - *a as f64).abs()).collect();
         // Lockstep: every axis covers its distance in the time of the
         // slowest one, with the same normalised profile.
-        let mut k = 0.0f64; // s at cruise
+        let mut k = 0.0f64; // s at cruise (normalised distance 1)
         let mut ka = 0.0f64; // s²·… at max acceleration
         for (i, d) in delta.iter().enumerate() {
             let j = &self.chain.joints[i];
             k = k.max(d / self.mapping.rate(i, j.max_speed * speed) as f64);
             ka = ka.max(d / self.mapping.rate(i, j.max_accel) as f64);
         }
-        let expected = if k > 0.0 {
+        let time = |k: f64| {
+            if k <= 0.0 {
+                return 0.0;
+            }
             let (vmax, amax) = (1.0 / k, 1.0 / ka.max(1e-12));
             if vmax * vmax / amax <= 1.0 {
                 1.0 / vmax + vmax / amax
             } else {
                 2.0 / amax.sqrt()
             }
-        } else {
-            0.0
         };
+        // A slower plan (the program's SPEED) slows the cruise to match.
+        if k > 0.0 && planned > time(k) {
+            let (mut lo, mut hi) = (k, k * 1e3);
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if time(mid) < planned {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            k = hi;
+        }
+        let expected = time(k);
         let addresses = self.mapping.addresses();
         if k > 0.0 {
             for (i, a) in addresses.iter().enumerate() {
@@ -379,6 +416,31 @@ impl<'a, T: Transport> Executor<'a, T> {
         }
     }
 
+    /// Waits `seconds`, still polling the drives and the monitor.
+    fn dwell(&mut self, seconds: f64, monitor: &mut dyn Monitor) -> Result<(), StopReason> {
+        if seconds.is_nan() || seconds <= 0.0 {
+            return Ok(());
+        }
+        let until = Instant::now() + Duration::from_secs_f64(seconds.min(1e6));
+        while Instant::now() < until {
+            if self.interrupt.load(Ordering::Relaxed) {
+                return Err(StopReason::Interrupted);
+            }
+            let counts = self.read_counts()?;
+            self.polls += 1;
+            let q = self.mapping.to_joints(&counts);
+            self.chain.fk_all(&q, &mut self.frames);
+            if let Some(danger) = monitor.check(&q, &self.frames) {
+                self.last_q = Some(q);
+                return Err(StopReason::Danger(danger));
+            }
+            self.last_q = Some(q);
+            let left = until.saturating_duration_since(Instant::now());
+            std::thread::sleep(self.settings.poll_period.max(Duration::from_millis(10)).min(left));
+        }
+        Ok(())
+    }
+
     /// MST to every drive, each retried; reports the ones that did not
     /// confirm.
     pub fn emergency_stop(&mut self) -> Halt {
@@ -444,6 +506,7 @@ mod tests {
             text: "MOVEJ p".into(),
             speed: 1.0,
             waypoints: vec![Waypoint { q: deg.iter().map(|d| d.to_radians()).collect(), duration: 0.0 }],
+            dwell: 0.0,
         }
     }
 
@@ -504,6 +567,37 @@ mod tests {
         seg.waypoints[0].duration = 0.1;
         let (r, _) = run(Bank::new(2, &[Fault::Stall { address: 1 }]), &[seg], false);
         assert!(matches!(&r.stop, Some(StopReason::Stall { waiting_for, .. }) if waiting_for == &vec![1]), "{r:?}");
+    }
+
+    #[test]
+    fn danger_seen_by_the_monitor_stops_every_drive() {
+        struct Fence;
+        impl Monitor for Fence {
+            fn check(&mut self, q: &[f64], _frames: &Frames) -> Option<String> {
+                (q[0] > 1f64.to_radians()).then(|| "J1 crossed the fence".to_string())
+            }
+        }
+        let chain = chain();
+        let mut driver = Driver::new(Loopback::new(Bank::new(2, &[])));
+        let flag = AtomicBool::new(false);
+        let r = Executor::new(&mut driver, &chain, &flag).run(&[segment([5.0, 0.0])], &mut Fence);
+        assert_eq!(r.stop, Some(StopReason::Danger("J1 crossed the fence".into())));
+        assert_eq!(r.exit_code(), exit::SAFETY);
+        let bank = &driver.link().handler;
+        assert!(bank.drives.iter().all(|d| d.velocity == 0.0));
+        assert!(bank.drive(1).unwrap().actual() < Mapping::from_chain(&chain).counts(0, 2f64.to_radians()));
+    }
+
+    #[test]
+    fn a_plan_that_starts_elsewhere_is_refused_before_motion() {
+        let chain = chain();
+        let mut driver = Driver::new(Loopback::new(Bank::new(2, &[])));
+        let flag = AtomicBool::new(false);
+        let mut ex = Executor::new(&mut driver, &chain, &flag);
+        ex.expect_start = Some(vec![0.1, 0.0]);
+        let r = ex.run(&[segment([1.0, 1.0])], &mut NoMonitor);
+        assert!(matches!(r.stop, Some(StopReason::NotAtStart { joint: 0, .. })), "{r:?}");
+        assert_eq!(driver.link().handler.drive(1).unwrap().target, 0);
     }
 
     #[test]

@@ -68,6 +68,10 @@ pub enum Command {
     /// The TMCL drive bus: scan, status, move, and a drive emulator.
     #[command(subcommand)]
     Bus(super::bus::BusCommand),
+    /// Run a motion program on the drives, only after a clean dry run;
+    /// watched live (collisions, path, stalls, bus); emergency stop on
+    /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
+    Run(super::run::RunArgs),
     /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
     /// sheet, or every scheme of a batch into a directory.
     Render(RenderArgs),

@@ -311,6 +311,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
         text: format!("move to {}", a.joints.trim()),
         speed: a.speed,
         waypoints: vec![Waypoint { q: target.clone(), duration: 0.0 }],
+        dwell: 0.0,
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
@@ -349,7 +350,11 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
             eprintln!("done in {:.2} s ({} polls)", r.elapsed, r.polls);
         }
         Some(reason) => {
-            let kind = if r.exit_code() == exit::BUS { "bus fault" } else { "emergency stop" };
+            let kind = match reason {
+                StopReason::NotAtStart { .. } => "refused",
+                _ if r.exit_code() == exit::BUS => "bus fault",
+                _ => "emergency stop",
+            };
             eprintln!("{kind}: {reason}");
             if let Some((_, line)) = r.segment.filter(|(_, l)| *l > 0) {
                 eprintln!("  while running line {line}");

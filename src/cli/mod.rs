@@ -12,6 +12,7 @@ mod fk;
 mod generate;
 mod ik;
 mod render;
+mod run;
 mod scheme;
 
 use std::io::Write;
@@ -41,6 +42,7 @@ pub fn main() -> u8 {
         Command::Collide(a) => collide::run(&ctx, a),
         Command::Ik(a) => ik::run(&ctx, a),
         Command::Bus(cmd) => bus::run(&ctx, cmd),
+        Command::Run(a) => run::run(&ctx, a),
         Command::Render(a) => render::run(&ctx, a),
         Command::Check(a) => check::run(&ctx, a),
     };

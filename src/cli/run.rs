@@ -1,0 +1,256 @@
+//! `modarm run`: the program on the hardware. Only after a clean dry run
+//! of the same program on the same scheme; the dry run's joint set-points
+//! (and, for straight lines, its intermediate ones) go to the drives, which
+//! are watched live (collisions, path deviation, stalls, bus, Ctrl-C).
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use crate::bus::executor::{Executor, Monitor, Segment, Waypoint};
+use crate::collision::CollisionModel;
+use crate::diag::{Report, Severity};
+use crate::exit;
+use crate::kinematics::{Chain, Frames};
+use crate::program::interp::{Command, Outcome, Problem, Sink};
+use crate::program::{inputs::Inputs, Positions};
+
+use super::bus::{catch_signals, open, print_report, PortArgs};
+use super::{Context, Failure};
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file; default the program's `USES "file"`.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Wait for Enter before each motion; `q` stops.
+    #[arg(long)]
+    pub step: bool,
+    /// Largest allowed deviation from the planned path, deg / mm.
+    #[arg(long, default_value_t = 1.0)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+}
+
+/// Joint-space straightness for keeping dry-run samples as set-points,
+/// deg / mm: samples on a straight joint line collapse to its end.
+const KEEP: f64 = 0.1;
+
+pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
+    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    if a.tolerance.is_nan() || a.tolerance <= 0.0 {
+        return Err(Failure::Usage(format!("--tolerance {} must be positive", a.tolerance)));
+    }
+    let source = ctx.read(&a.program)?;
+    let (program, _) = crate::program::parse(&source.text);
+    let pos_path = a
+        .positions
+        .clone()
+        .or_else(|| program.uses.as_ref().map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f)));
+    let positions = match &pos_path {
+        None => Positions::for_scheme(&scheme),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
+            Positions::parse(&text).map_err(|e| Failure::Usage(format!("positions file {}: {e}", p.display())))?
+        }
+    };
+
+    // The dry run, recorded.
+    let mut rec = Recorder::new(&chain);
+    let summary = match crate::program::dry_run(&source.text, &chain, &scheme, &positions, &Inputs::default(), &mut rec)
+    {
+        Ok(s) => s,
+        Err(diags) => {
+            let report = Report::new(source.clone(), diags);
+            ctx.print_report(&report);
+            eprintln!("not started: the program has errors (no drive was addressed)");
+            return Ok(exit::INVALID);
+        }
+    };
+    let errors: Vec<&Problem> = rec.problems.iter().filter(|p| p.severity == Severity::Error).collect();
+    if !errors.is_empty() || summary.problems > 0 || summary.aborted {
+        for p in &errors {
+            eprintln!("error[{}]: line {}:{} `{}`: {}", p.kind, p.line, p.col, p.command, p.message);
+        }
+        eprintln!(
+            "not started: the dry run is not clean ({} problem(s); `modarm check` shows the full report); no drive was addressed",
+            summary.problems.max(errors.len() as u64)
+        );
+        return Ok(exit::INVALID);
+    }
+    if let Some((line, text)) = rec.io.first() {
+        eprintln!(
+            "not started: line {line} `{text}`: OUT, WAIT IN and GRIP are not mapped onto the drives' I/O yet; \
+             run the program without them"
+        );
+        return Ok(exit::INVALID);
+    }
+
+    let interrupt = catch_signals()?;
+    let mut d = open(&a.port)?;
+    let mut ex = Executor::new(&mut d, &chain, interrupt);
+    ex.settings.tolerance = a.tolerance;
+    ex.expect_start = rec.start.clone();
+    let mut monitor = Live { collision: CollisionModel::new(&catalog, &scheme, &chain), step: a.step };
+    eprintln!("running {} ({} motions, planned {:.2} s)", a.program.display(), rec.segments.len(), summary.cycle_time);
+    let report = ex.run(&rec.segments, &mut monitor);
+    print_report(ctx, &chain, &report);
+    Ok(report.exit_code())
+}
+
+/// Watches the run: shapes and centres at every poll, the paper's display
+/// of the running line, step mode.
+struct Live {
+    collision: CollisionModel,
+    step: bool,
+}
+
+impl Monitor for Live {
+    fn before_segment(&mut self, _index: usize, s: &Segment) -> bool {
+        if !self.step {
+            eprintln!("line {:>4}: {}", s.line, s.text);
+            return true;
+        }
+        eprint!("step  line {:>4}: {}   [Enter = run, q = stop] ", s.line, s.text);
+        let _ = std::io::stderr().flush();
+        let mut answer = String::new();
+        match std::io::stdin().lock().read_line(&mut answer) {
+            Ok(0) | Err(_) => false,
+            Ok(_) => !answer.trim().eq_ignore_ascii_case("q"),
+        }
+    }
+
+    fn check(&mut self, _q: &[f64], frames: &Frames) -> Option<String> {
+        let contacts = self.collision.check_frames(frames).to_vec();
+        let hit = contacts.into_iter().find(|c| self.collision.is_collision(c));
+        hit.map(|c| format!("collision: {}", self.collision.record(&c).line()))
+    }
+}
+
+/// Turns the dry run's events into executable segments.
+struct Recorder<'c> {
+    chain: &'c Chain,
+    segments: Vec<Segment>,
+    problems: Vec<Problem>,
+    /// I/O commands met: (line, text).
+    io: Vec<(usize, String)>,
+    /// Where the dry run starts (internal units).
+    start: Option<Vec<f64>>,
+    /// Last set-point and its time.
+    at: (f64, Vec<f64>),
+    samples: Vec<(f64, Vec<f64>)>,
+}
+
+impl<'c> Recorder<'c> {
+    fn new(chain: &'c Chain) -> Recorder<'c> {
+        Recorder {
+            chain,
+            segments: Vec::new(),
+            problems: Vec::new(),
+            io: Vec::new(),
+            start: None,
+            at: (0.0, chain.home()),
+            samples: Vec::new(),
+        }
+    }
+
+    /// The samples of one command as set-points: a sample is kept when the
+    /// straight joint line past it would miss a sample by more than KEEP.
+    /// Only the joint path counts here, so time is taken as progress.
+    fn waypoints(&mut self) -> Vec<Waypoint> {
+        let samples = std::mem::take(&mut self.samples);
+        let mut out = Vec::new();
+        let mut anchor = self.at.clone();
+        let mut pending: Vec<usize> = Vec::new();
+        for k in 0..samples.len() {
+            let next = &samples[k];
+            // Would going straight from the anchor to `next` pass every
+            // pending sample closely enough?
+            let ok = pending.iter().all(|p| self.off_line_path(&anchor, next, &samples[*p]) <= KEEP);
+            if !ok {
+                let last = *pending.last().expect("a pending sample when the line bends");
+                let wp = &samples[last];
+                out.push(Waypoint { q: wp.1.clone(), duration: (wp.0 - anchor.0).max(0.0) });
+                anchor = wp.clone();
+                pending.clear();
+            }
+            pending.push(k);
+        }
+        if let Some(last) = samples.last() {
+            out.push(Waypoint { q: last.1.clone(), duration: (last.0 - anchor.0).max(0.0) });
+            self.at = last.clone();
+        }
+        out
+    }
+
+    /// Distance of `q` from the segment a -> b in joint space, parameter
+    /// by projection: the largest joint error, deg / mm.
+    fn off_line_path(&self, a: &(f64, Vec<f64>), b: &(f64, Vec<f64>), q: &(f64, Vec<f64>)) -> f64 {
+        let d: Vec<f64> = a.1.iter().zip(&b.1).map(|(x, y)| y - x).collect();
+        let len2: f64 = d.iter().map(|x| x * x).sum();
+        let s = if len2 > 0.0 {
+            (q.1.iter().zip(&a.1).zip(&d).map(|((q, a), d)| (q - a) * d).sum::<f64>() / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let mut worst: f64 = 0.0;
+        for (i, j) in self.chain.joints.iter().enumerate() {
+            worst = worst.max(j.to_user((q.1[i] - (a.1[i] + s * d[i])).abs()));
+        }
+        worst
+    }
+}
+
+impl Sink for Recorder<'_> {
+    fn before(&mut self, _cmd: &Command) -> bool {
+        self.samples.clear();
+        true
+    }
+
+    fn sample(&mut self, t: f64, q: &[f64]) {
+        if self.start.is_none() {
+            self.start = Some(q.to_vec());
+            self.at = (t, q.to_vec());
+            return;
+        }
+        self.samples.push((t, q.to_vec()));
+    }
+
+    fn problem(&mut self, p: &Problem) {
+        self.problems.push(p.clone());
+    }
+
+    fn done(&mut self, cmd: &Command, o: &Outcome) {
+        let keyword = cmd.text.split_whitespace().next().unwrap_or("").to_ascii_uppercase();
+        if matches!(keyword.as_str(), "OUT" | "WAIT" | "GRIP") {
+            self.io.push((cmd.line, cmd.text.to_string()));
+        }
+        if !self.samples.is_empty() {
+            let waypoints = self.waypoints();
+            self.segments.push(Segment {
+                line: cmd.line,
+                text: cmd.text.to_string(),
+                speed: 1.0,
+                waypoints,
+                dwell: 0.0,
+            });
+        } else if keyword == "DELAY" && o.duration > 0.0 {
+            self.segments.push(Segment {
+                line: cmd.line,
+                text: cmd.text.to_string(),
+                speed: 1.0,
+                waypoints: Vec::new(),
+                dwell: o.duration,
+            });
+        }
+    }
+}
