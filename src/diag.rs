@@ -17,7 +17,10 @@ pub struct Source {
 
 impl Source {
     pub fn new(name: impl Into<String>, text: impl Into<Arc<str>>) -> Source {
-        Source { name: name.into(), text: text.into() }
+        Source {
+            name: name.into(),
+            text: text.into(),
+        }
     }
 
     /// 1-based line and column (in characters) of byte `offset`.
@@ -40,7 +43,11 @@ impl Source {
         }
         let rest = &self.text[start..];
         let end = rest.find('\n').unwrap_or(rest.len());
-        start + rest[..end].char_indices().nth(col.saturating_sub(1)).map_or(end, |(i, _)| i)
+        start
+            + rest[..end]
+                .char_indices()
+                .nth(col.saturating_sub(1))
+                .map_or(end, |(i, _)| i)
     }
 }
 
@@ -88,7 +95,10 @@ impl Diagnostic {
     }
 
     pub fn warning(code: &'static str, message: impl Into<String>) -> Diagnostic {
-        Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message) }
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, message)
+        }
     }
 
     pub fn at(mut self, span: Range<usize>) -> Diagnostic {
@@ -177,7 +187,11 @@ impl Report {
     /// Human rendering: a `error[CODE]: file:line:col: message` headline
     /// (greppable), then the source snippet with a caret and the help.
     pub fn render(&self, color: bool) -> String {
-        let theme = if color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
+        let theme = if color {
+            GraphicalTheme::unicode()
+        } else {
+            GraphicalTheme::unicode_nocolor()
+        };
         let handler = GraphicalReportHandler::new_themed(theme).with_context_lines(1);
         let named = NamedSource::new(self.source.name.clone(), self.source.text.to_string());
         let mut out = String::new();
@@ -186,13 +200,22 @@ impl Report {
                 Severity::Error => "error",
                 Severity::Warning => "warning",
             };
-            out.push_str(&format!("{kind}[{}]: {}: {}\n", d.code, self.location(d), d.message));
+            out.push_str(&format!(
+                "{kind}[{}]: {}: {}\n",
+                d.code,
+                self.location(d),
+                d.message
+            ));
             let mut m = MietteDiagnostic::new(d.message.clone()).with_severity(match d.severity {
                 Severity::Error => miette::Severity::Error,
                 Severity::Warning => miette::Severity::Warning,
             });
             if let Some(span) = &d.span {
-                let len = span.end.saturating_sub(span.start).max(1).min(self.source.text.len().saturating_sub(span.start).max(1));
+                let len = span
+                    .end
+                    .saturating_sub(span.start)
+                    .max(1)
+                    .min(self.source.text.len().saturating_sub(span.start).max(1));
                 m = m.with_label(LabeledSpan::new(d.label.clone(), span.start, len));
             }
             if let Some(h) = &d.help {

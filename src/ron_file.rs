@@ -19,7 +19,9 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
     let offset = source.offset(e.position.line, e.position.col);
     let end = token_end(&source.text, offset);
     let (code, message, help): (&'static str, String, Option<String>) = match &e.code {
-        E::NoSuchStructField { expected, found, .. } => (
+        E::NoSuchStructField {
+            expected, found, ..
+        } => (
             "E0102",
             format!("unknown field `{found}`"),
             Some(format!("expected one of {}", list(expected))),
@@ -28,14 +30,21 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
             "E0103",
             format!(
                 "missing field `{field}`{}",
-                outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default()
+                outer
+                    .as_ref()
+                    .map(|o| format!(" in `{o}`"))
+                    .unwrap_or_default()
             ),
             Some(format!("add `{field}: ...`")),
         ),
-        E::DuplicateStructField { field, .. } => {
-            ("E0104", format!("field `{field}` is given twice"), Some("keep one of them".into()))
-        }
-        E::NoSuchEnumVariant { expected, found, .. } => (
+        E::DuplicateStructField { field, .. } => (
+            "E0104",
+            format!("field `{field}` is given twice"),
+            Some("keep one of them".into()),
+        ),
+        E::NoSuchEnumVariant {
+            expected, found, ..
+        } => (
             "E0105",
             format!("unknown variant `{found}`"),
             Some(format!("expected one of {}", list(expected))),
@@ -43,14 +52,22 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
         E::InvalidValueForType { expected, found } => {
             ("E0106", format!("expected {expected}, found {found}"), None)
         }
-        E::ExpectedDifferentLength { expected, found } => {
-            ("E0106", format!("expected {expected}, found {found} elements"), None)
-        }
+        E::ExpectedDifferentLength { expected, found } => (
+            "E0106",
+            format!("expected {expected}, found {found} elements"),
+            None,
+        ),
         E::Message(m) => ("E0106", m.clone(), None),
-        E::Eof => ("E0101", "unexpected end of file".into(), Some("a bracket or parenthesis is not closed".into())),
+        E::Eof => (
+            "E0101",
+            "unexpected end of file".into(),
+            Some("a bracket or parenthesis is not closed".into()),
+        ),
         other => ("E0101", format!("syntax error: {other}"), None),
     };
-    let mut d = Diagnostic::error(code, message).at(offset..end).label("here");
+    let mut d = Diagnostic::error(code, message)
+        .at(offset..end)
+        .label("here");
     if let Some(h) = help {
         d = d.help(h);
     }
@@ -58,7 +75,11 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
 }
 
 fn list(names: &[&str]) -> String {
-    names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// End of the identifier or number starting at `offset` (at least 1 byte).

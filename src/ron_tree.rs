@@ -38,14 +38,19 @@ impl Node {
     /// The span of a field's name (for "unknown field"-like messages).
     pub fn field_name_span(&self, name: &str) -> Option<Range<usize>> {
         match &self.kind {
-            Kind::Fields(f) => f.iter().find(|(n, _, _)| n == name).map(|(_, s, _)| s.clone()),
+            Kind::Fields(f) => f
+                .iter()
+                .find(|(n, _, _)| n == name)
+                .map(|(_, s, _)| s.clone()),
             _ => None,
         }
     }
 
     fn child(&self, seg: &Seg) -> Option<&Node> {
         match (&self.kind, seg) {
-            (Kind::Fields(f), Seg::Field(name)) => f.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v),
+            (Kind::Fields(f), Seg::Field(name)) => {
+                f.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v)
+            }
             (Kind::Seq(items), Seg::Index(i)) => items.get(*i),
             // `Some(x)` and one-element wrappers are transparent.
             (Kind::Seq(items), Seg::Field(_)) if items.len() == 1 => items[0].child(seg),
@@ -57,7 +62,10 @@ impl Node {
 /// Reads RON text into a span tree; `None` if the text is not RON (the
 /// typed reader reports the syntax error with its place).
 pub fn parse(text: &str) -> Option<Node> {
-    let mut p = Parser { s: text.as_bytes(), i: 0 };
+    let mut p = Parser {
+        s: text.as_bytes(),
+        i: 0,
+    };
     p.skip_ws();
     // Optional `#![enable(...)]` extension attributes.
     while p.peek() == Some(b'#') {
@@ -142,7 +150,10 @@ impl Parser<'_> {
             b'[' => {
                 self.i += 1;
                 let items = self.items(b']', depth)?;
-                Some(Node { span: start..self.i, kind: Kind::Seq(items) })
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Seq(items),
+                })
             }
             b'{' => {
                 self.i += 1;
@@ -160,16 +171,24 @@ impl Parser<'_> {
                     }
                     self.i += 1;
                     let v = self.value(depth + 1)?;
-                    let name = String::from_utf8_lossy(&self.s[key.span.clone()]).trim_matches('"').to_string();
+                    let name = String::from_utf8_lossy(&self.s[key.span.clone()])
+                        .trim_matches('"')
+                        .to_string();
                     fields.push((name, key.span, v));
                     self.comma();
                 }
-                Some(Node { span: start..self.i, kind: Kind::Fields(fields) })
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Fields(fields),
+                })
             }
             b'(' => self.parens(start, depth),
             b'"' => {
                 self.string()?;
-                Some(Node { span: start..self.i, kind: Kind::Atom })
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Atom,
+                })
             }
             b'\'' => {
                 self.i += 1;
@@ -181,10 +200,18 @@ impl Parser<'_> {
                         break;
                     }
                 }
-                Some(Node { span: start..self.i, kind: Kind::Atom })
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Atom,
+                })
             }
-            b'r' if matches!(self.s.get(self.i + 1), Some(b'"') | Some(b'#')) && self.raw_string() => {
-                Some(Node { span: start..self.i, kind: Kind::Atom })
+            b'r' if matches!(self.s.get(self.i + 1), Some(b'"') | Some(b'#'))
+                && self.raw_string() =>
+            {
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Atom,
+                })
             }
             c if c.is_ascii_digit() || c == b'-' || c == b'+' || c == b'.' => {
                 while let Some(c) = self.peek() {
@@ -194,7 +221,10 @@ impl Parser<'_> {
                         break;
                     }
                 }
-                Some(Node { span: start..self.i, kind: Kind::Atom })
+                Some(Node {
+                    span: start..self.i,
+                    kind: Kind::Atom,
+                })
             }
             _ => {
                 self.ident()?;
@@ -205,7 +235,10 @@ impl Parser<'_> {
                     n.span.start = start;
                     Some(n)
                 } else {
-                    Some(Node { span: start..self.i, kind: Kind::Atom })
+                    Some(Node {
+                        span: start..self.i,
+                        kind: Kind::Atom,
+                    })
                 }
             }
         }
@@ -223,7 +256,10 @@ impl Parser<'_> {
         self.i = save;
         if !named {
             let items = self.items(b')', depth)?;
-            return Some(Node { span: start..self.i, kind: Kind::Seq(items) });
+            return Some(Node {
+                span: start..self.i,
+                kind: Kind::Seq(items),
+            });
         }
         let mut fields = Vec::new();
         loop {
@@ -239,11 +275,16 @@ impl Parser<'_> {
             }
             self.i += 1;
             let v = self.value(depth + 1)?;
-            let text = String::from_utf8_lossy(&self.s[name.clone()]).trim_start_matches("r#").to_string();
+            let text = String::from_utf8_lossy(&self.s[name.clone()])
+                .trim_start_matches("r#")
+                .to_string();
             fields.push((text, name, v));
             self.comma();
         }
-        Some(Node { span: start..self.i, kind: Kind::Fields(fields) })
+        Some(Node {
+            span: start..self.i,
+            kind: Kind::Fields(fields),
+        })
     }
 
     fn items(&mut self, close: u8, depth: usize) -> Option<Vec<Node>> {
@@ -322,7 +363,16 @@ mod tests {
 
     #[test]
     fn never_panics_on_garbage() {
-        for text in ["", "(", "[1, 2", "Some(", "r#\"x", "/* unclosed", "{1: }", "\"\\"] {
+        for text in [
+            "",
+            "(",
+            "[1, 2",
+            "Some(",
+            "r#\"x",
+            "/* unclosed",
+            "{1: }",
+            "\"\\",
+        ] {
             let _ = parse(text);
         }
     }

@@ -28,25 +28,37 @@ fn check(c: &Catalog) -> Vec<Diagnostic> {
     for m in &c.modules {
         let at = format!("module type {} ({})", m.id, m.name);
         if seen.contains(&m.id) {
-            out.push(Diagnostic::error("E0110", format!("type number {} is used twice", m.id)).place(at.clone()));
+            out.push(
+                Diagnostic::error("E0110", format!("type number {} is used twice", m.id))
+                    .place(at.clone()),
+            );
         }
         seen.push(m.id);
         if let Some(j) = &m.joint {
             if !(j.min < j.max) {
                 out.push(
-                    Diagnostic::error("E0111", format!("joint limits {}..{} are empty", j.min, j.max))
-                        .place(at.clone())
-                        .help("min must be below max"),
+                    Diagnostic::error(
+                        "E0111",
+                        format!("joint limits {}..{} are empty", j.min, j.max),
+                    )
+                    .place(at.clone())
+                    .help("min must be below max"),
                 );
             }
             if !(j.max_speed > 0.0 && j.max_accel > 0.0 && j.counts_per_unit > 0.0) {
                 out.push(
-                    Diagnostic::error("E0112", "max_speed, max_accel and counts_per_unit must be positive")
-                        .place(at.clone()),
+                    Diagnostic::error(
+                        "E0112",
+                        "max_speed, max_accel and counts_per_unit must be positive",
+                    )
+                    .place(at.clone()),
                 );
             }
             if nalgebra::Vector3::from(j.axis).norm() < 1e-9 {
-                out.push(Diagnostic::error("E0113", "the joint axis is the zero vector").place(at.clone()));
+                out.push(
+                    Diagnostic::error("E0113", "the joint axis is the zero vector")
+                        .place(at.clone()),
+                );
             }
         }
         for p in &m.places {
@@ -54,8 +66,14 @@ fn check(c: &Catalog) -> Vec<Diagnostic> {
             let x = nalgebra::Vector3::from(p.x);
             if n.norm() < 1e-9 || x.cross(&n).norm() < 1e-9 * x.norm().max(1.0) {
                 out.push(
-                    Diagnostic::error("E0114", format!("place {}: normal and x must be non-zero and not parallel", p.id))
-                        .place(at.clone()),
+                    Diagnostic::error(
+                        "E0114",
+                        format!(
+                            "place {}: normal and x must be non-zero and not parallel",
+                            p.id
+                        ),
+                    )
+                    .place(at.clone()),
                 );
             }
         }

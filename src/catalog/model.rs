@@ -79,10 +79,24 @@ pub struct Body {
 /// with M's axes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
-    Box { center: [f64; 3], size: [f64; 3] },
-    Cylinder { from: [f64; 3], to: [f64; 3], radius: f64 },
-    Capsule { from: [f64; 3], to: [f64; 3], radius: f64 },
-    Sphere { center: [f64; 3], radius: f64 },
+    Box {
+        center: [f64; 3],
+        size: [f64; 3],
+    },
+    Cylinder {
+        from: [f64; 3],
+        to: [f64; 3],
+        radius: f64,
+    },
+    Capsule {
+        from: [f64; 3],
+        to: [f64; 3],
+        radius: f64,
+    },
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+    },
 }
 
 /// An attachment place: a frame on a face of the moving part.

@@ -5,10 +5,16 @@ use super::{Context, Failure};
 pub fn run(ctx: &Context) -> Result<u8, Failure> {
     let catalog = ctx.catalog()?;
     if ctx.json() {
-        println!("{}", serde_json::to_string_pretty(&catalog).expect("catalogue serializes"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&catalog).expect("catalogue serializes")
+        );
     } else {
         let config = ron::ser::PrettyConfig::new().struct_names(true);
-        println!("{}", ron::ser::to_string_pretty(&catalog, config).expect("catalogue serializes"));
+        println!(
+            "{}",
+            ron::ser::to_string_pretty(&catalog, config).expect("catalogue serializes")
+        );
     }
     Ok(crate::exit::OK)
 }

@@ -34,9 +34,15 @@ impl Context {
         let color = match cli.color {
             Color::Always => true,
             Color::Never => false,
-            Color::Auto => std::env::var_os("NO_COLOR").is_none() && std::io::stderr().is_terminal(),
+            Color::Auto => {
+                std::env::var_os("NO_COLOR").is_none() && std::io::stderr().is_terminal()
+            }
         };
-        Context { format: cli.format, color, catalog_path: cli.catalog.clone() }
+        Context {
+            format: cli.format,
+            color,
+            catalog_path: cli.catalog.clone(),
+        }
     }
 
     pub fn json(&self) -> bool {
@@ -52,9 +58,13 @@ impl Context {
                 .map_err(|e| Failure::Usage(format!("cannot read stdin: {e}")))?;
             return Ok(Source::new("<stdin>", text));
         }
-        let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let bytes =
+            std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
         let text = String::from_utf8(bytes).map_err(|e| {
-            Failure::Usage(format!("{name} is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+            Failure::Usage(format!(
+                "{name} is not UTF-8 text (byte {})",
+                e.utf8_error().valid_up_to()
+            ))
         })?;
         Ok(Source::new(name, text))
     }
@@ -71,15 +81,20 @@ impl Context {
     pub fn scheme(&self, path: &Path) -> Result<(Catalog, Scheme, Chain), Failure> {
         let catalog = self.catalog()?;
         let source = self.read(path)?;
-        let scheme = crate::scheme::load(&source, &catalog).map_err(|r| Failure::Invalid(Box::new(r)))?;
-        let chain = Chain::build(&catalog, &scheme).map_err(|e| Failure::Wrong(format!("{}: {e}", source.name)))?;
+        let scheme =
+            crate::scheme::load(&source, &catalog).map_err(|r| Failure::Invalid(Box::new(r)))?;
+        let chain = Chain::build(&catalog, &scheme)
+            .map_err(|e| Failure::Wrong(format!("{}: {e}", source.name)))?;
         Ok((catalog, scheme, chain))
     }
 
     /// Prints diagnostics to stderr (human) or as a JSON array (stdout).
     pub fn print_report(&self, report: &Report) {
         if self.json() {
-            println!("{}", serde_json::to_string_pretty(&report.to_json()).expect("diagnostics serialize"));
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report.to_json()).expect("diagnostics serialize")
+            );
         } else {
             eprint!("{}", report.render(self.color));
         }
@@ -109,14 +124,23 @@ impl Context {
     /// Parses joint values given by the user (deg / mm) and checks them
     /// against the chain: count and limits. Returns internal values.
     pub fn joints(&self, chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-        let Some(text) = text else { return Ok(chain.home()) };
-        let user = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
+        let Some(text) = text else {
+            return Ok(chain.home());
+        };
+        let user = crate::kinematics::pose::parse_numbers(text)
+            .map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
         if user.len() != chain.dof() {
             return Err(Failure::Wrong(format!(
                 "--joints has {} values, the scheme has {} joints ({})",
                 user.len(),
                 chain.dof(),
-                chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect::<Vec<_>>().join(", ")
+                chain
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(i, j)| format!("J{} {}", i + 1, j.unit()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
         let q = chain.from_user(&user);

@@ -14,7 +14,12 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
     let q = ctx.joints(&chain, a.joints.as_deref())?;
     let mut frames = Frames::new(&chain);
     chain.fk_all(&q, &mut frames);
-    let name = |i: usize| catalog.module(chain.modules[i].type_id).map_or("?", |m| m.name.as_str()).to_string();
+    let name = |i: usize| {
+        catalog
+            .module(chain.modules[i].type_id)
+            .map_or("?", |m| m.name.as_str())
+            .to_string()
+    };
     let centres = |i: usize| -> Vec<[f64; 3]> {
         (0..chain.centres.len())
             .filter(|k| chain.centres[*k].module == i)
@@ -48,7 +53,10 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
         return Ok(crate::exit::OK);
     }
     if a.all {
-        println!("{:<3} {:<10} {:<48} centres", "#", "type", "moving frame x y z rx ry rz");
+        println!(
+            "{:<3} {:<10} {:<48} centres",
+            "#", "type", "moving frame x y z rx ry rz"
+        );
         for i in 0..chain.module_count() {
             let c: Vec<String> = centres(i)
                 .iter()

@@ -11,7 +11,9 @@ use super::Failure;
 pub fn run(cmd: &GenerateCommand) -> Result<u8, Failure> {
     match cmd {
         GenerateCommand::Man { dir } => {
-            write_man_pages(dir).map_err(|e| Failure::Usage(format!("cannot write man pages to {}: {e}", dir.display())))?;
+            write_man_pages(dir).map_err(|e| {
+                Failure::Usage(format!("cannot write man pages to {}: {e}", dir.display()))
+            })?;
         }
         GenerateCommand::Completions { shell } => {
             let mut cmd = Cli::command();
@@ -33,7 +35,9 @@ pub fn man_pages() -> Vec<(String, Vec<u8>)> {
 fn collect(cmd: &clap::Command, name: &str, out: &mut Vec<(String, Vec<u8>)>) {
     let mut buf = Vec::new();
     let page = cmd.clone().name(name.to_string());
-    clap_mangen::Man::new(page).render(&mut buf).expect("rendering to memory cannot fail");
+    clap_mangen::Man::new(page)
+        .render(&mut buf)
+        .expect("rendering to memory cannot fail");
     out.push((format!("{name}.1"), buf));
     for sub in cmd.get_subcommands() {
         if sub.get_name() == "help" {

@@ -21,7 +21,10 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
         MaskAxes::Tool => Axes::Tool,
     };
     let mask = if a.position_only {
-        Mask { axes, ..Mask::POSITION }
+        Mask {
+            axes,
+            ..Mask::POSITION
+        }
     } else if let Some(m) = &a.mask {
         Mask::parse(m, axes).map_err(|e| Failure::Usage(format!("--mask: {e}")))?
     } else {
@@ -30,11 +33,20 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     let default_ms = if a.bench.is_some() { 5.0 } else { 50.0 };
     let ms = a.budget_ms.unwrap_or(default_ms);
     if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
-        return Err(Failure::Usage(format!("--budget-ms {ms}: give a time in ms between 0 and 3600000")));
+        return Err(Failure::Usage(format!(
+            "--budget-ms {ms}: give a time in ms between 0 and 3600000"
+        )));
     }
-    let opts = IkOptions { mask, budget: Duration::from_secs_f64(ms / 1000.0), ..IkOptions::default() };
+    let opts = IkOptions {
+        mask,
+        budget: Duration::from_secs_f64(ms / 1000.0),
+        ..IkOptions::default()
+    };
     if chain.dof() == 0 {
-        return Err(Failure::Wrong(format!("{}: the scheme has no actuated joints to solve for", a.scheme.display())));
+        return Err(Failure::Wrong(format!(
+            "{}: the scheme has no actuated joints to solve for",
+            a.scheme.display()
+        )));
     }
 
     if let Some(n) = a.bench {
@@ -46,8 +58,12 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
         return batch(ctx, &chain, &mut solver, &seed, path);
     }
     let text = a.pose.as_deref().unwrap_or_default();
-    let target = Pose::parse(text).map_err(|e| Failure::Usage(format!("--pose: {e}")))?.to_iso();
-    let sol = solver.solve(&target, &seed).map_err(|e| Failure::Wrong(e.to_string()))?;
+    let target = Pose::parse(text)
+        .map_err(|e| Failure::Usage(format!("--pose: {e}")))?
+        .to_iso();
+    let sol = solver
+        .solve(&target, &seed)
+        .map_err(|e| Failure::Wrong(e.to_string()))?;
     let r = &sol.report;
     if ctx.json() {
         let mut doc = answer_json(&chain, &sol.q, r);
@@ -61,7 +77,11 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
                 fmt_short(r.orientation_error.to_degrees())
             );
         }
-        println!("joints      {}  ({})", user_joints(&chain, &sol.q), units(&chain));
+        println!(
+            "joints      {}  ({})",
+            user_joints(&chain, &sol.q),
+            units(&chain)
+        );
         println!(
             "error       {} mm  {} deg",
             fmt_err(r.position_error),
@@ -69,12 +89,18 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
         );
         println!("iterations  {}  (restarts {})", r.iterations, r.restarts);
     }
-    Ok(if r.reached { crate::exit::OK } else { crate::exit::INVALID })
+    Ok(if r.reached {
+        crate::exit::OK
+    } else {
+        crate::exit::INVALID
+    })
 }
 
 /// The seed from `--seed` (deg / mm), or the home pose.
 fn seed(chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-    let Some(text) = text else { return Ok(chain.home()) };
+    let Some(text) = text else {
+        return Ok(chain.home());
+    };
     let user = parse_numbers(text).map_err(|e| Failure::Usage(format!("--seed: {e}")))?;
     if user.len() != chain.dof() {
         return Err(Failure::Wrong(format!(
@@ -111,7 +137,8 @@ fn batch(
     let reader: Box<dyn BufRead> = if name == "-" {
         Box::new(std::io::BufReader::new(std::io::stdin()))
     } else {
-        let f = std::fs::File::open(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let f = std::fs::File::open(path)
+            .map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
         Box::new(std::io::BufReader::new(f))
     };
     let stdout = std::io::stdout();
@@ -135,7 +162,9 @@ fn batch(
                 }
             }
             Ok(pose) => {
-                let r = solver.solve_into(&pose.to_iso(), seed, &mut q).map_err(|e| Failure::Wrong(e.to_string()))?;
+                let r = solver
+                    .solve_into(&pose.to_iso(), seed, &mut q)
+                    .map_err(|e| Failure::Wrong(e.to_string()))?;
                 if !r.reached {
                     code = crate::exit::INVALID;
                 }
@@ -165,15 +194,26 @@ fn batch(
     Ok(code)
 }
 
-fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, ms: f64) -> Result<u8, Failure> {
+fn bench(
+    ctx: &Context,
+    name: &str,
+    chain: &Chain,
+    n: usize,
+    opts: &IkOptions,
+    ms: f64,
+) -> Result<u8, Failure> {
     if n == 0 {
         return Err(Failure::Usage("--bench needs at least 1 target".into()));
     }
     let targets = ik_stats::random_targets(chain, n, ik_stats::TARGET_SEED);
     // The budget runs on the thread's CPU time so a loaded machine does not
     // turn preemption into misses.
-    let opts = IkOptions { clock: BudgetClock::Thread, ..opts.clone() };
-    let s = ik_stats::run(chain, &targets, &opts, |_| {}).map_err(|e| Failure::Wrong(e.to_string()))?;
+    let opts = IkOptions {
+        clock: BudgetClock::Thread,
+        ..opts.clone()
+    };
+    let s =
+        ik_stats::run(chain, &targets, &opts, |_| {}).map_err(|e| Failure::Wrong(e.to_string()))?;
     let what = mask_name(&opts.mask);
     if ctx.json() {
         let us = |d: Duration| d.as_secs_f64() * 1e6;
@@ -210,7 +250,12 @@ fn print_stats(name: &str, chain: &Chain, s: &IkStats, what: &str, ms: f64) {
         s.targets,
         fmt_short(ms)
     );
-    println!("solved      {} / {} ({:.2} %)", s.solved, s.targets, 100.0 * s.rate());
+    println!(
+        "solved      {} / {} ({:.2} %)",
+        s.solved,
+        s.targets,
+        100.0 * s.rate()
+    );
     println!(
         "cpu time    mean {}, median {}, p99 {}, max {}",
         fmt_time(s.mean),
@@ -234,8 +279,20 @@ fn mask_name(m: &Mask) -> String {
     } else if m.components == Mask::POSITION.components {
         "position only".into()
     } else {
-        let f: Vec<&str> = m.components.iter().map(|c| if *c { "1" } else { "0" }).collect();
-        format!("mask {} ({})", f.join(" "), if m.axes == Axes::Tool { "tool axes" } else { "world axes" })
+        let f: Vec<&str> = m
+            .components
+            .iter()
+            .map(|c| if *c { "1" } else { "0" })
+            .collect();
+        format!(
+            "mask {} ({})",
+            f.join(" "),
+            if m.axes == Axes::Tool {
+                "tool axes"
+            } else {
+                "world axes"
+            }
+        )
     }
 }
 
@@ -251,11 +308,22 @@ fn answer_json(chain: &Chain, q: &[f64], r: &IkReport) -> serde_json::Value {
 }
 
 fn user_joints(chain: &Chain, q: &[f64]) -> String {
-    chain.to_user(q).iter().map(|v| fmt_num(*v)).collect::<Vec<_>>().join(" ")
+    chain
+        .to_user(q)
+        .iter()
+        .map(|v| fmt_num(*v))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn units(chain: &Chain) -> String {
-    chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect::<Vec<_>>().join(", ")
+    chain
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| format!("J{} {}", i + 1, j.unit()))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Errors are tiny when reached: show them in scientific notation.

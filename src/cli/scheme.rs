@@ -24,7 +24,8 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
         }
         SchemeCommand::Decode { file, name } => {
             let source = ctx.read(file)?;
-            let matrix = crate::scheme::decode(&source).map_err(|r| Failure::Invalid(Box::new(r)))?;
+            let matrix =
+                crate::scheme::decode(&source).map_err(|r| Failure::Invalid(Box::new(r)))?;
             let scheme = Scheme::from_modules(name.clone(), matrix.columns);
             if ctx.json() {
                 println!("{}", serde_json::to_string_pretty(&scheme).expect("json"));
@@ -65,7 +66,12 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
         match crate::scheme::load(&source, &catalog) {
             Ok(scheme) => {
                 if !ctx.json() {
-                    println!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
+                    println!(
+                        "ok {} ({}: {} modules)",
+                        source.name,
+                        scheme.name,
+                        scheme.modules.len()
+                    );
                 }
                 docs.push(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
             }
@@ -75,7 +81,11 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 } else {
                     eprint!("{}", report.render(ctx.color));
                     let n = report.items.len();
-                    println!("invalid {} ({n} problem{})", source.name, if n == 1 { "" } else { "s" });
+                    println!(
+                        "invalid {} ({n} problem{})",
+                        source.name,
+                        if n == 1 { "" } else { "s" }
+                    );
                 }
                 code = code.max(exit::INVALID);
             }
@@ -89,7 +99,12 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
 
 fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
     let (catalog, scheme, chain) = ctx.scheme(file)?;
-    let type_name = |t: u8| catalog.module(t).map_or("?", |m| m.name.as_str()).to_string();
+    let type_name = |t: u8| {
+        catalog
+            .module(t)
+            .map_or("?", |m| m.name.as_str())
+            .to_string()
+    };
     if ctx.json() {
         let modules: Vec<_> = scheme
             .modules
@@ -121,7 +136,12 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
         println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
         return Ok(exit::OK);
     }
-    println!("scheme {} ({} modules, {} joints)", scheme.name, scheme.modules.len(), chain.dof());
+    println!(
+        "scheme {} ({} modules, {} joints)",
+        scheme.name,
+        scheme.modules.len(),
+        chain.dof()
+    );
     if !scheme.description.is_empty() {
         println!("{}", scheme.description);
     }
@@ -142,13 +162,25 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
                     m.place,
                     m.orientation,
                     format!("J{}", j + 1),
-                    format!("{}..{} {}", info.to_user(info.min), info.to_user(info.max), info.unit()),
+                    format!(
+                        "{}..{} {}",
+                        info.to_user(info.min),
+                        info.to_user(info.max),
+                        info.unit()
+                    ),
                     format!("{}/s", info.to_user(info.max_speed)),
                     info.address,
                     info.to_user(info.home)
                 );
             }
-            None => println!("{:>3}  {:<10} {:>5} {:>6}  {:<5}", i + 1, name, m.place, m.orientation, "-"),
+            None => println!(
+                "{:>3}  {:<10} {:>5} {:>6}  {:<5}",
+                i + 1,
+                name,
+                m.place,
+                m.orientation,
+                "-"
+            ),
         }
     }
     println!();

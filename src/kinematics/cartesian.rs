@@ -58,15 +58,23 @@ pub enum LineStop {
     Singularity { sigma_min: f64 },
     /// The next pose could not be reached from the last one; the closest
     /// was this far (mm, rad).
-    Unreachable { position_error: f64, orientation_error: f64 },
+    Unreachable {
+        position_error: f64,
+        orientation_error: f64,
+    },
 }
 
 impl std::fmt::Display for LineStop {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             LineStop::JointLimit { joint } => write!(f, "joint J{} reaches its limit", joint + 1),
-            LineStop::Singularity { sigma_min } => write!(f, "singularity (smallest singular value {sigma_min:.2e})"),
-            LineStop::Unreachable { position_error, orientation_error } => write!(
+            LineStop::Singularity { sigma_min } => {
+                write!(f, "singularity (smallest singular value {sigma_min:.2e})")
+            }
+            LineStop::Unreachable {
+                position_error,
+                orientation_error,
+            } => write!(
                 f,
                 "unreachable: closest {position_error:.1} mm / {:.1} deg away",
                 orientation_error.to_degrees()
@@ -102,7 +110,9 @@ impl LinePlan {
 pub fn interpolate(from: &Iso, to: &Iso, s: f64) -> Iso {
     let qa = UnitQuaternion::from_rotation_matrix(&from.rotation);
     let qb = UnitQuaternion::from_rotation_matrix(&to.rotation);
-    let q = qa.try_slerp(&qb, s, 1e-12).unwrap_or(if s < 0.5 { qa } else { qb });
+    let q = qa
+        .try_slerp(&qb, s, 1e-12)
+        .unwrap_or(if s < 0.5 { qa } else { qb });
     let p = from.translation.vector.lerp(&to.translation.vector, s);
     Iso::from_parts(Translation3::from(p), q.to_rotation_matrix())
 }
@@ -112,9 +122,14 @@ impl Chain {
     pub fn line(&self, q0: &[f64], to: &Iso, opts: &LineOptions) -> Result<LinePlan, IkError> {
         let from = self.fk_tool(q0);
         let dist = (to.translation.vector - from.translation.vector).norm();
-        let angle = rotation_log(&(to.rotation.matrix() * from.rotation.matrix().transpose())).norm();
+        let angle =
+            rotation_log(&(to.rotation.matrix() * from.rotation.matrix().transpose())).norm();
         let rotates = opts.mask.has_rotation();
-        let segments = (dist / opts.step_mm).max(if rotates { angle.to_degrees() / opts.step_deg } else { 0.0 });
+        let segments = (dist / opts.step_mm).max(if rotates {
+            angle.to_degrees() / opts.step_deg
+        } else {
+            0.0
+        });
         let nominal = 1.0 / segments.ceil().max(1.0);
         let smallest = nominal / 64.0;
         let ik = IkOptions {
@@ -143,16 +158,31 @@ impl Chain {
             ds = ds.min(1.0 - s);
             let target = interpolate(&from, to, if 1.0 - (s + ds) < 1e-12 { 1.0 } else { s + ds });
             let sol = solver.solve(&target, &q)?;
-            let jump = self.joints.iter().zip(&sol.q).zip(&q).map(|((j, a), b)| j.to_user(a - b).abs()).fold(0.0, f64::max);
+            let jump = self
+                .joints
+                .iter()
+                .zip(&sol.q)
+                .zip(&q)
+                .map(|((j, a), b)| j.to_user(a - b).abs())
+                .fold(0.0, f64::max);
             if !sol.report.reached || jump > opts.max_joint_step {
                 if ds > smallest {
                     ds *= 0.5;
                     continue;
                 }
                 plan.stop = Some(if sol.report.reached {
-                    LineStop::Singularity { sigma_min: self.sigma_min(&q, &opts.mask, l) }
+                    LineStop::Singularity {
+                        sigma_min: self.sigma_min(&q, &opts.mask, l),
+                    }
                 } else {
-                    self.why_not(&q, &sol.q, sol.report.position_error, sol.report.orientation_error, opts, l)
+                    self.why_not(
+                        &q,
+                        &sol.q,
+                        sol.report.position_error,
+                        sol.report.orientation_error,
+                        opts,
+                        l,
+                    )
                 });
                 break;
             }
@@ -161,13 +191,20 @@ impl Chain {
                 .iter()
                 .zip(&sol.q)
                 .zip(&q)
-                .map(|((j, a), b)| if j.max_speed > 0.0 { (a - b).abs() / j.max_speed } else { 0.0 })
+                .map(|((j, a), b)| {
+                    if j.max_speed > 0.0 {
+                        (a - b).abs() / j.max_speed
+                    } else {
+                        0.0
+                    }
+                })
                 .fold(0.0, f64::max);
             s = if 1.0 - (s + ds) < 1e-12 { 1.0 } else { s + ds };
             q.copy_from_slice(&sol.q);
             plan.samples.push(sol.q);
             plan.fractions.push(s);
-            plan.times.push(plan.times.last().copied().unwrap_or(0.0) + dt);
+            plan.times
+                .push(plan.times.last().copied().unwrap_or(0.0) + dt);
             plan.done = s;
             // Grow back toward the nominal step after a subdivision.
             ds = (ds * 2.0).min(nominal);
@@ -179,7 +216,11 @@ impl Chain {
     pub fn sigma_min(&self, q: &[f64], mask: &Mask, length_scale: f64) -> f64 {
         let mut j = self.jacobian(q);
         for (c, joint) in self.joints.iter().enumerate() {
-            let s = if joint.kind == JointKind::Prismatic { length_scale } else { 1.0 };
+            let s = if joint.kind == JointKind::Prismatic {
+                length_scale
+            } else {
+                1.0
+            };
             for r in 0..6 {
                 let w = if r < 3 { s / length_scale } else { s };
                 j[(r, c)] *= if mask.components[r] { w } else { 0.0 };
@@ -196,16 +237,34 @@ impl Chain {
         v.get(rows.saturating_sub(1)).copied().unwrap_or(0.0)
     }
 
-    fn why_not(&self, last: &[f64], closest: &[f64], mm: f64, rad: f64, opts: &LineOptions, l: f64) -> LineStop {
+    fn why_not(
+        &self,
+        last: &[f64],
+        closest: &[f64],
+        mm: f64,
+        rad: f64,
+        opts: &LineOptions,
+        l: f64,
+    ) -> LineStop {
         let eps = 1e-6;
-        if let Some(joint) = self.joints.iter().zip(closest).position(|(j, v)| *v <= j.min + eps || *v >= j.max - eps) {
+        if let Some(joint) = self
+            .joints
+            .iter()
+            .zip(closest)
+            .position(|(j, v)| *v <= j.min + eps || *v >= j.max - eps)
+        {
             return LineStop::JointLimit { joint };
         }
-        let sigma = self.sigma_min(last, &opts.mask, l).min(self.sigma_min(closest, &opts.mask, l));
+        let sigma = self
+            .sigma_min(last, &opts.mask, l)
+            .min(self.sigma_min(closest, &opts.mask, l));
         if sigma < opts.singular_threshold {
             return LineStop::Singularity { sigma_min: sigma };
         }
-        LineStop::Unreachable { position_error: mm, orientation_error: rad }
+        LineStop::Unreachable {
+            position_error: mm,
+            orientation_error: rad,
+        }
     }
 }
 
@@ -213,10 +272,13 @@ impl Chain {
 /// samples from the straight line between the start pose and `to`.
 pub fn deviation(chain: &Chain, plan: &LinePlan, to: &Iso, mask: &Mask) -> (f64, f64) {
     let from = chain.fk_tool(&plan.samples[0]);
-    plan.samples.iter().zip(&plan.fractions).fold((0.0, 0.0), |(a, b), (q, s)| {
-        let (p, o) = pose_error(&chain.fk_tool(q), &interpolate(&from, to, *s), mask);
-        (f64::max(a, p), f64::max(b, o))
-    })
+    plan.samples
+        .iter()
+        .zip(&plan.fractions)
+        .fold((0.0, 0.0), |(a, b), (q, s)| {
+            let (p, o) = pose_error(&chain.fk_tool(q), &interpolate(&from, to, *s), mask);
+            (f64::max(a, p), f64::max(b, o))
+        })
 }
 
 #[cfg(test)]
@@ -227,7 +289,10 @@ mod tests {
     use nalgebra::Vector3;
 
     fn arm(name: &str) -> Chain {
-        let scheme = example_schemes().into_iter().find(|s| s.name == name).unwrap();
+        let scheme = example_schemes()
+            .into_iter()
+            .find(|s| s.name == name)
+            .unwrap();
         Chain::build(&default_catalog(), &scheme).unwrap()
     }
 
@@ -236,7 +301,8 @@ mod tests {
         let chain = arm("arm6");
         let q0 = chain.home();
         let start = chain.fk_tool(&q0);
-        let to = Iso::translation(0.0, 40.0, -30.0) * start * Iso::rotation(Vector3::new(0.0, 0.2, 0.1));
+        let to =
+            Iso::translation(0.0, 40.0, -30.0) * start * Iso::rotation(Vector3::new(0.0, 0.2, 0.1));
         let plan = chain.line(&q0, &to, &LineOptions::default()).unwrap();
         assert!(plan.complete(), "{:?}", plan.stop);
         assert_eq!(plan.done, 1.0);

@@ -13,7 +13,12 @@ pub enum BuildError {
     #[error("module {module}: unknown module type {kind}")]
     UnknownType { module: usize, kind: u8 },
     #[error("module {module}: module {parent} (type {parent_kind}) has no place {place}")]
-    UnknownPlace { module: usize, parent: usize, parent_kind: u8, place: u8 },
+    UnknownPlace {
+        module: usize,
+        parent: usize,
+        parent_kind: u8,
+        place: u8,
+    },
     #[error("module {module}: orientation {orientation} is not in 1..4")]
     BadOrientation { module: usize, orientation: u8 },
     #[error("the tool place {place} does not exist on module {module}")]
@@ -121,15 +126,23 @@ impl Chain {
             .base
             .centres
             .iter()
-            .map(|c| CentrePoint { module: 0, part: c.part, at: c.at.into() })
+            .map(|c| CentrePoint {
+                module: 0,
+                part: c.part,
+                at: c.at.into(),
+            })
             .collect();
         for (i, m) in scheme.modules.iter().enumerate() {
             let number = i + 1;
-            let ty = catalog
-                .modules
-                .iter()
-                .find(|t| t.id == m.kind)
-                .ok_or(BuildError::UnknownType { module: number, kind: m.kind })?;
+            let ty =
+                catalog
+                    .modules
+                    .iter()
+                    .find(|t| t.id == m.kind)
+                    .ok_or(BuildError::UnknownType {
+                        module: number,
+                        kind: m.kind,
+                    })?;
             let parent = types[i];
             let place = parent.place(m.place).ok_or(BuildError::UnknownPlace {
                 module: number,
@@ -138,10 +151,13 @@ impl Chain {
                 place: m.place,
             })?;
             if !(1..=4).contains(&m.orientation) {
-                return Err(BuildError::BadOrientation { module: number, orientation: m.orientation });
+                return Err(BuildError::BadOrientation {
+                    module: number,
+                    orientation: m.orientation,
+                });
             }
-            let mount =
-                face_frame(place.origin, place.normal, place.x) * quarter_turns_z(m.orientation - 1);
+            let mount = face_frame(place.origin, place.normal, place.x)
+                * quarter_turns_z(m.orientation - 1);
             let (axis, joint) = match &ty.joint {
                 Some(j) => {
                     let index = joints.len();
@@ -176,14 +192,22 @@ impl Chain {
                 part: c.part,
                 at: c.at.into(),
             }));
-            modules.push(ModuleLink { type_id: ty.id, mount, joint, axis, axis_inv: axis.inverse() });
+            modules.push(ModuleLink {
+                type_id: ty.id,
+                mount,
+                joint,
+                axis,
+                axis_inv: axis.inverse(),
+            });
             types.push(ty);
         }
         let last = *types.last().expect("at least one module");
-        let tool_place = last.place(scheme.tool.place).ok_or(BuildError::UnknownToolPlace {
-            module: scheme.modules.len(),
-            place: scheme.tool.place,
-        })?;
+        let tool_place = last
+            .place(scheme.tool.place)
+            .ok_or(BuildError::UnknownToolPlace {
+                module: scheme.modules.len(),
+                place: scheme.tool.place,
+            })?;
         let [rx, ry, rz] = scheme.tool.rpy.map(f64::to_radians);
         let tool = face_frame(tool_place.origin, tool_place.normal, tool_place.x)
             * Iso::from_parts(
@@ -205,7 +229,14 @@ impl Chain {
             }
         }
         segs.push(acc * tool);
-        Ok(Chain { modules, joints, tool, centres, segs, kinds })
+        Ok(Chain {
+            modules,
+            joints,
+            tool,
+            centres,
+            segs,
+            kinds,
+        })
     }
 
     /// Number of actuated joints.
@@ -230,12 +261,20 @@ impl Chain {
 
     /// Converts user values (deg / mm) to internal values.
     pub fn from_user(&self, user: &[f64]) -> Vec<f64> {
-        self.joints.iter().zip(user).map(|(j, v)| j.from_user(*v)).collect()
+        self.joints
+            .iter()
+            .zip(user)
+            .map(|(j, v)| j.from_user(*v))
+            .collect()
     }
 
     /// Converts internal values to user values (deg / mm).
     pub fn to_user(&self, q: &[f64]) -> Vec<f64> {
-        self.joints.iter().zip(q).map(|(j, v)| j.to_user(*v)).collect()
+        self.joints
+            .iter()
+            .zip(q)
+            .map(|(j, v)| j.to_user(*v))
+            .collect()
     }
 
     /// The first joint outside its limits: (index, value), internal units.

@@ -21,7 +21,11 @@ impl Frames {
     /// Buffers sized for `chain`; reuse them across calls.
     pub fn new(chain: &Chain) -> Frames {
         let n = chain.module_count();
-        Frames { fixed: vec![Iso::identity(); n], moving: vec![Iso::identity(); n], tool: Iso::identity() }
+        Frames {
+            fixed: vec![Iso::identity(); n],
+            moving: vec![Iso::identity(); n],
+            tool: Iso::identity(),
+        }
     }
 
     /// The frame that carries `part` of module `module`.

@@ -11,7 +11,7 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 use crate::catalog::JointKind;
@@ -47,15 +47,27 @@ impl Default for Mask {
 
 impl Mask {
     /// The full pose.
-    pub const FULL: Mask = Mask { components: [true; 6], axes: Axes::World };
+    pub const FULL: Mask = Mask {
+        components: [true; 6],
+        axes: Axes::World,
+    };
     /// Position only (any orientation).
-    pub const POSITION: Mask = Mask { components: [true, true, true, false, false, false], axes: Axes::World };
+    pub const POSITION: Mask = Mask {
+        components: [true, true, true, false, false, false],
+        axes: Axes::World,
+    };
 
     /// Parses six 0/1 flags `x y z rx ry rz` (spaces or commas).
     pub fn parse(text: &str, axes: Axes) -> Result<Mask, String> {
-        let flags: Vec<&str> = text.split(|c: char| c.is_whitespace() || c == ',').filter(|t| !t.is_empty()).collect();
+        let flags: Vec<&str> = text
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|t| !t.is_empty())
+            .collect();
         if flags.len() != 6 {
-            return Err(format!("a mask has 6 flags `x y z rx ry rz` (0 or 1), found {}", flags.len()));
+            return Err(format!(
+                "a mask has 6 flags `x y z rx ry rz` (0 or 1), found {}",
+                flags.len()
+            ));
         }
         let mut components = [false; 6];
         for (c, f) in components.iter_mut().zip(&flags) {
@@ -96,7 +108,10 @@ pub enum BudgetClock {
 /// CPU time used by the calling thread so far.
 pub fn thread_cpu_time() -> Duration {
     let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
-    Duration::new(t.tv_sec.max(0) as u64, t.tv_nsec.clamp(0, 999_999_999) as u32)
+    Duration::new(
+        t.tv_sec.max(0) as u64,
+        t.tv_nsec.clamp(0, 999_999_999) as u32,
+    )
 }
 
 /// Elapsed time on a [`BudgetClock`].
@@ -109,14 +124,28 @@ struct Stopwatch {
 
 impl Stopwatch {
     fn start(clock: BudgetClock) -> Stopwatch {
-        let cpu = if clock == BudgetClock::Thread { thread_cpu_time() } else { Duration::ZERO };
-        Stopwatch { clock, wall: Instant::now(), cpu }
+        let cpu = if clock == BudgetClock::Thread {
+            thread_cpu_time()
+        } else {
+            Duration::ZERO
+        };
+        Stopwatch {
+            clock,
+            wall: Instant::now(),
+            cpu,
+        }
     }
 
-    fn elapsed(&self) -> Duration {
+    /// True once `budget` has run out. CPU time never exceeds wall time,
+    /// so the (costly) thread clock is read only after the wall clock says
+    /// the budget may be spent.
+    fn spent(&self, budget: Duration) -> bool {
+        let wall = self.wall.elapsed();
         match self.clock {
-            BudgetClock::Wall => self.wall.elapsed(),
-            BudgetClock::Thread => thread_cpu_time().saturating_sub(self.cpu),
+            BudgetClock::Wall => wall >= budget,
+            BudgetClock::Thread => {
+                wall >= budget && thread_cpu_time().saturating_sub(self.cpu) >= budget
+            }
         }
     }
 }
@@ -218,7 +247,11 @@ pub struct Solver<'c> {
 
 /// The rotation vector (axis x angle, |angle| <= pi) of rotation matrix `r`.
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
     let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let s = v.norm();
     let theta = s.atan2(c);
@@ -231,7 +264,9 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     // Near a half turn sin(theta) loses the axis; read it off the
     // symmetric part (R + R^T)/2 - cI = (1 - c) a a^T.
     let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-    let k = (0..3).max_by(|i, j| b[(*i, *i)].total_cmp(&b[(*j, *j)])).unwrap_or(0);
+    let k = (0..3)
+        .max_by(|i, j| b[(*i, *i)].total_cmp(&b[(*j, *j)]))
+        .unwrap_or(0);
     let mut a = b.column(k).into_owned();
     let n = a.norm();
     if n < 1e-300 {
@@ -244,11 +279,58 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     a * theta
 }
 
+/// Solves `A x = b` for a symmetric positive definite 6x6 `A` given by its
+/// lower triangle (Cholesky; about 10x faster here than the generic
+/// decomposition). `None` when `A` is not positive definite.
+#[inline]
+fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    let mut l = [[0.0f64; 6]; 6];
+    for j in 0..6 {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        let inv = 1.0 / d;
+        for i in (j + 1)..6 {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    let mut y = [0.0f64; 6];
+    for i in 0..6 {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0f64; 6];
+    for i in (0..6).rev() {
+        let mut s = y[i];
+        for k in (i + 1)..6 {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    Some(Vector6::from(x))
+}
+
 /// Position (mm) and orientation (rad) error of pose `t` against `target`,
 /// over the components of `mask`.
 pub fn pose_error(t: &Iso, target: &Iso, mask: &Mask) -> (f64, f64) {
     let r = masked_error(t, target, mask);
-    (Vector3::new(r[0], r[1], r[2]).norm(), Vector3::new(r[3], r[4], r[5]).norm())
+    (
+        Vector3::new(r[0], r[1], r[2]).norm(),
+        Vector3::new(r[3], r[4], r[5]).norm(),
+    )
 }
 
 /// Target minus current: (translation mm; rotation vector rad), in the
@@ -326,13 +408,24 @@ impl<'c> Solver<'c> {
 
     /// Solves for `target` from `seed`, writing the joints (or the closest
     /// found) into `out`. Allocates nothing.
-    pub fn solve_into(&mut self, target: &Iso, seed: &[f64], out: &mut [f64]) -> Result<IkReport, IkError> {
+    pub fn solve_into(
+        &mut self,
+        target: &Iso,
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<IkReport, IkError> {
         let n = self.chain.dof();
         if seed.len() != n {
-            return Err(IkError::SeedLength { expected: n, found: seed.len() });
+            return Err(IkError::SeedLength {
+                expected: n,
+                found: seed.len(),
+            });
         }
         if out.len() != n {
-            return Err(IkError::SeedLength { expected: n, found: out.len() });
+            return Err(IkError::SeedLength {
+                expected: n,
+                found: out.len(),
+            });
         }
         let opts = &self.opts;
         let watch = Stopwatch::start(opts.clock);
@@ -343,7 +436,9 @@ impl<'c> Solver<'c> {
             Axes::World => None,
             Axes::Tool => Some(target.rotation.matrix().transpose()),
         };
-        let weigh = |e: Vector6<f64>| Vector6::new(e[0] * inv_l, e[1] * inv_l, e[2] * inv_l, e[3], e[4], e[5]);
+        let weigh = |e: Vector6<f64>| {
+            Vector6::new(e[0] * inv_l, e[1] * inv_l, e[2] * inv_l, e[3], e[4], e[5])
+        };
         // Aim a little inside the tolerances so the fresh FK check passes.
         let goal_mm = 0.5 * opts.tol_mm;
         let goal_rad = 0.5 * opts.tol_rad;
@@ -378,9 +473,10 @@ impl<'c> Solver<'c> {
                     found = true;
                     break 'attempts;
                 }
-                // The clock is read every 8th iteration (a thread-CPU read
-                // costs about as much as half an iteration).
-                if iterations >= opts.max_iterations || (iterations % 8 == 0 && watch.elapsed() >= opts.budget) {
+                // The clock is read every 8th iteration.
+                if iterations >= opts.max_iterations
+                    || (iterations % 8 == 0 && watch.spent(opts.budget))
+                {
                     break 'attempts;
                 }
                 if taken >= opts.attempt_iterations || stall >= 8 {
@@ -389,7 +485,7 @@ impl<'c> Solver<'c> {
 
                 // Damped step: dq = S J^T (J J^T + lambda I)^-1 r, J weighted,
                 // masked and scaled (the 6x6 form serves every DOF count).
-                let mut a = Matrix6::<f64>::zeros();
+                let mut a = [[0.0f64; 6]; 6];
                 for ((c, s), out) in self.cols.iter().zip(&self.scale).zip(self.wcols.iter_mut()) {
                     let mut v = Vector3::new(c[0], c[1], c[2]);
                     let mut w = Vector3::new(c[3], c[4], c[5]);
@@ -397,28 +493,32 @@ impl<'c> Solver<'c> {
                         v = f * v;
                         w = f * w;
                     }
-                    let mut cw = Vector6::new(v.x * inv_l, v.y * inv_l, v.z * inv_l, w.x, w.y, w.z) * *s;
+                    let mut cw =
+                        Vector6::new(v.x * inv_l, v.y * inv_l, v.z * inv_l, w.x, w.y, w.z) * *s;
                     for (k, on) in mask.components.iter().enumerate() {
                         if !on {
                             cw[k] = 0.0;
                         }
                     }
                     *out = cw;
-                    a.syger(1.0, &cw, &cw, 1.0);
+                    // Lower triangle of J J^T, one column at a time.
+                    for i in 0..6 {
+                        for j in 0..=i {
+                            a[i][j] += cw[i] * cw[j];
+                        }
+                    }
                 }
                 let lambda = mu * cost + 1e-12;
-                for k in 0..6 {
-                    a[(k, k)] += lambda;
+                for (k, row) in a.iter_mut().enumerate() {
+                    row[k] += lambda;
                 }
-                a.fill_upper_triangle_with_lower_triangle();
-                let Some(chol) = a.cholesky() else {
+                let Some(y) = solve_spd6(&a, &r) else {
                     mu *= 10.0;
                     stall += 1;
                     taken += 1;
                     iterations += 1;
                     continue;
                 };
-                let y = chol.solve(&r);
                 for (i, j) in joints.iter().enumerate() {
                     let mut v = self.q[i] + self.scale[i] * self.wcols[i].dot(&y);
                     if j.kind == JointKind::Revolute {
@@ -456,14 +556,25 @@ impl<'c> Solver<'c> {
             }
             restarts += 1;
             for (q, j) in self.q.iter_mut().zip(joints) {
-                *q = if j.max > j.min { rng.gen_range(j.min..=j.max) } else { j.min };
+                *q = if j.max > j.min {
+                    rng.gen_range(j.min..=j.max)
+                } else {
+                    j.min
+                };
             }
         }
 
         out.copy_from_slice(&self.best);
-        let (position_error, orientation_error) = pose_error(&self.chain.fk_tool(out), target, &mask);
+        let (position_error, orientation_error) =
+            pose_error(&self.chain.fk_tool(out), target, &mask);
         let reached = found && position_error <= opts.tol_mm && orientation_error <= opts.tol_rad;
-        Ok(IkReport { reached, position_error, orientation_error, iterations, restarts })
+        Ok(IkReport {
+            reached,
+            position_error,
+            orientation_error,
+            iterations,
+            restarts,
+        })
     }
 }
 
@@ -488,7 +599,10 @@ mod tests {
             (Vector3::new(1.0, 2.0, 3.0).normalize(), 1.0),
             (Vector3::new(-1.0, 0.5, 0.2).normalize(), 3.0),
             (Vector3::new(0.0, 0.0, 1.0), std::f64::consts::PI),
-            (Vector3::new(0.3, -0.9, 0.1).normalize(), std::f64::consts::PI - 1e-7),
+            (
+                Vector3::new(0.3, -0.9, 0.1).normalize(),
+                std::f64::consts::PI - 1e-7,
+            ),
         ] {
             let r = Rotation3::from_scaled_axis(axis * angle);
             let w = rotation_log(r.matrix());
@@ -504,8 +618,17 @@ mod tests {
         let mut rng = SmallRng::seed_from_u64(3);
         for scheme in test_schemes() {
             let chain = Chain::build(&catalog, &scheme).unwrap();
-            let mask = if chain.dof() < 6 { Mask::POSITION } else { Mask::FULL };
-            let opts = IkOptions { mask, budget: Duration::from_secs(60), max_iterations: 20_000, ..IkOptions::default() };
+            let mask = if chain.dof() < 6 {
+                Mask::POSITION
+            } else {
+                Mask::FULL
+            };
+            let opts = IkOptions {
+                mask,
+                budget: Duration::from_secs(60),
+                max_iterations: 20_000,
+                ..IkOptions::default()
+            };
             let mut solver = Solver::new(&chain, opts).unwrap();
             for _ in 0..10 {
                 let q = random_q(&chain, &mut rng);
@@ -524,7 +647,9 @@ mod tests {
         let catalog = default_catalog();
         let chain = Chain::build(&catalog, &test_schemes()[0]).unwrap();
         let q: Vec<f64> = chain.mid().iter().map(|v| v + 0.3).collect();
-        let sol = chain.ik(&chain.fk_tool(&q), &q, &IkOptions::default()).unwrap();
+        let sol = chain
+            .ik(&chain.fk_tool(&q), &q, &IkOptions::default())
+            .unwrap();
         assert!(sol.report.reached);
         assert_eq!(sol.report.iterations, 0);
         assert_eq!(sol.q, q);
@@ -535,7 +660,11 @@ mod tests {
         let catalog = default_catalog();
         let chain = Chain::build(&catalog, &test_schemes()[0]).unwrap();
         let target = Iso::translation(5000.0, 0.0, 300.0);
-        let opts = IkOptions { max_iterations: 2000, budget: Duration::from_secs(60), ..IkOptions::default() };
+        let opts = IkOptions {
+            max_iterations: 2000,
+            budget: Duration::from_secs(60),
+            ..IkOptions::default()
+        };
         let sol = chain.ik(&target, &chain.mid(), &opts).unwrap();
         assert!(!sol.report.reached);
         assert!(sol.report.position_error > 3000.0);
@@ -547,8 +676,16 @@ mod tests {
         let catalog = default_catalog();
         let chain = Chain::build(&catalog, &test_schemes()[1]).unwrap();
         let mut rng = SmallRng::seed_from_u64(11);
-        let mask = Mask { components: [true, true, true, true, true, false], axes: Axes::Tool };
-        let opts = IkOptions { mask, budget: Duration::from_secs(60), max_iterations: 20_000, ..IkOptions::default() };
+        let mask = Mask {
+            components: [true, true, true, true, true, false],
+            axes: Axes::Tool,
+        };
+        let opts = IkOptions {
+            mask,
+            budget: Duration::from_secs(60),
+            max_iterations: 20_000,
+            ..IkOptions::default()
+        };
         let q = random_q(&chain, &mut rng);
         // Turn the reachable pose about its own z: still reachable under the mask.
         let target = chain.fk_tool(&q) * Iso::rotation(Vector3::z() * 0.7);
@@ -561,8 +698,23 @@ mod tests {
     }
 
     #[test]
+    fn spd_solve_matches_nalgebra() {
+        let m = nalgebra::Matrix6::<f64>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1);
+        let a = m * m.transpose() + nalgebra::Matrix6::identity() * 0.5;
+        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, 0.0, 1.5);
+        let lower: [[f64; 6]; 6] =
+            std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { a[(i, j)] } else { 0.0 }));
+        let x = solve_spd6(&lower, &b).unwrap();
+        assert!((a * x - b).norm() < 1e-10);
+        assert!(solve_spd6(&[[0.0; 6]; 6], &b).is_none());
+    }
+
+    #[test]
     fn mask_parse() {
-        assert_eq!(Mask::parse("1 1 1 0 0 0", Axes::World).unwrap(), Mask::POSITION);
+        assert_eq!(
+            Mask::parse("1 1 1 0 0 0", Axes::World).unwrap(),
+            Mask::POSITION
+        );
         assert!(Mask::parse("1 1 1", Axes::World).is_err());
         assert!(Mask::parse("1 1 1 0 0 2", Axes::World).is_err());
         assert!(Mask::parse("0,0,0,0,0,0", Axes::World).is_err());

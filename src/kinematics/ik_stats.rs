@@ -54,7 +54,11 @@ pub fn random_targets(chain: &Chain, n: usize, seed: u64) -> Vec<Iso> {
     (0..n)
         .map(|_| {
             for (v, j) in q.iter_mut().zip(&chain.joints) {
-                *v = if j.max > j.min { rng.gen_range(j.min..=j.max) } else { j.min };
+                *v = if j.max > j.min {
+                    rng.gen_range(j.min..=j.max)
+                } else {
+                    j.min
+                };
             }
             chain.fk_tool(&q)
         })
@@ -118,7 +122,11 @@ pub fn run(
         wall_median: pick(&walls, 0.5),
         wall_p99: pick(&walls, 0.99),
         wall_max: pick(&walls, 1.0),
-        mean_iterations: if targets.is_empty() { 0.0 } else { iterations as f64 / targets.len() as f64 },
+        mean_iterations: if targets.is_empty() {
+            0.0
+        } else {
+            iterations as f64 / targets.len() as f64
+        },
         worst_solved_mm: worst_mm,
         worst_solved_rad: worst_rad,
     })

@@ -94,7 +94,10 @@ mod tests {
         let ta = chain.fk_tool(&a);
         let tb = chain.fk_tool(&b);
         let v = (ta.translation.vector - tb.translation.vector) / (2.0 * h);
-        let w = Rotation3::from_matrix_unchecked(ta.rotation.matrix() * tb.rotation.matrix().transpose()).scaled_axis()
+        let w = Rotation3::from_matrix_unchecked(
+            ta.rotation.matrix() * tb.rotation.matrix().transpose(),
+        )
+        .scaled_axis()
             / (2.0 * h);
         Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
     }
@@ -111,7 +114,11 @@ mod tests {
                 for i in 0..chain.dof() {
                     let n = numeric(&chain, &q, i);
                     let d = (j.column(i) - n).abs().max();
-                    assert!(d < 1e-6 * (1.0 + n.norm()), "{}: column {i} differs by {d}", scheme.name);
+                    assert!(
+                        d < 1e-6 * (1.0 + n.norm()),
+                        "{}: column {i} differs by {d}",
+                        scheme.name
+                    );
                 }
                 let t = chain.fk_tool(&q);
                 let mut cols = vec![Vector6::zeros(); chain.dof()];

@@ -54,7 +54,12 @@ impl Pose {
 impl std::fmt::Display for Pose {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let v = [
-            self.xyz[0], self.xyz[1], self.xyz[2], self.rpy[0], self.rpy[1], self.rpy[2],
+            self.xyz[0],
+            self.xyz[1],
+            self.xyz[2],
+            self.rpy[0],
+            self.rpy[1],
+            self.rpy[2],
         ];
         let s: Vec<String> = v.iter().map(|x| fmt_num(*x)).collect();
         write!(f, "{}", s.join(" "))
@@ -138,7 +143,11 @@ pub fn face_frame(origin: [f64; 3], normal: [f64; 3], x: [f64; 3]) -> Iso {
 pub fn axis_frame(point: [f64; 3], axis: [f64; 3]) -> Iso {
     let x = Vector3::from(axis).normalize();
     // Any vector not parallel to x completes the frame.
-    let helper = if x.z.abs() < 0.9 { Vector3::z() } else { Vector3::y() };
+    let helper = if x.z.abs() < 0.9 {
+        Vector3::z()
+    } else {
+        Vector3::y()
+    };
     let y = helper.cross(&x).normalize();
     let z = x.cross(&y);
     Iso::from_parts(
@@ -156,7 +165,10 @@ pub fn quarter_turns_z(quarter: u8) -> Iso {
         _ => (-1.0, 0.0),
     };
     let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-    Iso::from_parts(Translation3::identity(), Rotation3::from_matrix_unchecked(r))
+    Iso::from_parts(
+        Translation3::identity(),
+        Rotation3::from_matrix_unchecked(r),
+    )
 }
 
 /// `m * Rx(angle)` computed in place: only two rotation columns change.
@@ -184,7 +196,10 @@ mod tests {
 
     #[test]
     fn rpy_round_trip() {
-        let p = Pose { xyz: [1.0, 2.0, 3.0], rpy: [10.0, -20.0, 30.0] };
+        let p = Pose {
+            xyz: [1.0, 2.0, 3.0],
+            rpy: [10.0, -20.0, 30.0],
+        };
         let q = Pose::from_iso(&p.to_iso());
         for i in 0..3 {
             assert!((p.xyz[i] - q.xyz[i]).abs() < 1e-9);
@@ -195,7 +210,11 @@ mod tests {
     #[test]
     fn rpy_is_fixed_axes_xyz() {
         // R = Rz(90) Ry(0) Rx(90): x stays mapped to y, z to x.
-        let iso = Pose { xyz: [0.0; 3], rpy: [90.0, 0.0, 90.0] }.to_iso();
+        let iso = Pose {
+            xyz: [0.0; 3],
+            rpy: [90.0, 0.0, 90.0],
+        }
+        .to_iso();
         let x = iso.rotation * Vector3::x();
         let z = iso.rotation * Vector3::z();
         assert!((x - Vector3::y()).norm() < 1e-12);
@@ -204,7 +223,11 @@ mod tests {
 
     #[test]
     fn in_place_joint_ops_match_composition() {
-        let base = Pose { xyz: [5.0, 6.0, 7.0], rpy: [12.0, 34.0, 56.0] }.to_iso();
+        let base = Pose {
+            xyz: [5.0, 6.0, 7.0],
+            rpy: [12.0, 34.0, 56.0],
+        }
+        .to_iso();
         let a = 0.7f64;
         let mut m = base;
         post_rotate_x(&mut m, a.sin(), a.cos());

@@ -27,7 +27,11 @@ pub struct Twist {
 
 impl Twist {
     pub fn new(linear: [f64; 3], angular: [f64; 3], axes: Axes) -> Twist {
-        Twist { linear: linear.into(), angular: angular.into(), axes }
+        Twist {
+            linear: linear.into(),
+            angular: angular.into(),
+            axes,
+        }
     }
 }
 
@@ -51,7 +55,13 @@ pub struct StepOptions {
 
 impl Default for StepOptions {
     fn default() -> Self {
-        StepOptions { mask: [true; 6], length_scale: 200.0, singular_threshold: 0.04, max_damping: 0.04, null_gain: 0.05 }
+        StepOptions {
+            mask: [true; 6],
+            length_scale: 200.0,
+            singular_threshold: 0.04,
+            max_damping: 0.04,
+            null_gain: 0.05,
+        }
     }
 }
 
@@ -70,7 +80,13 @@ pub struct StepInfo {
 impl Chain {
     /// Joint increments `dq` (rad / mm) that move the tool by `twist` from
     /// joints `q`. `dq.len()` must equal the joint count.
-    pub fn differential_step(&self, q: &[f64], twist: &Twist, opts: &StepOptions, dq: &mut [f64]) -> StepInfo {
+    pub fn differential_step(
+        &self,
+        q: &[f64],
+        twist: &Twist,
+        opts: &StepOptions,
+        dq: &mut [f64],
+    ) -> StepInfo {
         let n = self.dof();
         assert_eq!(q.len(), n, "q has one value per joint");
         assert_eq!(dq.len(), n, "dq has one value per joint");
@@ -86,7 +102,13 @@ impl Chain {
         let scale: Vec<f64> = self
             .joints
             .iter()
-            .map(|j| if j.kind == JointKind::Prismatic { opts.length_scale } else { 1.0 })
+            .map(|j| {
+                if j.kind == JointKind::Prismatic {
+                    opts.length_scale
+                } else {
+                    1.0
+                }
+            })
             .collect();
         // Weighted Jacobian (k x n) in the twist's axes and weighted twist.
         let mut jw = DMatrix::<f64>::zeros(k, n);
@@ -107,7 +129,11 @@ impl Chain {
             twist.angular.z,
         ];
         let mut v = DVector::from_iterator(k, rows.iter().map(|r| full_v[*r]));
-        let sigma_min = if k == 0 || n < k { 0.0 } else { jw.clone().singular_values().min() };
+        let sigma_min = if k == 0 || n < k {
+            0.0
+        } else {
+            jw.clone().singular_values().min()
+        };
         let damping = if sigma_min < opts.singular_threshold {
             let x = sigma_min / opts.singular_threshold;
             opts.max_damping * (1.0 - x * x).sqrt()
@@ -130,12 +156,17 @@ impl Chain {
             // Damped least squares in the smaller of the two spaces.
             let mut dqs: DVector<f64> = if nf >= k {
                 let a = &jf * jf.transpose() + DMatrix::identity(k, k) * lambda2;
-                let y = a.cholesky().map(|c| c.solve(&v)).unwrap_or_else(|| DVector::zeros(k));
+                let y = a
+                    .cholesky()
+                    .map(|c| c.solve(&v))
+                    .unwrap_or_else(|| DVector::zeros(k));
                 jf.transpose() * y
             } else {
                 let a = jf.transpose() * &jf + DMatrix::identity(n, n) * lambda2;
                 let g = jf.transpose() * &v;
-                a.cholesky().map(|c| c.solve(&g)).unwrap_or_else(|| DVector::zeros(n))
+                a.cholesky()
+                    .map(|c| c.solve(&g))
+                    .unwrap_or_else(|| DVector::zeros(n))
             };
             if nf > k && opts.null_gain > 0.0 {
                 // z toward mid-range, projected onto the null space: z - J+ J z.
@@ -185,7 +216,11 @@ impl Chain {
             }
         }
         held.sort_unstable();
-        StepInfo { sigma_min, damping, held }
+        StepInfo {
+            sigma_min,
+            damping,
+            held,
+        }
     }
 }
 
@@ -207,7 +242,10 @@ mod tests {
     fn realises_small_twists_in_world_and_tool_axes() {
         let catalog = default_catalog();
         let mut rng = SmallRng::seed_from_u64(5);
-        for scheme in example_schemes().into_iter().filter(|s| s.name == "arm6" || s.name == "arm8") {
+        for scheme in example_schemes()
+            .into_iter()
+            .filter(|s| s.name == "arm6" || s.name == "arm8")
+        {
             let chain = Chain::build(&catalog, &scheme).unwrap();
             for axes in [Axes::World, Axes::Tool] {
                 let mut checked = 0;
@@ -221,14 +259,24 @@ mod tests {
                     // Small enough that second-order terms stay below 1 %.
                     let twist = Twist::new([1e-3, -5e-4, 8e-4], [2e-6, 1e-6, -3e-6], axes);
                     let mut dq = vec![0.0; chain.dof()];
-                    let info = chain.differential_step(&q, &twist, &StepOptions::default(), &mut dq);
+                    let info =
+                        chain.differential_step(&q, &twist, &StepOptions::default(), &mut dq);
                     if info.damping > 0.0 || !info.held.is_empty() {
                         continue;
                     }
                     checked += 1;
                     let (dp, dw) = moved(&chain, &q, &dq, axes);
-                    assert!((dp - twist.linear).norm() < 1e-2 * twist.linear.norm(), "{}: {dp} vs {}", scheme.name, twist.linear);
-                    assert!((dw - twist.angular).norm() < 1e-2 * twist.angular.norm(), "{}: {dw}", scheme.name);
+                    assert!(
+                        (dp - twist.linear).norm() < 1e-2 * twist.linear.norm(),
+                        "{}: {dp} vs {}",
+                        scheme.name,
+                        twist.linear
+                    );
+                    assert!(
+                        (dw - twist.angular).norm() < 1e-2 * twist.angular.norm(),
+                        "{}: {dw}",
+                        scheme.name
+                    );
                 }
                 assert!(checked > 5);
             }
@@ -238,23 +286,36 @@ mod tests {
     #[test]
     fn position_mask_on_a_5_dof_arm() {
         let catalog = default_catalog();
-        let scheme = example_schemes().into_iter().find(|s| s.name == "arm5").unwrap();
+        let scheme = example_schemes()
+            .into_iter()
+            .find(|s| s.name == "arm5")
+            .unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let q = chain.home();
         let twist = Twist::new([2e-3, 1e-3, -1e-3], [0.0; 3], Axes::World);
         // No null-space pull: it would add motion of its own.
-        let opts = StepOptions { mask: [true, true, true, false, false, false], null_gain: 0.0, ..StepOptions::default() };
+        let opts = StepOptions {
+            mask: [true, true, true, false, false, false],
+            null_gain: 0.0,
+            ..StepOptions::default()
+        };
         let mut dq = vec![0.0; chain.dof()];
         let info = chain.differential_step(&q, &twist, &opts, &mut dq);
         assert!(info.sigma_min > 0.0);
         let (dp, _) = moved(&chain, &q, &dq, Axes::World);
-        assert!((dp - twist.linear).norm() < 1e-2 * twist.linear.norm(), "{dp}");
+        assert!(
+            (dp - twist.linear).norm() < 1e-2 * twist.linear.norm(),
+            "{dp}"
+        );
     }
 
     #[test]
     fn holds_a_joint_at_its_limit() {
         let catalog = default_catalog();
-        let scheme = example_schemes().into_iter().find(|s| s.name == "arm6").unwrap();
+        let scheme = example_schemes()
+            .into_iter()
+            .find(|s| s.name == "arm6")
+            .unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let mut q = chain.home();
         q[0] = chain.joints[0].max;
@@ -271,7 +332,10 @@ mod tests {
     #[test]
     fn redundant_null_space_moves_toward_mid_range() {
         let catalog = default_catalog();
-        let scheme = example_schemes().into_iter().find(|s| s.name == "arm8").unwrap();
+        let scheme = example_schemes()
+            .into_iter()
+            .find(|s| s.name == "arm8")
+            .unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let mid = chain.mid();
         let mut q = chain.home();
@@ -280,7 +344,12 @@ mod tests {
         let before = dist(&q);
         let mut dq = vec![0.0; chain.dof()];
         for _ in 0..50 {
-            chain.differential_step(&q, &Twist::new([0.0; 3], [0.0; 3], Axes::World), &StepOptions::default(), &mut dq);
+            chain.differential_step(
+                &q,
+                &Twist::new([0.0; 3], [0.0; 3], Axes::World),
+                &StepOptions::default(),
+                &mut dq,
+            );
             for (a, b) in q.iter_mut().zip(&dq) {
                 *a += b;
             }

@@ -7,7 +7,11 @@ use crate::scheme::{ModuleRef, Scheme};
 use super::chain::Chain;
 
 fn m(kind: u8, place: u8, orientation: u8) -> ModuleRef {
-    ModuleRef { kind, place, orientation }
+    ModuleRef {
+        kind,
+        place,
+        orientation,
+    }
 }
 
 /// Every example scheme of `schemes/`, then hand-made ones: a 6-DOF arm, a
@@ -24,7 +28,11 @@ pub fn example_schemes() -> Vec<Scheme> {
     let catalog = crate::catalog::default_catalog();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("schemes");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect())
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+                .collect()
+        })
         .unwrap_or_default();
     paths.sort();
     paths
@@ -32,7 +40,8 @@ pub fn example_schemes() -> Vec<Scheme> {
         .map(|p| {
             let text = std::fs::read_to_string(p).expect("example scheme readable");
             let source = crate::diag::Source::new(p.display().to_string(), text);
-            crate::scheme::load(&source, &catalog).unwrap_or_else(|_| panic!("{} loads", p.display()))
+            crate::scheme::load(&source, &catalog)
+                .unwrap_or_else(|_| panic!("{} loads", p.display()))
         })
         .collect()
 }
@@ -40,11 +49,30 @@ pub fn example_schemes() -> Vec<Scheme> {
 fn made_schemes() -> Vec<Scheme> {
     let mut arm6 = Scheme::from_modules(
         "t-arm6",
-        vec![m(1, 1, 2), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1), m(2, 1, 1), m(1, 1, 2), m(1, 1, 1), m(1, 2, 2)],
+        vec![
+            m(1, 1, 2),
+            m(1, 1, 1),
+            m(2, 1, 1),
+            m(1, 1, 1),
+            m(2, 1, 1),
+            m(1, 1, 2),
+            m(1, 1, 1),
+            m(1, 2, 2),
+        ],
     );
     arm6.tool.offset = [0.0, 0.0, 80.0];
-    let arm5 =
-        Scheme::from_modules("t-arm5", vec![m(1, 1, 2), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1), m(1, 1, 2)]);
+    let arm5 = Scheme::from_modules(
+        "t-arm5",
+        vec![
+            m(1, 1, 2),
+            m(1, 1, 1),
+            m(2, 1, 1),
+            m(1, 1, 1),
+            m(2, 1, 1),
+            m(1, 1, 1),
+            m(1, 1, 2),
+        ],
+    );
     let arm8 = Scheme::from_modules(
         "t-arm8",
         vec![
@@ -59,12 +87,18 @@ fn made_schemes() -> Vec<Scheme> {
             m(1, 4, 3),
         ],
     );
-    let planar = Scheme::from_modules("t-planar3", vec![m(1, 1, 1), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1)]);
+    let planar = Scheme::from_modules(
+        "t-planar3",
+        vec![m(1, 1, 1), m(1, 1, 1), m(2, 1, 1), m(1, 1, 1)],
+    );
     vec![arm6, arm5, arm8, planar]
 }
 
 /// Joint values drawn uniformly within the limits.
 pub fn random_q(chain: &Chain, rng: &mut impl Rng) -> Vec<f64> {
-    chain.joints.iter().map(|j| rng.gen_range(j.min..=j.max)).collect()
+    chain
+        .joints
+        .iter()
+        .map(|j| rng.gen_range(j.min..=j.max))
+        .collect()
 }
-

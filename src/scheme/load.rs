@@ -40,18 +40,36 @@ struct SchemeFile {
 pub fn parse(source: &Source) -> Result<Scheme, Report> {
     let file: SchemeFile = crate::ron_file::parse(source)?;
     let tree = ron_tree::parse(&source.text);
-    let at = |path: &FieldPath| tree.as_ref().map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
+    let at = |path: &FieldPath| {
+        tree.as_ref()
+            .map(|t| t.locate(path).span.clone())
+            .unwrap_or(0..0)
+    };
     let modules = match (file.modules, file.matrix) {
         (Some(m), None) => m,
         (None, Some([types, places, orients])) => {
             if types.len() != places.len() || types.len() != orients.len() {
-                let d = Diagnostic::error("E0203", format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()))
-                    .at(at(&FieldPath::field("matrix")))
-                    .label("rows of different lengths")
-                    .help("every row has one entry per module");
+                let d = Diagnostic::error(
+                    "E0203",
+                    format!(
+                        "matrix rows have {}, {} and {} entries",
+                        types.len(),
+                        places.len(),
+                        orients.len()
+                    ),
+                )
+                .at(at(&FieldPath::field("matrix")))
+                .label("rows of different lengths")
+                .help("every row has one entry per module");
                 return Err(Report::new(source.clone(), vec![d]));
             }
-            (0..types.len()).map(|c| ModuleRef { kind: types[c], place: places[c], orientation: orients[c] }).collect()
+            (0..types.len())
+                .map(|c| ModuleRef {
+                    kind: types[c],
+                    place: places[c],
+                    orientation: orients[c],
+                })
+                .collect()
         }
         (Some(_), Some(_)) => {
             let d = Diagnostic::error("E0107", "both `modules` and `matrix` are given")
@@ -92,13 +110,26 @@ pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
 /// Turns field-path problems into diagnostics with spans.
 pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
     let tree = ron_tree::parse(&source.text);
-    let uses_matrix = tree.as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
+    let uses_matrix = tree
+        .as_ref()
+        .and_then(|t| t.field_name_span("matrix"))
+        .is_some();
     let items = problems
         .into_iter()
         .map(|p| {
-            let path = if uses_matrix { matrix_path(&p.path) } else { p.path.clone() };
-            let span = tree.as_ref().map(|t| t.locate(&path).span.clone()).unwrap_or(0..0);
-            Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
+            let path = if uses_matrix {
+                matrix_path(&p.path)
+            } else {
+                p.path.clone()
+            };
+            let span = tree
+                .as_ref()
+                .map(|t| t.locate(&path).span.clone())
+                .unwrap_or(0..0);
+            Diagnostic::error(p.code, p.message)
+                .at(span)
+                .label(format!("{}", p.path))
+                .help(p.help)
         })
         .collect();
     Report::new(source.clone(), items)
@@ -126,7 +157,12 @@ pub fn decode(source: &Source) -> Result<Matrix, Report> {
     Matrix::parse(&source.text).map_err(|errs| {
         let items = errs
             .into_iter()
-            .map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help))
+            .map(|e| {
+                Diagnostic::error(e.code, e.message)
+                    .at(e.span)
+                    .label("here")
+                    .help(e.help)
+            })
             .collect();
         Report::new(source.clone(), items)
     })
@@ -141,4 +177,3 @@ pub fn to_ron(scheme: &Scheme) -> String {
     s.push('\n');
     s
 }
-

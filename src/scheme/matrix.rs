@@ -51,7 +51,11 @@ impl Matrix {
         for (i, raw) in text.split_inclusive('\n').enumerate() {
             let line_start = offset;
             offset += raw.len();
-            let content = raw.split('#').next().unwrap_or("").trim_end_matches(['\n', '\r']);
+            let content = raw
+                .split('#')
+                .next()
+                .unwrap_or("")
+                .trim_end_matches(['\n', '\r']);
             last_line = (i + 1, line_start..line_start + content.len());
             if content.trim().is_empty() {
                 continue;
@@ -176,7 +180,14 @@ mod tests {
     fn parses_three_rows() {
         let m = Matrix::parse("1 1 2\n1 2 1\n1 1 3\n").unwrap();
         assert_eq!(m.columns.len(), 3);
-        assert_eq!(m.columns[2], ModuleRef { kind: 2, place: 1, orientation: 3 });
+        assert_eq!(
+            m.columns[2],
+            ModuleRef {
+                kind: 2,
+                place: 1,
+                orientation: 3
+            }
+        );
         assert_eq!(m.to_string(), "1 1 2\n1 2 1\n1 1 3\n");
     }
 

@@ -60,7 +60,12 @@ pub struct Problem {
 }
 
 fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
-    Problem { code, message, path, help }
+    Problem {
+        code,
+        message,
+        path,
+        help,
+    }
 }
 
 fn list(ids: &[u8]) -> String {
@@ -73,7 +78,12 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     let mut out = Vec::new();
     let modules = FieldPath::field("modules");
     if scheme.modules.is_empty() {
-        out.push(problem("E0314", modules.clone(), "the scheme has no modules".into(), "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into()));
+        out.push(problem(
+            "E0314",
+            modules.clone(),
+            "the scheme has no modules".into(),
+            "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into(),
+        ));
         return out;
     }
 
@@ -89,14 +99,26 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 "E0301",
                 at.clone().f("type"),
                 format!("module {}: unknown module type {}", i + 1, m.kind),
-                format!("the catalogue has types {}", catalog.modules.iter().map(|t| format!("{} ({})", t.id, t.name)).collect::<Vec<_>>().join(", ")),
+                format!(
+                    "the catalogue has types {}",
+                    catalog
+                        .modules
+                        .iter()
+                        .map(|t| format!("{} ({})", t.id, t.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
             )),
             Some(t) => {
                 if t.first_only && i > 0 {
                     out.push(problem(
                         "E0304",
                         at.clone().f("type"),
-                        format!("module {}: a {} module may only be the first module", i + 1, t.name),
+                        format!(
+                            "module {}: a {} module may only be the first module",
+                            i + 1,
+                            t.name
+                        ),
                         "move it to the base (module 1) or remove it".into(),
                     ));
                 }
@@ -107,7 +129,11 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
         if let Some(p) = parent {
             if p.place(m.place).is_none() {
-                let parent_name = if i == 0 { "the base".to_string() } else { format!("module {} ({})", i, p.name) };
+                let parent_name = if i == 0 {
+                    "the base".to_string()
+                } else {
+                    format!("module {} ({})", i, p.name)
+                };
                 out.push(problem(
                     "E0302",
                     at.clone().f("place"),
@@ -132,8 +158,15 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         out.push(problem(
             "E0305",
             modules.clone().i(i).f("type"),
-            format!("{} actuated modules, but one bus drives at most {MAX_ACTUATED}", actuated.len()),
-            format!("remove {} rotation or linear modules (module {} is the first one too many)", actuated.len() - MAX_ACTUATED, i + 1),
+            format!(
+                "{} actuated modules, but one bus drives at most {MAX_ACTUATED}",
+                actuated.len()
+            ),
+            format!(
+                "remove {} rotation or linear modules (module {} is the first one too many)",
+                actuated.len() - MAX_ACTUATED,
+                i + 1
+            ),
         ));
     }
     let dof = actuated.len();
@@ -154,7 +187,12 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             continue;
         }
         if seen_joints.contains(&o.joint) {
-            out.push(problem("E0318", at.clone().f("joint"), format!("joint {} is overridden twice", o.joint), "merge the two entries".into()));
+            out.push(problem(
+                "E0318",
+                at.clone().f("joint"),
+                format!("joint {} is overridden twice", o.joint),
+                "merge the two entries".into(),
+            ));
         }
         seen_joints.push(o.joint);
         let (_, ty) = actuated[o.joint - 1];
@@ -166,28 +204,60 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let range = format!("{}..{} {unit}", j.min, j.max);
         if let Some(min) = o.min {
             if !(min >= j.min && min <= j.max) {
-                out.push(problem("E0309", at.clone().f("min"), format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+                out.push(problem(
+                    "E0309",
+                    at.clone().f("min"),
+                    format!(
+                        "joint {}: min {min} {unit} is outside the {} module's limits {range}",
+                        o.joint, ty.name
+                    ),
+                    format!("choose a value in {range}"),
+                ));
             }
         }
         if let Some(max) = o.max {
             if !(max >= j.min && max <= j.max) {
-                out.push(problem("E0309", at.clone().f("max"), format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name), format!("choose a value in {range}")));
+                out.push(problem(
+                    "E0309",
+                    at.clone().f("max"),
+                    format!(
+                        "joint {}: max {max} {unit} is outside the {} module's limits {range}",
+                        o.joint, ty.name
+                    ),
+                    format!("choose a value in {range}"),
+                ));
             }
         }
         let (min, max) = (o.min.unwrap_or(j.min), o.max.unwrap_or(j.max));
         if !(min < max) {
-            out.push(problem("E0310", at.clone().f(if o.max.is_some() { "max" } else { "min" }), format!("joint {}: limits {min}..{max} {unit} are empty", o.joint), "min must be below max".into()));
+            out.push(problem(
+                "E0310",
+                at.clone().f(if o.max.is_some() { "max" } else { "min" }),
+                format!("joint {}: limits {min}..{max} {unit} are empty", o.joint),
+                "min must be below max".into(),
+            ));
         }
         if let Some(a) = o.address {
             if !(1..=8).contains(&a) {
-                out.push(problem("E0307", at.clone().f("address"), format!("joint {}: bus address {a} is not in 1..8", o.joint), "TMCL drives on the bus use addresses 1..8".into()));
+                out.push(problem(
+                    "E0307",
+                    at.clone().f("address"),
+                    format!("joint {}: bus address {a} is not in 1..8", o.joint),
+                    "TMCL drives on the bus use addresses 1..8".into(),
+                ));
             }
         }
     }
     for jn in 1..=dof {
-        let ov = scheme.joints.iter().enumerate().find(|(_, o)| o.joint == jn);
+        let ov = scheme
+            .joints
+            .iter()
+            .enumerate()
+            .find(|(_, o)| o.joint == jn);
         let (addr, path) = match ov {
-            Some((k, o)) if o.address.is_some() => (o.address.unwrap_or(0), joints.clone().i(k).f("address")),
+            Some((k, o)) if o.address.is_some() => {
+                (o.address.unwrap_or(0), joints.clone().i(k).f("address"))
+            }
             Some((k, _)) => (jn as u8, joints.clone().i(k).f("joint")),
             None => (jn as u8, modules.clone().i(actuated[jn - 1].0)),
         };
@@ -196,7 +266,9 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 "E0308",
                 path.clone(),
                 format!("joints {other} and {jn} both use bus address {addr}"),
-                format!("give every joint its own address 1..8 (joint {jn} defaults to address {jn})"),
+                format!(
+                    "give every joint its own address 1..8 (joint {jn} defaults to address {jn})"
+                ),
             ));
         }
         addresses.push((addr, jn, path));
@@ -231,7 +303,10 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             out.push(problem(
                 "E0313",
                 FieldPath::field("tool").f("place"),
-                format!("the last module ({}) has no place {} for the tool", last.name, scheme.tool.place),
+                format!(
+                    "the last module ({}) has no place {} for the tool",
+                    last.name, scheme.tool.place
+                ),
                 format!("valid places: {}", list(&last.place_ids())),
             ));
         }
@@ -240,27 +315,51 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     // Collision settings and the work cell.
     let col = FieldPath::field("collision");
     if !(scheme.collision.min_centre_distance >= 0.0) {
-        out.push(problem("E0317", col.clone().f("min_centre_distance"), "min_centre_distance must not be negative".into(), "a distance in mm, e.g. 70".into()));
+        out.push(problem(
+            "E0317",
+            col.clone().f("min_centre_distance"),
+            "min_centre_distance must not be negative".into(),
+            "a distance in mm, e.g. 70".into(),
+        ));
     }
     if !(scheme.collision.clearance >= 0.0) {
-        out.push(problem("E0317", col.clone().f("clearance"), "clearance must not be negative".into(), "a distance in mm, e.g. 2".into()));
+        out.push(problem(
+            "E0317",
+            col.clone().f("clearance"),
+            "clearance must not be negative".into(),
+            "a distance in mm, e.g. 2".into(),
+        ));
     }
     let n = scheme.modules.len();
     for (k, (a, b)) in scheme.collision.allowed.iter().enumerate() {
         if *a > n || *b > n || a == b {
-            out.push(problem("E0319", col.clone().f("allowed").i(k), format!("allowed pair ({a}, {b}) does not name two modules"), format!("module numbers are 0 (base) ..{n}")));
+            out.push(problem(
+                "E0319",
+                col.clone().f("allowed").i(k),
+                format!("allowed pair ({a}, {b}) does not name two modules"),
+                format!("module numbers are 0 (base) ..{n}"),
+            ));
         }
     }
     for (k, o) in scheme.obstacles.iter().enumerate() {
         if !shape_ok(&o.shape) {
-            out.push(problem("E0320", FieldPath::field("obstacles").i(k).f("shape"), format!("obstacle `{}` has a non-positive size or radius", o.name), "sizes and radii are positive mm".into()));
+            out.push(problem(
+                "E0320",
+                FieldPath::field("obstacles").i(k).f("shape"),
+                format!("obstacle `{}` has a non-positive size or radius", o.name),
+                "sizes and radii are positive mm".into(),
+            ));
         }
     }
     out
 }
 
 /// The effective limits (user units) of joint `jn0` (0-based).
-fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Option<(f64, f64, &'static str)> {
+fn limits(
+    scheme: &Scheme,
+    actuated: &[(usize, &ModuleType)],
+    jn0: usize,
+) -> Option<(f64, f64, &'static str)> {
     let (_, ty) = actuated.get(jn0)?;
     let j = ty.joint.as_ref()?;
     let ov = scheme.joints.iter().find(|o| o.joint == jn0 + 1);
@@ -268,13 +367,19 @@ fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Opt
         crate::catalog::JointKind::Revolute => "deg",
         crate::catalog::JointKind::Prismatic => "mm",
     };
-    Some((ov.and_then(|o| o.min).unwrap_or(j.min), ov.and_then(|o| o.max).unwrap_or(j.max), unit))
+    Some((
+        ov.and_then(|o| o.min).unwrap_or(j.min),
+        ov.and_then(|o| o.max).unwrap_or(j.max),
+        unit,
+    ))
 }
 
 fn shape_ok(s: &Shape) -> bool {
     match s {
         Shape::Box { size, .. } => size.iter().all(|v| *v > 0.0),
-        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => *radius > 0.0 && from != to,
+        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
+            *radius > 0.0 && from != to
+        }
         Shape::Sphere { radius, .. } => *radius > 0.0,
     }
 }
