@@ -167,7 +167,12 @@ fn full_pose_on_a_5_dof_arm_is_mostly_unreachable() {
 fn straight_lines_are_followed_on_arm6_and_arm8() {
     for name in ["arm6", "arm8"] {
         let chain = chain(name);
-        let q0 = chain.home();
+        // A bent pose well clear of singularities (home has the wrist near one).
+        let user = [10.0, 30.0, 50.0, 20.0, 50.0, 10.0, 20.0, 30.0];
+        let mut q0 = chain.home();
+        for (k, v) in q0.iter_mut().enumerate() {
+            *v += chain.joints[k].from_user(user[k]);
+        }
         let start = chain.fk_tool(&q0);
         let to = Iso::translation(-30.0, 50.0, 20.0)
             * start

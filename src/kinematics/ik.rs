@@ -283,6 +283,7 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
 /// lower triangle (Cholesky; about 10x faster here than the generic
 /// decomposition). `None` when `A` is not positive definite.
 #[inline]
+#[allow(clippy::needless_range_loop)] // triangular index arithmetic reads best as loops
 fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<f64>> {
     let mut l = [[0.0f64; 6]; 6];
     for j in 0..6 {

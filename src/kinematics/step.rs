@@ -226,6 +226,12 @@ impl Chain {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::catalog::default_catalog;
+    use crate::kinematics::ik::rotation_log;
+    use crate::kinematics::testing::{example_schemes, random_q};
+    use rand::{rngs::SmallRng, SeedableRng};
+
     fn moved(chain: &Chain, q: &[f64], dq: &[f64], axes: Axes) -> (Vector3<f64>, Vector3<f64>) {
         let a = chain.fk_tool(q);
         let q2: Vec<f64> = q.iter().zip(dq).map(|(a, b)| a + b).collect();
@@ -259,8 +265,12 @@ mod tests {
                     // Small enough that second-order terms stay below 1 %.
                     let twist = Twist::new([1e-3, -5e-4, 8e-4], [2e-6, 1e-6, -3e-6], axes);
                     let mut dq = vec![0.0; chain.dof()];
-                    let info =
-                        chain.differential_step(&q, &twist, &StepOptions::default(), &mut dq);
+                    // No null-space pull: its own motion would swamp so small a twist.
+                    let opts = StepOptions {
+                        null_gain: 0.0,
+                        ..StepOptions::default()
+                    };
+                    let info = chain.differential_step(&q, &twist, &opts, &mut dq);
                     if info.damping > 0.0 || !info.held.is_empty() {
                         continue;
                     }
