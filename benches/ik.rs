@@ -80,30 +80,31 @@ fn benches(c: &mut Criterion) {
     }
 
     // One iteration: a solve capped at one step, from a seed near the
-    // target (it also pays the initial FK + Jacobian and the final FK check).
+    // target; `ik_zero_iterations` is the same solve capped at none (the
+    // initial FK + Jacobian, the error and the final FK check), so one
+    // iteration costs the difference of the two.
     for name in ["arm6", "arm8"] {
         let ch = chain(name);
         let target = ch.fk_tool(&ch.mid());
         let seed: Vec<f64> = ch.mid().iter().map(|v| v + 0.01).collect();
-        let mut solver = Solver::new(
-            &ch,
-            IkOptions {
-                max_iterations: 1,
+        let mut out = vec![0.0; ch.dof()];
+        for (label, cap) in [("ik_zero_iterations", 0), ("ik_one_iteration", 1)] {
+            let opts = IkOptions {
+                max_iterations: cap,
                 restarts: false,
                 ..IkOptions::default()
-            },
-        )
-        .unwrap();
-        let mut out = vec![0.0; ch.dof()];
-        c.bench_function(&format!("ik_one_iteration/{name}"), |b| {
-            b.iter(|| {
-                black_box(
-                    solver
-                        .solve_into(black_box(&target), &seed, &mut out)
-                        .unwrap(),
-                )
-            })
-        });
+            };
+            let mut solver = Solver::new(&ch, opts).unwrap();
+            c.bench_function(&format!("{label}/{name}"), |b| {
+                b.iter(|| {
+                    black_box(
+                        solver
+                            .solve_into(black_box(&target), &seed, &mut out)
+                            .unwrap(),
+                    )
+                })
+            });
+        }
     }
 
     for (name, mask) in cases {
