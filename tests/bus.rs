@@ -264,3 +264,21 @@ fn a_program_whose_dry_run_fails_never_reaches_the_bus() {
         assert_eq!(d["target"], 0);
     }
 }
+
+#[test]
+fn a_drift_into_collision_triggers_the_emergency_stop() {
+    // The dry run is clean (J1 to 5 deg passes the wall); drive 1 drifts on
+    // towards it and the live collision check stops everything.
+    let emu = Emulator::start(3, &["drift:1:60000"]);
+    let out = modarm()
+        .args(["run", "tests/data/bus3_wall.ron", "tests/data/programs/bus_wall.prg", "--port", emu.port()])
+        .args(["--tolerance", "10"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.contains("danger: collision") && err.contains("\"wall\""), "{err}");
+    assert!(err.contains("while running line 3"), "{err}");
+    assert!(err.contains("stopped drives: [1, 2, 3]"), "{err}");
+    assert_all_stopped(emu.port());
+}
