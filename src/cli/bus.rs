@@ -14,8 +14,9 @@ use crate::bus::executor::{Executor, Monitor, Report, Segment, StopReason, Waypo
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::exit;
-use crate::kinematics::{Chain, Frames};
+use crate::kinematics::Chain;
 
+use super::progress::Progress;
 use super::{Context, Failure};
 
 #[derive(Debug, Subcommand)]
@@ -278,20 +279,16 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
     Ok(exit::OK)
 }
 
-/// Prints progress as plain lines on stderr.
-struct Lines;
+/// Shows progress (a bar on a terminal, plain lines when piped).
+struct Lines(Progress);
 
 impl Monitor for Lines {
     fn before_segment(&mut self, _index: usize, s: &Segment) -> bool {
-        if s.line > 0 {
-            eprintln!("line {}: {}", s.line, s.text);
-        } else {
-            eprintln!("{}", s.text);
-        }
+        self.0.segment(s);
         true
     }
-    fn check(&mut self, _q: &[f64], _frames: &Frames) -> Option<String> {
-        None
+    fn progress(&mut self, index: usize, _segment: &Segment, fraction: f64) {
+        self.0.at(index, fraction);
     }
 }
 
@@ -315,7 +312,9 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
-    let report = ex.run(&[seg], &mut Lines);
+    let mut lines = Lines(Progress::new(1, ctx.json()));
+    let report = ex.run(&[seg], &mut lines);
+    lines.0.finish();
     print_report(ctx, &chain, &report);
     Ok(report.exit_code())
 }

@@ -11,6 +11,7 @@ mod context;
 mod fk;
 mod generate;
 mod ik;
+mod progress;
 mod render;
 mod run;
 mod scheme;

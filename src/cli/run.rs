@@ -17,6 +17,7 @@ use crate::program::interp::{Command, Outcome, Problem, Sink};
 use crate::program::{inputs::Inputs, Positions};
 
 use super::bus::{catch_signals, open, print_report, PortArgs};
+use super::progress::Progress;
 use super::{Context, Failure};
 
 #[derive(Debug, Args)]
@@ -100,9 +101,14 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
     ex.expect_start = rec.start.clone();
-    let mut monitor = Live { collision: CollisionModel::new(&catalog, &scheme, &chain), step: a.step };
+    let mut monitor = Live {
+        collision: CollisionModel::new(&catalog, &scheme, &chain),
+        step: a.step,
+        progress: Progress::new(rec.segments.len(), a.step || ctx.json()),
+    };
     eprintln!("running {} ({} motions, planned {:.2} s)", a.program.display(), rec.segments.len(), summary.cycle_time);
     let report = ex.run(&rec.segments, &mut monitor);
+    monitor.progress.finish();
     print_report(ctx, &chain, &report);
     Ok(report.exit_code())
 }
@@ -112,12 +118,13 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 struct Live {
     collision: CollisionModel,
     step: bool,
+    progress: Progress,
 }
 
 impl Monitor for Live {
     fn before_segment(&mut self, _index: usize, s: &Segment) -> bool {
         if !self.step {
-            eprintln!("line {:>4}: {}", s.line, s.text);
+            self.progress.segment(s);
             return true;
         }
         eprint!("step  line {:>4}: {}   [Enter = run, q = stop] ", s.line, s.text);
@@ -133,6 +140,10 @@ impl Monitor for Live {
         let contacts = self.collision.check_frames(frames).to_vec();
         let hit = contacts.into_iter().find(|c| self.collision.is_collision(c));
         hit.map(|c| format!("collision: {}", self.collision.record(&c).line()))
+    }
+
+    fn progress(&mut self, index: usize, _segment: &Segment, fraction: f64) {
+        self.progress.at(index, fraction);
     }
 }
 
