@@ -282,3 +282,17 @@ fn a_drift_into_collision_triggers_the_emergency_stop() {
     assert!(err.contains("stopped drives: [1, 2, 3]"), "{err}");
     assert_all_stopped(emu.port());
 }
+
+#[test]
+fn a_move_into_an_obstacle_is_refused_before_anything_moves() {
+    let emu = Emulator::start(3, &[]);
+    let out = modarm()
+        .args(["bus", "move", "tests/data/bus3_wall.ron", "--port", emu.port(), "-j", "12 0 0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("\"wall\""), "{}", text(&out.stderr));
+    for d in status(emu.port()) {
+        assert_eq!(d["target"], 0);
+    }
+}

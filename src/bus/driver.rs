@@ -213,7 +213,7 @@ impl<T: Transport> Driver<T> {
     fn value(&mut self, cmd: Command) -> Result<i32, BusError> {
         match self.transact(cmd)? {
             Answer::Reply(r) => Ok(r.value),
-            Answer::Version(_) => unreachable!("only 136 type 0 answers a version string"),
+            Answer::Version(v) => Err(BusError::Io(format!("unexpected version string `{v}` to {cmd}"))),
         }
     }
 

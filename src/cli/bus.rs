@@ -10,14 +10,17 @@ use clap::{Args, Subcommand};
 
 use crate::bus::driver::{BusError, Driver, Policy};
 use crate::bus::emulator::{self, Bank, Fault};
-use crate::bus::executor::{Executor, Monitor, Report, Segment, StopReason, Waypoint};
+use crate::bus::executor::{Executor, Report, Segment, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::exit;
 use crate::kinematics::Chain;
 
 use super::progress::Progress;
+use super::run::Live;
 use super::{Context, Failure};
+use crate::bus::mapping::Mapping;
+use crate::collision::CollisionModel;
 
 #[derive(Debug, Subcommand)]
 pub enum BusCommand {
@@ -279,21 +282,8 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
     Ok(exit::OK)
 }
 
-/// Shows progress (a bar on a terminal, plain lines when piped).
-struct Lines(Progress);
-
-impl Monitor for Lines {
-    fn before_segment(&mut self, _index: usize, s: &Segment) -> bool {
-        self.0.segment(s);
-        true
-    }
-    fn progress(&mut self, index: usize, _segment: &Segment, fraction: f64) {
-        self.0.at(index, fraction);
-    }
-}
-
 fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
-    let (_, _, chain) = ctx.scheme(&a.scheme)?;
+    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
     let target = ctx.joints(&chain, Some(&a.joints))?;
     if !(a.speed > 0.0 && a.speed <= 1.0) {
         return Err(Failure::Usage(format!("--speed {} must be in (0, 1]", a.speed)));
@@ -303,6 +293,28 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     }
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
+    let mut collision = CollisionModel::new(&catalog, &scheme, &chain);
+    // The motion from where the drives are, checked before it starts (a
+    // drive that does not answer is left to the executor's preflight).
+    let here: Result<Vec<i32>, BusError> = chain.joints.iter().map(|j| d.actual(j.address)).collect();
+    if let Ok(counts) = here {
+        let from = Mapping::from_chain(&chain).to_joints(&counts);
+        let sweep = collision.sweep(&from, &target, crate::collision::DEFAULT_RESOLUTION);
+        if let Some(first) = sweep.first {
+            let what: Vec<String> = first
+                .contacts
+                .iter()
+                .filter(|c| collision.is_collision(c))
+                .map(|c| collision.record(c).line())
+                .collect();
+            eprintln!(
+                "error: not moved: the motion collides at {:.0}% of the way: {}",
+                first.fraction * 100.0,
+                what.join("; ")
+            );
+            return Ok(exit::INVALID);
+        }
+    }
     let seg = Segment {
         line: 0,
         text: format!("move to {}", a.joints.trim()),
@@ -312,9 +324,9 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
-    let mut lines = Lines(Progress::new(1, ctx.json()));
-    let report = ex.run(&[seg], &mut lines);
-    lines.0.finish();
+    let mut live = Live { collision, step: false, progress: Progress::new(1, ctx.json()) };
+    let report = ex.run(&[seg], &mut live);
+    live.progress.finish();
     print_report(ctx, &chain, &report);
     Ok(report.exit_code())
 }

@@ -115,10 +115,10 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 
 /// Watches the run: shapes and centres at every poll, the paper's display
 /// of the running line, step mode.
-struct Live {
-    collision: CollisionModel,
-    step: bool,
-    progress: Progress,
+pub(crate) struct Live {
+    pub(crate) collision: CollisionModel,
+    pub(crate) step: bool,
+    pub(crate) progress: Progress,
 }
 
 impl Monitor for Live {
