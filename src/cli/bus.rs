@@ -334,7 +334,12 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
 /// Prints how an execution ended: data (final joints) on stdout, the stop
 /// reason, the line, the last pose and the halt on stderr (and in JSON).
 pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
-    let user = r.last_q.as_ref().map(|q| chain.to_user(q));
+    // Joint values as read from the drives, to a thousandth of a deg / mm
+    // (a count is 0.00014 deg on the rotation module).
+    let user = r
+        .last_q
+        .as_ref()
+        .map(|q| chain.to_user(q).into_iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<f64>>());
     let fmt_q = |u: &Vec<f64>| u.iter().map(|v| crate::kinematics::pose::fmt_num(*v)).collect::<Vec<_>>().join(" ");
     if ctx.json() {
         let halt = r.halt.as_ref().map(|h| {
