@@ -177,8 +177,7 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
     assert_all_stopped(emu.port());
 }
 
-#[test]
-fn sigint_during_motion_stops_every_drive() {
+fn signal_during_motion_stops_every_drive(signal: &str) {
     let emu = Emulator::start(3, &[]);
     let child = Std::new(assert_cmd::cargo::cargo_bin("modarm"))
         .args(["bus", "move", SCHEME, "--port", emu.port(), "-j", "40 -40 40"])
@@ -187,7 +186,7 @@ fn sigint_during_motion_stops_every_drive() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(800));
-    Std::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    Std::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("interrupted"), "{}", text(&out.stderr));
@@ -197,6 +196,16 @@ fn sigint_during_motion_stops_every_drive() {
         let at = d["actual"].as_i64().unwrap().abs();
         assert!(at > 0 && at < target, "drive {} at {at}: stopped mid-move expected", d["address"]);
     }
+}
+
+#[test]
+fn sigint_during_motion_stops_every_drive() {
+    signal_during_motion_stops_every_drive("-INT");
+}
+
+#[test]
+fn sigterm_during_motion_stops_every_drive() {
+    signal_during_motion_stops_every_drive("-TERM");
 }
 
 #[test]
