@@ -41,11 +41,15 @@ pub struct Policy {
     pub timeout: Duration,
     /// Extra attempts after the first one.
     pub retries: u32,
+    /// After a retried transaction succeeds, wait this long and flush: the
+    /// answer to an earlier attempt may still be on its way, and TMCL
+    /// replies do not say which request (type, bank) they answer.
+    pub settle: Duration,
 }
 
 impl Default for Policy {
     fn default() -> Policy {
-        Policy { timeout: Duration::from_millis(100), retries: 3 }
+        Policy { timeout: Duration::from_millis(100), retries: 3, settle: Duration::from_millis(5) }
     }
 }
 
@@ -122,7 +126,13 @@ impl<T: Transport> Driver<T> {
                 self.stats.retries += 1;
             }
             match self.attempt(&cmd)? {
-                Attempt::Good(a) => return Ok(a),
+                Attempt::Good(a) => {
+                    if attempt > 0 {
+                        std::thread::sleep(self.policy.settle);
+                        self.link.clear_input().map_err(|e| BusError::Io(e.to_string()))?;
+                    }
+                    return Ok(a);
+                }
                 Attempt::Retry(why) => {
                     self.log("!!", &[], &format!("{why}; attempt {} of {attempts}", attempt + 1));
                     last = why;

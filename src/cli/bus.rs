@@ -134,7 +134,7 @@ pub(crate) fn open(p: &PortArgs) -> Result<Driver<SerialTransport>, Failure> {
     }
     let link = SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
     let mut d = Driver::new(link);
-    d.policy = Policy { timeout: Duration::from_millis(p.timeout.max(1)), retries: p.retries };
+    d.policy = Policy { timeout: Duration::from_millis(p.timeout.max(1)), retries: p.retries, ..Policy::default() };
     if let Some(t) = &p.trace {
         d.trace_to(t).map_err(|e| Failure::Usage(format!("cannot write trace {}: {e}", t.display())))?;
     }
