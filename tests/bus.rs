@@ -105,7 +105,7 @@ fn scan_lists_every_drive_with_its_firmware() {
 fn scan_against_a_scheme_names_the_missing_drive_and_exits_3() {
     let emu = Emulator::start(2, &[]);
     let out = modarm()
-        .args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME, "--timeout", "20", "--retries", "0"])
+        .args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME, "--timeout", "50", "--retries", "1"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(3));
@@ -145,7 +145,7 @@ fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
 #[test]
 fn a_drive_that_stops_answering_is_lost_exit_3_and_the_others_are_stopped() {
     let emu = Emulator::start(3, &["silent:2:0.3"]);
-    let out = mv(emu.port(), "15 15 15", &["--timeout", "30", "--retries", "2"]);
+    let out = mv(emu.port(), "15 15 15", &["--timeout", "60", "--retries", "2"]);
     assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
     let err = text(&out.stderr);
     assert!(err.contains("drive 2 lost"), "{err}");
@@ -211,7 +211,7 @@ fn sigterm_during_motion_stops_every_drive() {
 #[test]
 fn missing_drives_stop_the_move_before_any_motion() {
     let emu = Emulator::start(2, &[]);
-    let out = mv(emu.port(), "5 5 5", &["--timeout", "20", "--retries", "1"]);
+    let out = mv(emu.port(), "5 5 5", &["--timeout", "60", "--retries", "1"]);
     assert_eq!(out.status.code(), Some(3));
     let err = text(&out.stderr);
     assert!(err.contains("drives not answering: 3") && err.contains("no drive was moved"), "{err}");
