@@ -11,7 +11,7 @@ use nalgebra::{Translation3, UnitQuaternion};
 use crate::catalog::JointKind;
 
 use super::chain::Chain;
-use super::ik::{pose_error, rotation_log, IkError, IkOptions, Mask, Solver};
+use super::ik::{pose_error, rotation_log, Axes, IkError, IkOptions, Mask, Solver};
 use super::pose::Iso;
 
 /// Settings of a straight-line move.
@@ -212,6 +212,27 @@ impl Chain {
         Ok(plan)
     }
 
+    /// Plans a relative straight move from the tool pose at `q0`: `delta`'s
+    /// translation (mm) and rotation are taken in WORLD axes (the rotation
+    /// turns the tool about its own point) or in TOOL axes (`T * delta`).
+    pub fn line_by(
+        &self,
+        q0: &[f64],
+        delta: &Iso,
+        axes: Axes,
+        opts: &LineOptions,
+    ) -> Result<LinePlan, IkError> {
+        let from = self.fk_tool(q0);
+        let to = match axes {
+            Axes::Tool => from * delta,
+            Axes::World => Iso::from_parts(
+                Translation3::from(from.translation.vector + delta.translation.vector),
+                delta.rotation * from.rotation,
+            ),
+        };
+        self.line(q0, &to, opts)
+    }
+
     /// Smallest singular value of the weighted, masked Jacobian at `q`.
     pub fn sigma_min(&self, q: &[f64], mask: &Mask, length_scale: f64) -> f64 {
         let mut j = self.jacobian(q);
@@ -331,6 +352,34 @@ mod tests {
         assert!(p <= 0.01);
         assert!(chain.out_of_limits(plan.samples.last().unwrap()).is_none());
         assert!(!stop.to_string().is_empty());
+    }
+
+    #[test]
+    fn relative_moves_in_world_and_tool_axes() {
+        let chain = arm("arm6");
+        let q0 = chain.from_user(&[10.0, 30.0, 50.0, 20.0, 50.0, 10.0]);
+        let start = chain.fk_tool(&q0);
+        let opts = LineOptions::default();
+        // DEPART-like: 30 mm back along the tool's own z.
+        let plan = chain
+            .line_by(&q0, &Iso::translation(0.0, 0.0, -30.0), Axes::Tool, &opts)
+            .unwrap();
+        assert!(plan.complete(), "{:?}", plan.stop);
+        let end = chain.fk_tool(plan.samples.last().unwrap());
+        let want = start.translation.vector - start.rotation * Vector3::z() * 30.0;
+        assert!((end.translation.vector - want).norm() < 0.01);
+        // WORLD: 20 mm down, orientation kept (up would straighten the elbow).
+        let plan = chain
+            .line_by(&q0, &Iso::translation(0.0, 0.0, -20.0), Axes::World, &opts)
+            .unwrap();
+        assert!(plan.complete(), "{:?}", plan.stop);
+        let end = chain.fk_tool(plan.samples.last().unwrap());
+        assert!(
+            (end.translation.vector - start.translation.vector - Vector3::new(0.0, 0.0, -20.0))
+                .norm()
+                < 0.01
+        );
+        assert!((end.rotation.matrix() - start.rotation.matrix()).norm() < 1e-4);
     }
 
     #[test]
