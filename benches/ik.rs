@@ -21,23 +21,15 @@ use modarm::kinematics::Chain;
 const TARGETS: usize = 10_000;
 
 fn chain(name: &str) -> Chain {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("schemes")
-        .join(format!("{name}.ron"));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("schemes").join(format!("{name}.ron"));
     let text = std::fs::read_to_string(&path).expect("example scheme");
     let catalog = default_catalog();
-    let scheme = modarm::scheme::load(&Source::new(path.display().to_string(), text), &catalog)
-        .expect("scheme loads");
+    let scheme = modarm::scheme::load(&Source::new(path.display().to_string(), text), &catalog).expect("scheme loads");
     Chain::build(&catalog, &scheme).expect("chain builds")
 }
 
 fn opts(mask: Mask) -> IkOptions {
-    IkOptions {
-        mask,
-        budget: Duration::from_millis(5),
-        clock: BudgetClock::Thread,
-        ..IkOptions::default()
-    }
+    IkOptions { mask, budget: Duration::from_millis(5), clock: BudgetClock::Thread, ..IkOptions::default() }
 }
 
 fn print_stats(name: &str, chain: &Chain, mask: Mask) {
@@ -61,11 +53,7 @@ fn print_stats(name: &str, chain: &Chain, mask: Mask) {
 }
 
 fn benches(c: &mut Criterion) {
-    let cases = [
-        ("arm6", Mask::FULL),
-        ("arm5", Mask::POSITION),
-        ("arm8", Mask::FULL),
-    ];
+    let cases = [("arm6", Mask::FULL), ("arm5", Mask::POSITION), ("arm8", Mask::FULL)];
     for (name, mask) in cases {
         print_stats(name, &chain(name), mask);
     }
@@ -89,20 +77,10 @@ fn benches(c: &mut Criterion) {
         let seed: Vec<f64> = ch.mid().iter().map(|v| v + 0.01).collect();
         let mut out = vec![0.0; ch.dof()];
         for (label, cap) in [("ik_zero_iterations", 0), ("ik_one_iteration", 1)] {
-            let opts = IkOptions {
-                max_iterations: cap,
-                restarts: false,
-                ..IkOptions::default()
-            };
+            let opts = IkOptions { max_iterations: cap, restarts: false, ..IkOptions::default() };
             let mut solver = Solver::new(&ch, opts).unwrap();
             c.bench_function(&format!("{label}/{name}"), |b| {
-                b.iter(|| {
-                    black_box(
-                        solver
-                            .solve_into(black_box(&target), &seed, &mut out)
-                            .unwrap(),
-                    )
-                })
+                b.iter(|| black_box(solver.solve_into(black_box(&target), &seed, &mut out).unwrap()))
             });
         }
     }
@@ -114,11 +92,7 @@ fn benches(c: &mut Criterion) {
         let mut solver = Solver::new(&ch, opts(mask)).unwrap();
         let mut out = vec![0.0; ch.dof()];
         let mut k = 0;
-        let label = if mask == Mask::POSITION {
-            "position"
-        } else {
-            "full"
-        };
+        let label = if mask == Mask::POSITION { "position" } else { "full" };
         c.bench_function(&format!("ik_solve/{name}/{label}"), |b| {
             b.iter(|| {
                 k = (k + 1) % targets.len();

@@ -27,11 +27,7 @@ pub struct Twist {
 
 impl Twist {
     pub fn new(linear: [f64; 3], angular: [f64; 3], axes: Axes) -> Twist {
-        Twist {
-            linear: linear.into(),
-            angular: angular.into(),
-            axes,
-        }
+        Twist { linear: linear.into(), angular: angular.into(), axes }
     }
 }
 
@@ -80,13 +76,7 @@ pub struct StepInfo {
 impl Chain {
     /// Joint increments `dq` (rad / mm) that move the tool by `twist` from
     /// joints `q`. `dq.len()` must equal the joint count.
-    pub fn differential_step(
-        &self,
-        q: &[f64],
-        twist: &Twist,
-        opts: &StepOptions,
-        dq: &mut [f64],
-    ) -> StepInfo {
+    pub fn differential_step(&self, q: &[f64], twist: &Twist, opts: &StepOptions, dq: &mut [f64]) -> StepInfo {
         let n = self.dof();
         assert_eq!(q.len(), n, "q has one value per joint");
         assert_eq!(dq.len(), n, "dq has one value per joint");
@@ -99,17 +89,8 @@ impl Chain {
             Axes::World => v,
             Axes::Tool => t.rotation.inverse() * v,
         };
-        let scale: Vec<f64> = self
-            .joints
-            .iter()
-            .map(|j| {
-                if j.kind == JointKind::Prismatic {
-                    opts.length_scale
-                } else {
-                    1.0
-                }
-            })
-            .collect();
+        let scale: Vec<f64> =
+            self.joints.iter().map(|j| if j.kind == JointKind::Prismatic { opts.length_scale } else { 1.0 }).collect();
         // Weighted Jacobian (k x n) in the twist's axes and weighted twist.
         let mut jw = DMatrix::<f64>::zeros(k, n);
         for (c, col) in cols.iter().enumerate() {
@@ -129,11 +110,7 @@ impl Chain {
             twist.angular.z,
         ];
         let mut v = DVector::from_iterator(k, rows.iter().map(|r| full_v[*r]));
-        let sigma_min = if k == 0 || n < k {
-            0.0
-        } else {
-            jw.clone().singular_values().min()
-        };
+        let sigma_min = if k == 0 || n < k { 0.0 } else { jw.clone().singular_values().min() };
         let damping = if sigma_min < opts.singular_threshold {
             let x = sigma_min / opts.singular_threshold;
             opts.max_damping * (1.0 - x * x).sqrt()
@@ -156,17 +133,12 @@ impl Chain {
             // Damped least squares in the smaller of the two spaces.
             let mut dqs: DVector<f64> = if nf >= k {
                 let a = &jf * jf.transpose() + DMatrix::identity(k, k) * lambda2;
-                let y = a
-                    .cholesky()
-                    .map(|c| c.solve(&v))
-                    .unwrap_or_else(|| DVector::zeros(k));
+                let y = a.cholesky().map(|c| c.solve(&v)).unwrap_or_else(|| DVector::zeros(k));
                 jf.transpose() * y
             } else {
                 let a = jf.transpose() * &jf + DMatrix::identity(n, n) * lambda2;
                 let g = jf.transpose() * &v;
-                a.cholesky()
-                    .map(|c| c.solve(&g))
-                    .unwrap_or_else(|| DVector::zeros(n))
+                a.cholesky().map(|c| c.solve(&g)).unwrap_or_else(|| DVector::zeros(n))
             };
             if nf > k && opts.null_gain > 0.0 {
                 // z toward mid-range, projected onto the null space: z - J+ J z.
@@ -216,11 +188,7 @@ impl Chain {
             }
         }
         held.sort_unstable();
-        StepInfo {
-            sigma_min,
-            damping,
-            held,
-        }
+        StepInfo { sigma_min, damping, held }
     }
 }
 
@@ -248,10 +216,7 @@ mod tests {
     fn realises_small_twists_in_world_and_tool_axes() {
         let catalog = default_catalog();
         let mut rng = SmallRng::seed_from_u64(5);
-        for scheme in example_schemes()
-            .into_iter()
-            .filter(|s| s.name == "arm6" || s.name == "arm8")
-        {
+        for scheme in example_schemes().into_iter().filter(|s| s.name == "arm6" || s.name == "arm8") {
             let chain = Chain::build(&catalog, &scheme).unwrap();
             for axes in [Axes::World, Axes::Tool] {
                 let mut checked = 0;
@@ -266,10 +231,7 @@ mod tests {
                     let twist = Twist::new([1e-3, -5e-4, 8e-4], [2e-6, 1e-6, -3e-6], axes);
                     let mut dq = vec![0.0; chain.dof()];
                     // No null-space pull: its own motion would swamp so small a twist.
-                    let opts = StepOptions {
-                        null_gain: 0.0,
-                        ..StepOptions::default()
-                    };
+                    let opts = StepOptions { null_gain: 0.0, ..StepOptions::default() };
                     let info = chain.differential_step(&q, &twist, &opts, &mut dq);
                     if info.damping > 0.0 || !info.held.is_empty() {
                         continue;
@@ -282,11 +244,7 @@ mod tests {
                         scheme.name,
                         twist.linear
                     );
-                    assert!(
-                        (dw - twist.angular).norm() < 1e-2 * twist.angular.norm(),
-                        "{}: {dw}",
-                        scheme.name
-                    );
+                    assert!((dw - twist.angular).norm() < 1e-2 * twist.angular.norm(), "{}: {dw}", scheme.name);
                 }
                 assert!(checked > 5);
             }
@@ -296,36 +254,24 @@ mod tests {
     #[test]
     fn position_mask_on_a_5_dof_arm() {
         let catalog = default_catalog();
-        let scheme = example_schemes()
-            .into_iter()
-            .find(|s| s.name == "arm5")
-            .unwrap();
+        let scheme = example_schemes().into_iter().find(|s| s.name == "arm5").unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let q = chain.home();
         let twist = Twist::new([2e-3, 1e-3, -1e-3], [0.0; 3], Axes::World);
         // No null-space pull: it would add motion of its own.
-        let opts = StepOptions {
-            mask: [true, true, true, false, false, false],
-            null_gain: 0.0,
-            ..StepOptions::default()
-        };
+        let opts =
+            StepOptions { mask: [true, true, true, false, false, false], null_gain: 0.0, ..StepOptions::default() };
         let mut dq = vec![0.0; chain.dof()];
         let info = chain.differential_step(&q, &twist, &opts, &mut dq);
         assert!(info.sigma_min > 0.0);
         let (dp, _) = moved(&chain, &q, &dq, Axes::World);
-        assert!(
-            (dp - twist.linear).norm() < 1e-2 * twist.linear.norm(),
-            "{dp}"
-        );
+        assert!((dp - twist.linear).norm() < 1e-2 * twist.linear.norm(), "{dp}");
     }
 
     #[test]
     fn holds_a_joint_at_its_limit() {
         let catalog = default_catalog();
-        let scheme = example_schemes()
-            .into_iter()
-            .find(|s| s.name == "arm6")
-            .unwrap();
+        let scheme = example_schemes().into_iter().find(|s| s.name == "arm6").unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let mut q = chain.home();
         q[0] = chain.joints[0].max;
@@ -342,10 +288,7 @@ mod tests {
     #[test]
     fn redundant_null_space_moves_toward_mid_range() {
         let catalog = default_catalog();
-        let scheme = example_schemes()
-            .into_iter()
-            .find(|s| s.name == "arm8")
-            .unwrap();
+        let scheme = example_schemes().into_iter().find(|s| s.name == "arm8").unwrap();
         let chain = Chain::build(&catalog, &scheme).unwrap();
         let mid = chain.mid();
         let mut q = chain.home();
@@ -354,12 +297,7 @@ mod tests {
         let before = dist(&q);
         let mut dq = vec![0.0; chain.dof()];
         for _ in 0..50 {
-            chain.differential_step(
-                &q,
-                &Twist::new([0.0; 3], [0.0; 3], Axes::World),
-                &StepOptions::default(),
-                &mut dq,
-            );
+            chain.differential_step(&q, &Twist::new([0.0; 3], [0.0; 3], Axes::World), &StepOptions::default(), &mut dq);
             for (a, b) in q.iter_mut().zip(&dq) {
                 *a += b;
             }

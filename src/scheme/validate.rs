@@ -60,12 +60,7 @@ pub struct Problem {
 }
 
 fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
-    Problem {
-        code,
-        message,
-        path,
-        help,
-    }
+    Problem { code, message, path, help }
 }
 
 fn list(ids: &[u8]) -> String {
@@ -101,12 +96,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 format!("module {}: unknown module type {}", i + 1, m.kind),
                 format!(
                     "the catalogue has types {}",
-                    catalog
-                        .modules
-                        .iter()
-                        .map(|t| format!("{} ({})", t.id, t.name))
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    catalog.modules.iter().map(|t| format!("{} ({})", t.id, t.name)).collect::<Vec<_>>().join(", ")
                 ),
             )),
             Some(t) => {
@@ -114,11 +104,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                     out.push(problem(
                         "E0304",
                         at.clone().f("type"),
-                        format!(
-                            "module {}: a {} module may only be the first module",
-                            i + 1,
-                            t.name
-                        ),
+                        format!("module {}: a {} module may only be the first module", i + 1, t.name),
                         "move it to the base (module 1) or remove it".into(),
                     ));
                 }
@@ -129,11 +115,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
         if let Some(p) = parent {
             if p.place(m.place).is_none() {
-                let parent_name = if i == 0 {
-                    "the base".to_string()
-                } else {
-                    format!("module {} ({})", i, p.name)
-                };
+                let parent_name = if i == 0 { "the base".to_string() } else { format!("module {} ({})", i, p.name) };
                 out.push(problem(
                     "E0302",
                     at.clone().f("place"),
@@ -158,10 +140,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         out.push(problem(
             "E0305",
             modules.clone().i(i).f("type"),
-            format!(
-                "{} actuated modules, but one bus drives at most {MAX_ACTUATED}",
-                actuated.len()
-            ),
+            format!("{} actuated modules, but one bus drives at most {MAX_ACTUATED}", actuated.len()),
             format!(
                 "remove {} rotation or linear modules (module {} is the first one too many)",
                 actuated.len() - MAX_ACTUATED,
@@ -207,10 +186,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 out.push(problem(
                     "E0309",
                     at.clone().f("min"),
-                    format!(
-                        "joint {}: min {min} {unit} is outside the {} module's limits {range}",
-                        o.joint, ty.name
-                    ),
+                    format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
                     format!("choose a value in {range}"),
                 ));
             }
@@ -220,16 +196,13 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 out.push(problem(
                     "E0309",
                     at.clone().f("max"),
-                    format!(
-                        "joint {}: max {max} {unit} is outside the {} module's limits {range}",
-                        o.joint, ty.name
-                    ),
+                    format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
                     format!("choose a value in {range}"),
                 ));
             }
         }
         let (min, max) = (o.min.unwrap_or(j.min), o.max.unwrap_or(j.max));
-        if !(min < max) {
+        if min.partial_cmp(&max) != Some(std::cmp::Ordering::Less) {
             out.push(problem(
                 "E0310",
                 at.clone().f(if o.max.is_some() { "max" } else { "min" }),
@@ -249,15 +222,9 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
     }
     for jn in 1..=dof {
-        let ov = scheme
-            .joints
-            .iter()
-            .enumerate()
-            .find(|(_, o)| o.joint == jn);
+        let ov = scheme.joints.iter().enumerate().find(|(_, o)| o.joint == jn);
         let (addr, path) = match ov {
-            Some((k, o)) if o.address.is_some() => {
-                (o.address.unwrap_or(0), joints.clone().i(k).f("address"))
-            }
+            Some((k, o)) if o.address.is_some() => (o.address.unwrap_or(0), joints.clone().i(k).f("address")),
             Some((k, _)) => (jn as u8, joints.clone().i(k).f("joint")),
             None => (jn as u8, modules.clone().i(actuated[jn - 1].0)),
         };
@@ -266,9 +233,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                 "E0308",
                 path.clone(),
                 format!("joints {other} and {jn} both use bus address {addr}"),
-                format!(
-                    "give every joint its own address 1..8 (joint {jn} defaults to address {jn})"
-                ),
+                format!("give every joint its own address 1..8 (joint {jn} defaults to address {jn})"),
             ));
         }
         addresses.push((addr, jn, path));
@@ -277,12 +242,22 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     // Home pose.
     if !scheme.home.is_empty() {
         if scheme.home.len() != dof {
-            out.push(problem("E0311", FieldPath::field("home"), format!("home has {} values, the scheme has {dof} joints", scheme.home.len()), format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros")));
+            out.push(problem(
+                "E0311",
+                FieldPath::field("home"),
+                format!("home has {} values, the scheme has {dof} joints", scheme.home.len()),
+                format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros"),
+            ));
         } else {
             for (jn0, v) in scheme.home.iter().enumerate() {
                 if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                     if !(*v >= min && *v <= max) {
-                        out.push(problem("E0312", FieldPath::field("home").i(jn0), format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1), format!("choose a value in {min}..{max} {unit}")));
+                        out.push(problem(
+                            "E0312",
+                            FieldPath::field("home").i(jn0),
+                            format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1),
+                            format!("choose a value in {min}..{max} {unit}"),
+                        ));
                     }
                 }
             }
@@ -291,7 +266,15 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         for jn0 in 0..dof {
             if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                 if !(0.0 >= min && 0.0 <= max) {
-                    out.push(problem("E0312", modules.clone().i(actuated[jn0].0), format!("joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}", jn0 + 1), "add `home: [...]` with one value per joint".into()));
+                    out.push(problem(
+                        "E0312",
+                        modules.clone().i(actuated[jn0].0),
+                        format!(
+                            "joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}",
+                            jn0 + 1
+                        ),
+                        "add `home: [...]` with one value per joint".into(),
+                    ));
                 }
             }
         }
@@ -303,10 +286,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             out.push(problem(
                 "E0313",
                 FieldPath::field("tool").f("place"),
-                format!(
-                    "the last module ({}) has no place {} for the tool",
-                    last.name, scheme.tool.place
-                ),
+                format!("the last module ({}) has no place {} for the tool", last.name, scheme.tool.place),
                 format!("valid places: {}", list(&last.place_ids())),
             ));
         }
@@ -314,7 +294,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
 
     // Collision settings and the work cell.
     let col = FieldPath::field("collision");
-    if !(scheme.collision.min_centre_distance >= 0.0) {
+    if scheme.collision.min_centre_distance.is_nan() || scheme.collision.min_centre_distance < 0.0 {
         out.push(problem(
             "E0317",
             col.clone().f("min_centre_distance"),
@@ -322,7 +302,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             "a distance in mm, e.g. 70".into(),
         ));
     }
-    if !(scheme.collision.clearance >= 0.0) {
+    if scheme.collision.clearance.is_nan() || scheme.collision.clearance < 0.0 {
         out.push(problem(
             "E0317",
             col.clone().f("clearance"),
@@ -355,11 +335,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
 }
 
 /// The effective limits (user units) of joint `jn0` (0-based).
-fn limits(
-    scheme: &Scheme,
-    actuated: &[(usize, &ModuleType)],
-    jn0: usize,
-) -> Option<(f64, f64, &'static str)> {
+fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Option<(f64, f64, &'static str)> {
     let (_, ty) = actuated.get(jn0)?;
     let j = ty.joint.as_ref()?;
     let ov = scheme.joints.iter().find(|o| o.joint == jn0 + 1);
@@ -367,19 +343,13 @@ fn limits(
         crate::catalog::JointKind::Revolute => "deg",
         crate::catalog::JointKind::Prismatic => "mm",
     };
-    Some((
-        ov.and_then(|o| o.min).unwrap_or(j.min),
-        ov.and_then(|o| o.max).unwrap_or(j.max),
-        unit,
-    ))
+    Some((ov.and_then(|o| o.min).unwrap_or(j.min), ov.and_then(|o| o.max).unwrap_or(j.max), unit))
 }
 
 fn shape_ok(s: &Shape) -> bool {
     match s {
         Shape::Box { size, .. } => size.iter().all(|v| *v > 0.0),
-        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
-            *radius > 0.0 && from != to
-        }
+        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => *radius > 0.0 && from != to,
         Shape::Sphere { radius, .. } => *radius > 0.0,
     }
 }
