@@ -176,13 +176,7 @@ impl Chain {
     /// Plans a relative straight move from the tool pose at `q0`: `delta`'s
     /// translation (mm) and rotation are taken in WORLD axes (the rotation
     /// turns the tool about its own point) or in TOOL axes (`T * delta`).
-    pub fn line_by(
-        &self,
-        q0: &[f64],
-        delta: &Iso,
-        axes: Axes,
-        opts: &LineOptions,
-    ) -> Result<LinePlan, IkError> {
+    pub fn line_by(&self, q0: &[f64], delta: &Iso, axes: Axes, opts: &LineOptions) -> Result<LinePlan, IkError> {
         let from = self.fk_tool(q0);
         let to = match axes {
             Axes::Tool => from * delta,
@@ -293,24 +287,16 @@ mod tests {
         let start = chain.fk_tool(&q0);
         let opts = LineOptions::default();
         // DEPART-like: 30 mm back along the tool's own z.
-        let plan = chain
-            .line_by(&q0, &Iso::translation(0.0, 0.0, -30.0), Axes::Tool, &opts)
-            .unwrap();
+        let plan = chain.line_by(&q0, &Iso::translation(0.0, 0.0, -30.0), Axes::Tool, &opts).unwrap();
         assert!(plan.complete(), "{:?}", plan.stop);
         let end = chain.fk_tool(plan.samples.last().unwrap());
         let want = start.translation.vector - start.rotation * Vector3::z() * 30.0;
         assert!((end.translation.vector - want).norm() < 0.01);
         // WORLD: 20 mm down, orientation kept (up would straighten the elbow).
-        let plan = chain
-            .line_by(&q0, &Iso::translation(0.0, 0.0, -20.0), Axes::World, &opts)
-            .unwrap();
+        let plan = chain.line_by(&q0, &Iso::translation(0.0, 0.0, -20.0), Axes::World, &opts).unwrap();
         assert!(plan.complete(), "{:?}", plan.stop);
         let end = chain.fk_tool(plan.samples.last().unwrap());
-        assert!(
-            (end.translation.vector - start.translation.vector - Vector3::new(0.0, 0.0, -20.0))
-                .norm()
-                < 0.01
-        );
+        assert!((end.translation.vector - start.translation.vector - Vector3::new(0.0, 0.0, -20.0)).norm() < 0.01);
         assert!((end.rotation.matrix() - start.rotation.matrix()).norm() < 1e-4);
     }
 
