@@ -310,3 +310,34 @@ fn cli_bad_input_gives_clear_errors_and_no_files() {
         .stderr(predicate::str::contains("cannot read"));
     assert!(leftovers(dir.path()).is_empty(), "left behind: {:?}", leftovers(dir.path()));
 }
+
+fn red_pixels_in(path: &Path) -> usize {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.pixels()
+        .filter(|p| {
+            let [r, g, b] = p.0;
+            r > 100 && u32::from(g) * 4 < u32::from(r) && u32::from(b) * 4 < u32::from(r)
+        })
+        .count()
+}
+
+#[test]
+fn cli_a_colliding_pose_is_drawn_red_and_a_free_one_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let hit = dir.path().join("hit.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "320x240", "--joints", "0 170 0 0", "-o"])
+        .arg(&hit)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("collision: module 1 (rotation)"));
+    assert!(red_pixels_in(&hit) > 200, "the colliding modules are red");
+    let free = dir.path().join("free.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "320x240", "--joints", "0 90 90 90", "-o"])
+        .arg(&free)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("collision").not());
+    assert_eq!(red_pixels_in(&free), 0, "a free pose has no red");
+}

@@ -198,6 +198,9 @@ pub struct CollideArgs {
     /// List every checked pair with its distance, not only the collisions.
     #[arg(long)]
     pub all: bool,
+}
+
+#[derive(Debug, Args)]
 #[command(after_help = "Views: iso, front (from -y), back, left, right or side (from +x), top, bottom.\n\
 Exit codes: 0 written; 1 the scheme or joint values are wrong; 2 usage error, unreadable input or unwritable output.\n\
 Nothing is left behind on failure: files are written to a temporary name and renamed.")]

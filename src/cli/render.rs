@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
 
+use crate::collision::CollisionModel;
 use crate::exit;
 use crate::render::{self, Arm, Options, RenderError, Shot, View};
 
@@ -165,22 +166,23 @@ fn one(
 ) -> Result<(u32, u32), Failure> {
     let (catalog, scheme, chain) = ctx.scheme(path)?;
     let q = ctx.joints(&chain, joints)?;
-    let arm = Arm {
-        catalog: &catalog,
-        scheme: &scheme,
-        chain: &chain,
-    };
+    let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
     let pm = if plan.assembly {
         render::render_assembly(arm, &plan.opts)
     } else {
-        render::render_pose(
-            arm,
-            &Shot {
-                q,
-                ..Shot::default()
-            },
-            &plan.opts,
-        )
+        let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+        let contacts = model.check(&q).to_vec();
+        let lines = render::collide::describe(&model, &contacts);
+        for l in &lines {
+            eprintln!("warning: {}: collision: {l}", path.display());
+        }
+        let note = match lines.len() {
+            0 => String::new(),
+            1 => format!("COLLISION  {}", lines[0]),
+            n => format!("COLLISION  {}  (+{} more)", lines[0], n - 1),
+        };
+        let shot = Shot { q, note, highlight: render::collide::highlight(&contacts) };
+        render::render_pose(arm, &shot, &plan.opts)
     }
     .map_err(render_failure)?;
     render::png::write(out, &pm).map_err(render_failure)?;

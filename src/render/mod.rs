@@ -7,9 +7,11 @@
 //! - [`mesh`]: tessellation of the catalogue's shapes,
 //! - [`scene`]: a posed arm with obstacles, floor, labels and highlights,
 //! - [`shade`]: colours and light, [`raster`]: painting, [`text`]: labels,
+//! - [`collide`]: collision marks from the collision engine's contacts,
 //! - [`png`] / [`gif`]: encoders.
 
 pub mod camera;
+pub mod collide;
 pub mod gif;
 pub mod mesh;
 pub mod png;
