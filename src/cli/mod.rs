@@ -5,6 +5,7 @@
 mod args;
 mod bus;
 mod catalog;
+mod check;
 mod collide;
 mod context;
 mod fk;
@@ -28,11 +29,7 @@ pub fn main() -> u8 {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() {
-                exit::USAGE
-            } else {
-                exit::OK
-            };
+            return if e.use_stderr() { exit::USAGE } else { exit::OK };
         }
     };
     let ctx = Context::new(&cli);
@@ -45,6 +42,7 @@ pub fn main() -> u8 {
         Command::Ik(a) => ik::run(&ctx, a),
         Command::Bus(cmd) => bus::run(&ctx, cmd),
         Command::Render(a) => render::run(&ctx, a),
+        Command::Check(a) => check::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

@@ -34,10 +34,7 @@ pub fn run(ctx: &Context, a: &RenderArgs) -> Result<u8, Failure> {
             a.schemes.len()
         )));
     }
-    let out = a
-        .output
-        .as_ref()
-        .ok_or_else(|| Failure::Usage("give -o FILE or --out-dir DIR".into()))?;
+    let out = a.output.as_ref().ok_or_else(|| Failure::Usage("give -o FILE or --out-dir DIR".into()))?;
     check_png(out)?;
     let (w, h) = one(ctx, &a.schemes[0], a.joints.as_deref(), &plan, out)?;
     report(ctx, &[(a.schemes[0].clone(), out.clone(), w, h)]);
@@ -54,9 +51,7 @@ fn plan(a: &RenderArgs) -> Result<Plan, Failure> {
     render::check_size(width, height).map_err(|e| Failure::Usage(format!("--size: {e}")))?;
     if let Some(d) = a.distance {
         if !(d.is_finite() && d > 0.0) {
-            return Err(Failure::Usage(format!(
-                "--distance {d}: give a positive distance in mm"
-            )));
+            return Err(Failure::Usage(format!("--distance {d}: give a positive distance in mm")));
         }
     }
     let mut views = match (&a.views, &a.view) {
@@ -66,10 +61,7 @@ fn plan(a: &RenderArgs) -> Result<Plan, Failure> {
                 v.push((name.to_string(), named(name, "--views")?));
             }
             if v.is_empty() {
-                return Err(Failure::Usage(format!(
-                    "--views: give view names, from {}",
-                    View::NAMES.join(", ")
-                )));
+                return Err(Failure::Usage(format!("--views: give view names, from {}", View::NAMES.join(", "))));
             }
             v
         }
@@ -80,28 +72,13 @@ fn plan(a: &RenderArgs) -> Result<Plan, Failure> {
         v.distance = a.distance;
         v.ortho = a.ortho;
     }
-    let layers = render::Layers {
-        labels: !a.no_labels,
-        ..render::Layers::default()
-    };
-    Ok(Plan {
-        opts: Options {
-            width,
-            height,
-            views,
-            layers,
-            caption: true,
-        },
-        assembly: a.assembly,
-    })
+    let layers = render::Layers { labels: !a.no_labels, ..render::Layers::default() };
+    Ok(Plan { opts: Options { width, height, views, layers, caption: true }, assembly: a.assembly })
 }
 
 fn named(name: &str, flag: &str) -> Result<View, Failure> {
     View::named(name).ok_or_else(|| {
-        Failure::Usage(format!(
-            "{flag}: unknown view `{name}`; known views: {}",
-            View::NAMES.join(", ")
-        ))
+        Failure::Usage(format!("{flag}: unknown view `{name}`; known views: {}", View::NAMES.join(", ")))
     })
 }
 
@@ -110,8 +87,7 @@ fn parse_view(text: &str) -> Result<View, Failure> {
     if text.chars().next().is_some_and(char::is_alphabetic) {
         return named(text.trim(), "--view");
     }
-    let v = crate::kinematics::pose::parse_numbers(text)
-        .map_err(|e| Failure::Usage(format!("--view: {e}")))?;
+    let v = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--view: {e}")))?;
     match v[..] {
         [az, el] if (-90.0..=90.0).contains(&el) => Ok(View::new(az, el)),
         [_, el] => Err(Failure::Usage(format!("--view: elevation {el} deg is outside -90..90"))),
@@ -124,11 +100,7 @@ fn parse_view(text: &str) -> Result<View, Failure> {
 
 /// `WxH` in pixels.
 fn parse_size(text: &str) -> Result<(u32, u32), Failure> {
-    let bad = || {
-        Failure::Usage(format!(
-            "--size `{text}`: give width x height in pixels, e.g. `--size 800x600`"
-        ))
-    };
+    let bad = || Failure::Usage(format!("--size `{text}`: give width x height in pixels, e.g. `--size 800x600`"));
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
@@ -136,16 +108,11 @@ fn parse_size(text: &str) -> Result<(u32, u32), Failure> {
 }
 
 fn check_png(out: &Path) -> Result<(), Failure> {
-    let ok = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let ok = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if ok {
         Ok(())
     } else {
-        Err(Failure::Usage(format!(
-            "-o {}: pictures are written as PNG; name the file *.png",
-            out.display()
-        )))
+        Err(Failure::Usage(format!("-o {}: pictures are written as PNG; name the file *.png", out.display())))
     }
 }
 
@@ -157,13 +124,7 @@ fn render_failure(e: RenderError) -> Failure {
 }
 
 /// Renders one scheme into `out`; returns the picture size.
-fn one(
-    ctx: &Context,
-    path: &Path,
-    joints: Option<&str>,
-    plan: &Plan,
-    out: &Path,
-) -> Result<(u32, u32), Failure> {
+fn one(ctx: &Context, path: &Path, joints: Option<&str>, plan: &Plan, out: &Path) -> Result<(u32, u32), Failure> {
     let (catalog, scheme, chain) = ctx.scheme(path)?;
     let q = ctx.joints(&chain, joints)?;
     let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
@@ -191,17 +152,12 @@ fn one(
 
 fn batch(ctx: &Context, a: &RenderArgs, plan: &Plan, dir: &Path) -> Result<u8, Failure> {
     if a.joints.is_some() && a.schemes.len() > 1 {
-        return Err(Failure::Usage(
-            "--joints applies to one scheme; a batch renders every scheme at home".into(),
-        ));
+        return Err(Failure::Usage("--joints applies to one scheme; a batch renders every scheme at home".into()));
     }
     let mut seen = HashSet::new();
     let mut outs = Vec::new();
     for s in &a.schemes {
-        let stem = s
-            .file_stem()
-            .map(|x| x.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "scheme".into());
+        let stem = s.file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_else(|| "scheme".into());
         if !seen.insert(stem.clone()) {
             return Err(Failure::Usage(format!(
                 "two schemes would both be written to {stem}.png in {}",
@@ -210,16 +166,14 @@ fn batch(ctx: &Context, a: &RenderArgs, plan: &Plan, dir: &Path) -> Result<u8, F
         }
         outs.push(dir.join(format!("{stem}.png")));
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Failure::Usage(format!("cannot create {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", dir.display())))?;
     let bar = if std::io::stderr().is_terminal() && !ctx.json() {
         ProgressBar::with_draw_target(Some(a.schemes.len() as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let results: Vec<Result<(u32, u32), Failure>> = a
         .schemes
@@ -254,10 +208,7 @@ fn report(ctx: &Context, written: &[(PathBuf, PathBuf, u32, u32)]) {
             .iter()
             .map(|(s, o, w, h)| json!({"scheme": s.display().to_string(), "output": o.display().to_string(), "width": w, "height": h}))
             .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json!({ "written": files })).expect("json")
-        );
+        println!("{}", serde_json::to_string_pretty(&json!({ "written": files })).expect("json"));
     } else {
         for (_, o, w, h) in written {
             eprintln!("wrote {} ({w}x{h})", o.display());

@@ -22,14 +22,9 @@ fn encode_error(e: impl std::fmt::Display) -> RenderError {
 /// Encodes `frames` (all the same size) as a looping GIF at `fps`
 /// (1..=100; GIF delays are whole hundredths of a second).
 pub fn encode(frames: &[Pixmap], fps: u32) -> Result<Vec<u8>, RenderError> {
-    let first = frames
-        .first()
-        .ok_or_else(|| RenderError::Empty("no frames".into()))?;
+    let first = frames.first().ok_or_else(|| RenderError::Empty("no frames".into()))?;
     let (w, h) = (first.width(), first.height());
-    let (gw, gh) = (
-        u16::try_from(w).map_err(encode_error)?,
-        u16::try_from(h).map_err(encode_error)?,
-    );
+    let (gw, gh) = (u16::try_from(w).map_err(encode_error)?, u16::try_from(h).map_err(encode_error)?);
     let delay = (100 / fps.clamp(1, 100)) as u16;
     let encoded: Vec<Frame<'static>> = frames
         .par_iter()
@@ -57,8 +52,6 @@ pub fn encode(frames: &[Pixmap], fps: u32) -> Result<Vec<u8>, RenderError> {
 /// Encodes `frames` and writes them to `path` through a temporary file.
 pub fn write(path: &Path, frames: &[Pixmap], fps: u32) -> Result<(), RenderError> {
     let bytes = encode(frames, fps)?;
-    crate::fsutil::write_atomic(path, &bytes).map_err(|e| RenderError::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
+    crate::fsutil::write_atomic(path, &bytes)
+        .map_err(|e| RenderError::Write { path: path.to_path_buf(), message: e.to_string() })
 }
