@@ -245,6 +245,21 @@ pub struct RenderArgs {
     /// Leave out module numbers.
     #[arg(long)]
     pub no_labels: bool,
+    /// Animate the dry run of this motion program as a GIF (`-o run.gif`),
+    /// the current line in the caption, collisions in red.
+    #[arg(long, value_name = "PROGRAM", conflicts_with_all = ["assembly", "out_dir", "joints"])]
+    pub program: Option<PathBuf>,
+    /// With --program: frames per second of the GIF (1..=50).
+    #[arg(long, value_name = "N", default_value_t = 10, requires = "program")]
+    pub fps: u32,
+    /// With --program: a PNG of the pose at the end of program line N
+    /// instead of the animation.
+    #[arg(long, value_name = "N", requires = "program")]
+    pub line: Option<usize>,
+    /// With --program: taught positions (default: the file the program's
+    /// USE names, beside the program).
+    #[arg(long, value_name = "FILE", requires = "program")]
+    pub positions: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

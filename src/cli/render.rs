@@ -11,7 +11,13 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use crate::collision::CollisionModel;
+use crate::diag::{Report, Severity};
 use crate::exit;
+use crate::program::inputs::Inputs;
+use crate::program::interp::{Machine, RunSetup};
+use crate::program::{CheckEnv, Positions};
+use crate::render::gif::GifWriter;
+use crate::render::program::Recorder;
 use crate::render::{self, Arm, Options, RenderError, Shot, View};
 
 use super::args::RenderArgs;
@@ -25,6 +31,9 @@ struct Plan {
 
 pub fn run(ctx: &Context, a: &RenderArgs) -> Result<u8, Failure> {
     let plan = plan(a)?;
+    if let Some(prog) = &a.program {
+        return program(ctx, a, &plan, prog);
+    }
     if let Some(dir) = &a.out_dir {
         return batch(ctx, a, &plan, dir);
     }
@@ -37,7 +46,7 @@ pub fn run(ctx: &Context, a: &RenderArgs) -> Result<u8, Failure> {
     let out = a.output.as_ref().ok_or_else(|| Failure::Usage("give -o FILE or --out-dir DIR".into()))?;
     check_png(out)?;
     let (w, h) = one(ctx, &a.schemes[0], a.joints.as_deref(), &plan, out)?;
-    report(ctx, &[(a.schemes[0].clone(), out.clone(), w, h)]);
+    report_written(ctx, &[(a.schemes[0].clone(), out.clone(), w, h)], None);
     Ok(exit::OK)
 }
 
@@ -46,6 +55,7 @@ fn plan(a: &RenderArgs) -> Result<Plan, Failure> {
     let (width, height) = match &a.size {
         Some(s) => parse_size(s)?,
         None if sheet => (1200, 900),
+        None if a.program.is_some() && a.line.is_none() => (480, 360),
         None => (800, 600),
     };
     render::check_size(width, height).map_err(|e| Failure::Usage(format!("--size: {e}")))?;
@@ -167,14 +177,7 @@ fn batch(ctx: &Context, a: &RenderArgs, plan: &Plan, dir: &Path) -> Result<u8, F
         outs.push(dir.join(format!("{stem}.png")));
     }
     std::fs::create_dir_all(dir).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", dir.display())))?;
-    let bar = if std::io::stderr().is_terminal() && !ctx.json() {
-        ProgressBar::with_draw_target(Some(a.schemes.len() as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = progress(ctx, a.schemes.len());
     let results: Vec<Result<(u32, u32), Failure>> = a
         .schemes
         .par_iter()
@@ -198,20 +201,147 @@ fn batch(ctx: &Context, a: &RenderArgs, plan: &Plan, dir: &Path) -> Result<u8, F
             }
         }
     }
-    report(ctx, &written);
+    report_written(ctx, &written, None);
     Ok(code)
 }
 
-fn report(ctx: &Context, written: &[(PathBuf, PathBuf, u32, u32)]) {
+fn report_written(ctx: &Context, written: &[(PathBuf, PathBuf, u32, u32)], frames: Option<usize>) {
     if ctx.json() {
         let files: Vec<_> = written
             .iter()
-            .map(|(s, o, w, h)| json!({"scheme": s.display().to_string(), "output": o.display().to_string(), "width": w, "height": h}))
+            .map(|(s, o, w, h)| {
+                let mut v = json!({"scheme": s.display().to_string(), "output": o.display().to_string(), "width": w, "height": h});
+                if let Some(n) = frames {
+                    v["frames"] = json!(n);
+                }
+                v
+            })
             .collect();
         println!("{}", serde_json::to_string_pretty(&json!({ "written": files })).expect("json"));
     } else {
         for (_, o, w, h) in written {
-            eprintln!("wrote {} ({w}x{h})", o.display());
+            match frames {
+                Some(n) => eprintln!("wrote {} ({w}x{h}, {n} frames)", o.display()),
+                None => eprintln!("wrote {} ({w}x{h})", o.display()),
+            }
         }
     }
+}
+
+/// Frames kept in memory at once while a GIF is written.
+const CHUNK: usize = 48;
+/// The most frames one animation has; longer runs are sampled more sparsely.
+const MAX_FRAMES: usize = 3000;
+
+/// `--program`: the dry run as a GIF, or with `--line N` the pose after
+/// line N as a PNG.
+fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8, Failure> {
+    if a.schemes.len() != 1 {
+        return Err(Failure::Usage("--program animates one scheme".into()));
+    }
+    let out = a.output.as_ref().ok_or_else(|| Failure::Usage("give -o FILE".into()))?;
+    if a.line.is_some() {
+        check_png(out)?;
+    } else if !out.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
+        return Err(Failure::Usage(format!(
+            "-o {}: a program run is written as an animated GIF; name the file *.gif (or give --line N for a PNG)",
+            out.display()
+        )));
+    }
+    if !(1..=50).contains(&a.fps) {
+        return Err(Failure::Usage(format!("--fps {}: give 1..=50 frames per second", a.fps)));
+    }
+    let (catalog, scheme, chain) = ctx.scheme(&a.schemes[0])?;
+    let source = ctx.read(prog)?;
+    let (program, mut diags) = crate::program::parse(&source.text);
+    let pos_path: Option<PathBuf> = a
+        .positions
+        .clone()
+        .or_else(|| program.uses.as_ref().map(|(f, _)| prog.parent().unwrap_or(Path::new("")).join(f)));
+    let positions = match &pos_path {
+        None => Positions::for_scheme(&scheme),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
+            Positions::parse(&text).map_err(|e| Failure::Wrong(format!("positions file {}:{e}", p.display())))?
+        }
+    };
+    let same_scheme = positions.matches(&scheme);
+    let inputs = Inputs::default();
+    diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
+    diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
+    let errors = diags.iter().any(|d| d.severity == Severity::Error);
+    let report = Report::new(source.clone(), diags);
+    if errors {
+        return Err(Failure::Invalid(Box::new(report)));
+    }
+    if !report.items.is_empty() {
+        eprint!("{}", report.render(ctx.color));
+    }
+    let setup = RunSetup {
+        chain: &chain,
+        text: &source.text,
+        positions: Some(&positions),
+        same_scheme,
+        planner: crate::sim::planner(&chain, &scheme),
+        inputs: &inputs,
+    };
+    let mut rec = Recorder::default();
+    Machine::new(&program, setup).run(&program, &mut rec);
+    for p in &rec.problems {
+        eprintln!("warning: {}:{}:{}: {} ({})", source.name, p.line, p.col, p.message, p.kind);
+    }
+    let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
+    let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+    if let Some(n) = a.line {
+        let Some(q) = rec.line_end.get(&n).cloned() else {
+            let mut ran: Vec<usize> = rec.line_end.keys().copied().collect();
+            ran.sort_unstable();
+            ran.dedup();
+            let list: Vec<String> = ran.iter().map(usize::to_string).collect();
+            return Err(Failure::Wrong(format!(
+                "--line {n}: no command on line {n} ran in the dry run; commands ran on lines {}",
+                list.join(", ")
+            )));
+        };
+        let text = rec.commands.iter().rev().find(|c| c.0 == n).map_or("", |c| c.1.as_str());
+        let contacts = model.check(&q).to_vec();
+        let mut note = format!("after line {n}: {text}");
+        if !contacts.is_empty() {
+            note.push_str("   COLLISION");
+        }
+        let shot = Shot { q, note, highlight: render::collide::highlight(&contacts) };
+        let pm = render::render_pose(arm, &shot, &plan.opts).map_err(render_failure)?;
+        render::png::write(out, &pm).map_err(render_failure)?;
+        report_written(ctx, &[(a.schemes[0].clone(), out.clone(), pm.width(), pm.height())], None);
+        return Ok(exit::OK);
+    }
+    let shots = rec.frames(a.fps, MAX_FRAMES, &mut model);
+    let framing = render::Framing::of(arm, &shots).map_err(render_failure)?;
+    let mut gif = GifWriter::new(plan.opts.width, plan.opts.height, a.fps).map_err(render_failure)?;
+    let bar = progress(ctx, shots.len());
+    for chunk in shots.chunks(CHUNK) {
+        let frames = framing.render(arm, chunk, &plan.opts).map_err(render_failure)?;
+        gif.push(&frames).map_err(render_failure)?;
+        bar.inc(chunk.len() as u64);
+    }
+    bar.finish_and_clear();
+    let frames = gif.frames();
+    let bytes = gif.finish().map_err(render_failure)?;
+    crate::fsutil::write_atomic(out, &bytes)
+        .map_err(|e| Failure::Usage(format!("cannot write {}: {e}", out.display())))?;
+    report_written(ctx, &[(a.schemes[0].clone(), out.clone(), plan.opts.width, plan.opts.height)], Some(frames));
+    Ok(exit::OK)
+}
+
+fn progress(ctx: &Context, n: usize) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() && !ctx.json() {
+        ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
 }

@@ -15,6 +15,7 @@ pub mod collide;
 pub mod gif;
 pub mod mesh;
 pub mod png;
+pub mod program;
 pub mod raster;
 pub mod scene;
 pub mod shade;
@@ -263,39 +264,65 @@ fn draw_scene(
 /// the union of all poses and one floor), so the arm moves and the view
 /// stays put. Frames are drawn in parallel.
 pub fn render_frames(arm: Arm<'_>, shots: &[Shot], opts: &Options) -> Result<Vec<Pixmap>, RenderError> {
-    if shots.is_empty() {
-        return Err(RenderError::Empty("no frames".into()));
-    }
-    let scenes: Vec<Scene> = shots
-        .par_iter()
-        .map(|s| {
-            let mut frames = Frames::new(arm.chain);
-            arm.chain.fk_all(&s.q, &mut frames);
-            Scene::posed(arm.catalog, arm.chain, arm.scheme, &frames, &s.highlight)
-        })
-        .collect();
-    let floor = scenes.iter().filter_map(|s| s.floor).reduce(|a, b| a.union(&b));
-    let mut fit = Vec::new();
-    for s in &scenes {
-        // Corners of each pose's bounds keep the union small but exact
-        // enough: the camera frames boxes, not every vertex.
-        let (lo, hi) = camera::bounds(&s.fit_points());
-        for k in 0..8 {
-            fit.push(Point3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            ));
+    let framing = Framing::of(arm, shots)?;
+    framing.render(arm, shots, opts)
+}
+
+fn posed_scene(arm: Arm<'_>, shot: &Shot) -> Scene {
+    let mut frames = Frames::new(arm.chain);
+    arm.chain.fk_all(&shot.q, &mut frames);
+    Scene::posed(arm.catalog, arm.chain, arm.scheme, &frames, &shot.highlight)
+}
+
+/// One camera framing for a whole animation: the bounds of every pose and
+/// one floor under all of them.
+#[derive(Debug, Clone)]
+pub struct Framing {
+    fit: Vec<Point3<f64>>,
+    floor: Option<Floor>,
+}
+
+impl Framing {
+    /// The framing that keeps every pose of `shots` in view.
+    pub fn of(arm: Arm<'_>, shots: &[Shot]) -> Result<Framing, RenderError> {
+        if shots.is_empty() {
+            return Err(RenderError::Empty("no frames".into()));
         }
+        let bounds: Vec<(Point3<f64>, Point3<f64>, Option<Floor>)> = shots
+            .par_iter()
+            .map(|s| {
+                let scene = posed_scene(arm, s);
+                let (lo, hi) = camera::bounds(&scene.fit_points());
+                (lo, hi, scene.floor)
+            })
+            .collect();
+        let floor = bounds.iter().filter_map(|b| b.2).reduce(|a, b| a.union(&b));
+        let mut fit = Vec::with_capacity(bounds.len() * 8);
+        for (lo, hi, _) in &bounds {
+            // Corners of each pose's bounds keep the union small but exact
+            // enough: the camera frames boxes, not every vertex.
+            for k in 0..8 {
+                fit.push(Point3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                ));
+            }
+        }
+        Ok(Framing { fit, floor })
     }
-    scenes
-        .into_par_iter()
-        .zip(shots.par_iter())
-        .map(|(mut scene, shot)| {
-            scene.floor = floor;
-            draw_scene(arm, &scene, &fit, shot, opts)
-        })
-        .collect()
+
+    /// Draws `shots` with this framing, in parallel.
+    pub fn render(&self, arm: Arm<'_>, shots: &[Shot], opts: &Options) -> Result<Vec<Pixmap>, RenderError> {
+        shots
+            .par_iter()
+            .map(|shot| {
+                let mut scene = posed_scene(arm, shot);
+                scene.floor = self.floor;
+                draw_scene(arm, &scene, &self.fit, shot, opts)
+            })
+            .collect()
+    }
 }
 
 /// The first `count` modules of `scheme`, as a scheme of their own (the
