@@ -341,3 +341,89 @@ fn cli_a_colliding_pose_is_drawn_red_and_a_free_one_is_not() {
         .stderr(predicate::str::contains("collision").not());
     assert_eq!(red_pixels_in(&free), 0, "a free pose has no red");
 }
+
+#[test]
+fn cli_program_animation_has_a_frame_per_tick_and_shows_the_collision() {
+    use image::AnimationDecoder;
+    let dir = tempfile::tempdir().unwrap();
+    let program = root().join("programs/fold_collide.prg");
+    let check = modarm().args(["--format", "json", "check", &scheme("folding")]).arg(&program).output().unwrap();
+    let summary: serde_json::Value = String::from_utf8_lossy(&check.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .find(|v| v["type"] == "summary")
+        .expect("check prints a summary");
+    let cycle = summary["cycle_time"].as_f64().unwrap();
+    let out = dir.path().join("run.gif");
+    let assert = modarm()
+        .args(["--format", "json", "render", &scheme("folding"), "--size", "160x120", "--fps", "2", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let doc: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).unwrap();
+    let want = (cycle * 2.0).ceil() as usize + 1;
+    assert_eq!(doc["written"][0]["frames"], want);
+    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap())).unwrap();
+    let frames = dec.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), want);
+    let red = |f: &image::Frame| {
+        f.buffer()
+            .pixels()
+            .filter(|p| {
+                let [r, g, b, _] = p.0;
+                r > 100 && u32::from(g) * 4 < u32::from(r) && u32::from(b) * 4 < u32::from(r)
+            })
+            .count()
+    };
+    assert_eq!(red(&frames[0]), 0, "the run starts clear");
+    assert!(frames.iter().any(|f| red(f) > 30), "the fold's collision shows red");
+
+    // --line N: the pose after that line, as a PNG.
+    let png = dir.path().join("line7.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "160x120", "--line", "7", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(&png)
+        .assert()
+        .success();
+    assert!(red_pixels_in(&png) > 30);
+    modarm()
+        .args(["render", &scheme("folding"), "--line", "2", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(dir.path().join("x.png"))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("no command on line 2 ran"));
+    modarm()
+        .args(["render", &scheme("folding"), "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(dir.path().join("x.png"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("*.gif"));
+    assert!(!dir.path().join("x.png").exists());
+}
+
+#[test]
+#[ignore = "writes /tmp/modarm-gif-frame.png for a person to look at"]
+fn look_at_a_gif_frame() {
+    use image::AnimationDecoder;
+    let (c, s, ch) = load("arm6");
+    let arm = Arm { catalog: &c, scheme: &s, chain: &ch };
+    let qs = render::interpolate(&[ch.home(), ch.mid(), ch.joints.iter().map(|j| j.max * 0.5).collect()], 12);
+    let mut shots: Vec<Shot> = qs.into_iter().map(|q| Shot { q, ..Shot::default() }).collect();
+    shots[6].highlight.modules = vec![3, 5];
+    let mut opts = small(&["iso"]);
+    (opts.width, opts.height) = (480, 360);
+    let frames = render::render_frames(arm, &shots, &opts).unwrap();
+    let bytes = render::gif::encode(&frames, 10).unwrap();
+    std::fs::write("/tmp/modarm-anim.gif", &bytes).unwrap();
+    let dec = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes)).unwrap();
+    let frames = dec.into_frames().collect_frames().unwrap();
+    frames[6].buffer().save("/tmp/modarm-gif-frame.png").unwrap();
+}
