@@ -70,7 +70,9 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
 
 /// The seed from `--seed` (deg / mm), or the home pose.
 fn seed(chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-    let Some(text) = text else { return Ok(chain.home()) };
+    let Some(text) = text else {
+        return Ok(chain.home());
+    };
     let user = parse_numbers(text).map_err(|e| Failure::Usage(format!("--seed: {e}")))?;
     if user.len() != chain.dof() {
         return Err(Failure::Wrong(format!(
