@@ -408,22 +408,3 @@ fn cli_program_animation_has_a_frame_per_tick_and_shows_the_collision() {
         .stderr(predicate::str::contains("*.gif"));
     assert!(!dir.path().join("x.png").exists());
 }
-
-#[test]
-#[ignore = "writes /tmp/modarm-gif-frame.png for a person to look at"]
-fn look_at_a_gif_frame() {
-    use image::AnimationDecoder;
-    let (c, s, ch) = load("arm6");
-    let arm = Arm { catalog: &c, scheme: &s, chain: &ch };
-    let qs = render::interpolate(&[ch.home(), ch.mid(), ch.joints.iter().map(|j| j.max * 0.5).collect()], 12);
-    let mut shots: Vec<Shot> = qs.into_iter().map(|q| Shot { q, ..Shot::default() }).collect();
-    shots[6].highlight.modules = vec![3, 5];
-    let mut opts = small(&["iso"]);
-    (opts.width, opts.height) = (480, 360);
-    let frames = render::render_frames(arm, &shots, &opts).unwrap();
-    let bytes = render::gif::encode(&frames, 10).unwrap();
-    std::fs::write("/tmp/modarm-anim.gif", &bytes).unwrap();
-    let dec = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes)).unwrap();
-    let frames = dec.into_frames().collect_frames().unwrap();
-    frames[6].buffer().save("/tmp/modarm-gif-frame.png").unwrap();
-}
