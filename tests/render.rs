@@ -310,3 +310,101 @@ fn cli_bad_input_gives_clear_errors_and_no_files() {
         .stderr(predicate::str::contains("cannot read"));
     assert!(leftovers(dir.path()).is_empty(), "left behind: {:?}", leftovers(dir.path()));
 }
+
+fn red_pixels_in(path: &Path) -> usize {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.pixels()
+        .filter(|p| {
+            let [r, g, b] = p.0;
+            r > 100 && u32::from(g) * 4 < u32::from(r) && u32::from(b) * 4 < u32::from(r)
+        })
+        .count()
+}
+
+#[test]
+fn cli_a_colliding_pose_is_drawn_red_and_a_free_one_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let hit = dir.path().join("hit.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "320x240", "--joints", "0 170 0 0", "-o"])
+        .arg(&hit)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("collision: module 1 (rotation)"));
+    assert!(red_pixels_in(&hit) > 200, "the colliding modules are red");
+    let free = dir.path().join("free.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "320x240", "--joints", "0 90 90 90", "-o"])
+        .arg(&free)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("collision").not());
+    assert_eq!(red_pixels_in(&free), 0, "a free pose has no red");
+}
+
+#[test]
+fn cli_program_animation_has_a_frame_per_tick_and_shows_the_collision() {
+    use image::AnimationDecoder;
+    let dir = tempfile::tempdir().unwrap();
+    let program = root().join("programs/fold_collide.prg");
+    let check = modarm().args(["--format", "json", "check", &scheme("folding")]).arg(&program).output().unwrap();
+    let summary: serde_json::Value = String::from_utf8_lossy(&check.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .find(|v| v["type"] == "summary")
+        .expect("check prints a summary");
+    let cycle = summary["cycle_time"].as_f64().unwrap();
+    let out = dir.path().join("run.gif");
+    let assert = modarm()
+        .args(["--format", "json", "render", &scheme("folding"), "--size", "160x120", "--fps", "2", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let doc: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).unwrap();
+    let want = (cycle * 2.0).ceil() as usize + 1;
+    assert_eq!(doc["written"][0]["frames"], want);
+    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap())).unwrap();
+    let frames = dec.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), want);
+    let red = |f: &image::Frame| {
+        f.buffer()
+            .pixels()
+            .filter(|p| {
+                let [r, g, b, _] = p.0;
+                r > 100 && u32::from(g) * 4 < u32::from(r) && u32::from(b) * 4 < u32::from(r)
+            })
+            .count()
+    };
+    assert_eq!(red(&frames[0]), 0, "the run starts clear");
+    assert!(frames.iter().any(|f| red(f) > 30), "the fold's collision shows red");
+
+    // --line N: the pose after that line, as a PNG.
+    let png = dir.path().join("line7.png");
+    modarm()
+        .args(["render", &scheme("folding"), "--size", "160x120", "--line", "7", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(&png)
+        .assert()
+        .success();
+    assert!(red_pixels_in(&png) > 30);
+    modarm()
+        .args(["render", &scheme("folding"), "--line", "2", "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(dir.path().join("x.png"))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("no command on line 2 ran"));
+    modarm()
+        .args(["render", &scheme("folding"), "--program"])
+        .arg(&program)
+        .arg("-o")
+        .arg(dir.path().join("x.png"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("*.gif"));
+    assert!(!dir.path().join("x.png").exists());
+}
