@@ -327,12 +327,12 @@ impl Bank {
         let mut out = Response { bytes, delay: Duration::ZERO };
         for f in &self.faults {
             match *f {
-                Fault::Drop { every } if n % every == 0 => return silent,
-                Fault::Corrupt { every } if n % every == 0 => {
+                Fault::Drop { every } if n.is_multiple_of(every) => return silent,
+                Fault::Corrupt { every } if n.is_multiple_of(every) => {
                     let i = out.bytes.len() / 2;
                     out.bytes[i] ^= 0x5a;
                 }
-                Fault::Delay { ms, every } if n % every == 0 => out.delay = Duration::from_millis(ms),
+                Fault::Delay { ms, every } if n.is_multiple_of(every) => out.delay = Duration::from_millis(ms),
                 _ => {}
             }
         }
