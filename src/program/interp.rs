@@ -764,13 +764,17 @@ impl<'a> Machine<'a> {
                 fraction: fail.fraction,
                 time: None,
             };
-            self.problem(
-                sink,
-                cmd,
-                "line-not-followable",
-                format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message),
-                ex,
-            );
+            let msg = match fail.joint {
+                Some(j) if fail.kind == "joint-limit" => format!(
+                    "J{} (module {}) reaches its limit at {:.0}% of the straight line: {}",
+                    j + 1,
+                    chain.joints[j].module,
+                    fail.fraction * 100.0,
+                    fail.message
+                ),
+                _ => format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message),
+            };
+            self.problem(sink, cmd, fail.kind, msg, ex);
         }
         if samples > 0 {
             self.t += peak_ramp;

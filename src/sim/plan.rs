@@ -20,6 +20,9 @@ pub struct LineFailure {
     pub message: String,
     /// The joint (0-based) that blocked it, when one did.
     pub joint: Option<usize>,
+    /// Problem kind: "joint-limit" when a joint limit blocks the line,
+    /// "line-not-followable" otherwise (singularity, out of reach).
+    pub kind: &'static str,
 }
 
 /// Cartesian motion on the kinematic model.
