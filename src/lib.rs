@@ -2,13 +2,16 @@
 //! (Kartashev 2004). The library does all the work; the `modarm` binary
 //! only parses arguments, calls in here and prints.
 
+pub mod bus;
 pub mod catalog;
 pub mod cli;
+pub mod collision;
 pub mod diag;
 pub mod exit;
 pub mod fsutil;
 pub mod kinematics;
 pub mod program;
+pub mod render;
 mod ron_file;
 pub mod ron_tree;
 pub mod scheme;

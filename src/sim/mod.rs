@@ -2,6 +2,7 @@
 //! narrow interfaces the motion planner calls (Cartesian solving and swept
 //! collision checks), with their implementations.
 
+pub mod adapters;
 pub mod centre;
 pub mod plan;
 pub mod profile;
