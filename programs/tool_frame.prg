@@ -1,17 +1,17 @@
-; Tool-frame relative moves on schemes/arm6.ron: drive a screw with the
-; gripper pointing down. MOVE TOOL moves along / about the gripper's own
-; axes (DZ = along the fingers), MOVE WORLD along the cell's axes.
-POINT above = J(0, 80, 60, 0, -40, 0)   ; gripper pointing down over the fixture
+; Tool-frame relative moves on schemes/arm6.ron: insert a pin into a row of
+; holes with the gripper pointing down. MOVE TOOL moves along / about the
+; gripper's own axes (DZ = along the fingers), MOVE WORLD along the cell's.
+POINT above = J(0, 70, 90, 0, -20, 0)   ; gripper pointing down over hole 1
 
 SPEED 1/2
 MOVEJ above
-MOVE TOOL DZ 30                 ; 30 mm along the fingers: down onto the screw
-GRIP CLOSE
 LOOP 3
-  MOVE TOOL RZ 60 DZ 2          ; turn about the finger axis while feeding 2 mm
+  MOVE TOOL DZ 30 SPEED 1/4     ; 30 mm along the fingers: into the hole
+  MOVE TOOL RX 5                ; rock the pin to seat it
+  MOVE TOOL RX -5
+  MOVE TOOL DZ -30              ; back out along the fingers
+  MOVE TOOL DY 20               ; to the next hole, sideways in gripper axes
 END
-GRIP OPEN
-MOVE TOOL DZ -36                ; back out along the fingers
-MOVE WORLD DY -40 DZ 20         ; to the next hole, in cell axes
-MOVE TOOL RZ -180               ; unwind the wrist
+MOVE WORLD DZ 40                ; lift in cell axes
+MOVE WORLD DX -30 DY 60
 HOME

@@ -223,3 +223,47 @@ fn step_mode_runs_on_enter_and_aborts_on_q() {
         .stderr(predicate::str::contains("step  line    8: SPEED 3/4"))
         .stdout(predicate::str::contains("ABORTED"));
 }
+
+#[test]
+fn pick_and_place_and_tool_frame_examples_are_clean() {
+    modarm()
+        .args(["check", "schemes/arm6.ron", "programs/pick_place.prg"])
+        .assert()
+        .code(0)
+        .stdout(predicate::str::contains("APPRO PICK[i] 60"))
+        .stdout(predicate::str::contains("DEPARTS 60"))
+        .stdout(predicate::str::contains("0 problems"));
+    modarm()
+        .args(["check", "schemes/arm6.ron", "programs/tool_frame.prg"])
+        .assert()
+        .code(0)
+        .stdout(predicate::str::contains("MOVE TOOL DZ 30 SPEED 1/4"))
+        .stdout(predicate::str::contains("0 problems"));
+}
+
+#[test]
+fn unreachable_target_names_the_distance() {
+    let dir = tempfile::tempdir().unwrap();
+    let prog = write(&dir, "r.prg", "; far outside the working radius\nMOVEJ W(2000, 0, 0, 0, 0, 0)\n");
+    modarm().args(["check", "schemes/arm6.ron", &prog]).assert().code(1).stdout(
+        predicate::str::is_match(
+            r"error\[unreachable\]: line 2:1 `MOVEJ W\(2000, 0, 0, 0, 0, 0\)`: .*closest \d+\.\d mm",
+        )
+        .unwrap(),
+    );
+}
+
+#[test]
+fn joint_limit_hit_mid_line_names_joint_and_fraction() {
+    let dir = tempfile::tempdir().unwrap();
+    let prog = write(&dir, "m.prg", "MOVEJ J(80, 20, 60, 0, 40, 0)\nMOVE WORLD DZ -150\n");
+    let out = modarm().args(["check", "schemes/arm6.ron", &prog, "--format", "json"]).assert().code(1);
+    let lines = json_lines(&out.get_output().stdout);
+    let p = lines.iter().find(|v| v["type"] == "problem" && v["kind"] == "joint-limit").expect("joint-limit problem");
+    assert_eq!(p["line"], 2);
+    assert_eq!(p["joint"], 1);
+    assert_eq!(p["command"], "MOVE WORLD DZ -150");
+    let f = p["fraction"].as_f64().unwrap();
+    assert!(f > 0.1 && f < 0.99, "mid-line, not at an end: {f}");
+    assert!(p["time"].as_f64().unwrap() > 0.0);
+}

@@ -16,7 +16,7 @@ use super::args::CheckArgs;
 use super::{Context, Failure};
 
 pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
-    let (_catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
     let source = ctx.read(&a.program)?;
     let (program, mut diags) = crate::program::parse(&source.text);
 
@@ -98,7 +98,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         text: &source.text,
         positions: Some(&positions),
         same_scheme,
-        planner: crate::sim::planner(&chain, &scheme),
+        planner: crate::sim::planner(&catalog, &chain, &scheme),
         inputs: &inputs,
     };
     let mut summary = {

@@ -772,7 +772,9 @@ impl<'a> Machine<'a> {
                     fail.fraction * 100.0,
                     fail.message
                 ),
-                _ => format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message),
+                _ => {
+                    format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message)
+                }
             };
             self.problem(sink, cmd, fail.kind, msg, ex);
         }

@@ -33,6 +33,7 @@ pub fn compile(text: &str, env: CheckEnv) -> (ast::Program, Vec<Diagnostic>) {
 /// before any motion (they are returned).
 pub fn dry_run(
     text: &str,
+    catalog: &crate::catalog::Catalog,
     chain: &crate::kinematics::Chain,
     scheme: &crate::scheme::Scheme,
     positions: &Positions,
@@ -49,7 +50,7 @@ pub fn dry_run(
         text,
         positions: Some(positions),
         same_scheme: positions.matches(scheme),
-        planner: crate::sim::planner(chain, scheme),
+        planner: crate::sim::planner(catalog, chain, scheme),
         inputs,
     };
     Ok(interp::Machine::new(&program, setup).run(&program, sink))

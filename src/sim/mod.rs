@@ -7,11 +7,22 @@ pub mod centre;
 pub mod plan;
 pub mod profile;
 
+use crate::catalog::Catalog;
 use crate::kinematics::Chain;
 use crate::scheme::Scheme;
 
-/// The planner the dry run uses for `scheme`: the best Cartesian solver
-/// and collision checker this build has.
-pub fn planner<'a>(chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
+/// The planner the dry run uses for `scheme`: IK and straight lines from
+/// `crate::kinematics`, swept shape, centre, floor and obstacle checks from
+/// `crate::collision`.
+pub fn planner<'a>(catalog: &Catalog, chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
+    plan::Planner {
+        cartesian: adapters::KinematicCartesian::new(chain).map(|c| Box::new(c) as Box<dyn plan::Cartesian>),
+        collision: Some(Box::new(adapters::ModelCollision::new(catalog, scheme, chain))),
+    }
+}
+
+/// The paper's centre-distance check alone (no shapes): a cheaper planner
+/// without Cartesian motion.
+pub fn centre_only_planner<'a>(chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
     plan::Planner { cartesian: None, collision: Some(Box::new(centre::CentreCheck::new(chain, scheme))) }
 }
