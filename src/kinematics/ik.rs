@@ -11,7 +11,7 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 use crate::catalog::JointKind;
@@ -113,10 +113,14 @@ impl Stopwatch {
         Stopwatch { clock, wall: Instant::now(), cpu }
     }
 
-    fn elapsed(&self) -> Duration {
+    /// True once `budget` has run out. CPU time never exceeds wall time,
+    /// so the (costly) thread clock is read only after the wall clock says
+    /// the budget may be spent.
+    fn spent(&self, budget: Duration) -> bool {
+        let wall = self.wall.elapsed();
         match self.clock {
-            BudgetClock::Wall => self.wall.elapsed(),
-            BudgetClock::Thread => thread_cpu_time().saturating_sub(self.cpu),
+            BudgetClock::Wall => wall >= budget,
+            BudgetClock::Thread => wall >= budget && thread_cpu_time().saturating_sub(self.cpu) >= budget,
         }
     }
 }
@@ -242,6 +246,51 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
         a = -a;
     }
     a * theta
+}
+
+/// Solves `A x = b` for a symmetric positive definite 6x6 `A` given by its
+/// lower triangle (Cholesky; about 10x faster here than the generic
+/// decomposition). `None` when `A` is not positive definite.
+#[inline]
+#[allow(clippy::needless_range_loop)] // triangular index arithmetic reads best as loops
+fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    let mut l = [[0.0f64; 6]; 6];
+    for j in 0..6 {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        let inv = 1.0 / d;
+        for i in (j + 1)..6 {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    let mut y = [0.0f64; 6];
+    for i in 0..6 {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0f64; 6];
+    for i in (0..6).rev() {
+        let mut s = y[i];
+        for k in (i + 1)..6 {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    Some(Vector6::from(x))
 }
 
 /// Position (mm) and orientation (rad) error of pose `t` against `target`,
@@ -378,9 +427,8 @@ impl<'c> Solver<'c> {
                     found = true;
                     break 'attempts;
                 }
-                // The clock is read every 8th iteration (a thread-CPU read
-                // costs about as much as half an iteration).
-                if iterations >= opts.max_iterations || (iterations % 8 == 0 && watch.elapsed() >= opts.budget) {
+                // The clock is read every 8th iteration.
+                if iterations >= opts.max_iterations || (iterations % 8 == 0 && watch.spent(opts.budget)) {
                     break 'attempts;
                 }
                 if taken >= opts.attempt_iterations || stall >= 8 {
@@ -389,7 +437,7 @@ impl<'c> Solver<'c> {
 
                 // Damped step: dq = S J^T (J J^T + lambda I)^-1 r, J weighted,
                 // masked and scaled (the 6x6 form serves every DOF count).
-                let mut a = Matrix6::<f64>::zeros();
+                let mut a = [[0.0f64; 6]; 6];
                 for ((c, s), out) in self.cols.iter().zip(&self.scale).zip(self.wcols.iter_mut()) {
                     let mut v = Vector3::new(c[0], c[1], c[2]);
                     let mut w = Vector3::new(c[3], c[4], c[5]);
@@ -404,21 +452,24 @@ impl<'c> Solver<'c> {
                         }
                     }
                     *out = cw;
-                    a.syger(1.0, &cw, &cw, 1.0);
+                    // Lower triangle of J J^T, one column at a time.
+                    for i in 0..6 {
+                        for j in 0..=i {
+                            a[i][j] += cw[i] * cw[j];
+                        }
+                    }
                 }
                 let lambda = mu * cost + 1e-12;
-                for k in 0..6 {
-                    a[(k, k)] += lambda;
+                for (k, row) in a.iter_mut().enumerate() {
+                    row[k] += lambda;
                 }
-                a.fill_upper_triangle_with_lower_triangle();
-                let Some(chol) = a.cholesky() else {
+                let Some(y) = solve_spd6(&a, &r) else {
                     mu *= 10.0;
                     stall += 1;
                     taken += 1;
                     iterations += 1;
                     continue;
                 };
-                let y = chol.solve(&r);
                 for (i, j) in joints.iter().enumerate() {
                     let mut v = self.q[i] + self.scale[i] * self.wcols[i].dot(&y);
                     if j.kind == JointKind::Revolute {
@@ -559,6 +610,18 @@ mod tests {
         let z1 = t.rotation * Vector3::z();
         let z2 = target.rotation * Vector3::z();
         assert!((z1 - z2).norm() < 1e-4);
+    }
+
+    #[test]
+    fn spd_solve_matches_nalgebra() {
+        let m = nalgebra::Matrix6::<f64>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1);
+        let a = m * m.transpose() + nalgebra::Matrix6::identity() * 0.5;
+        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, 0.0, 1.5);
+        let lower: [[f64; 6]; 6] =
+            std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { a[(i, j)] } else { 0.0 }));
+        let x = solve_spd6(&lower, &b).unwrap();
+        assert!((a * x - b).norm() < 1e-10);
+        assert!(solve_spd6(&[[0.0; 6]; 6], &b).is_none());
     }
 
     #[test]
