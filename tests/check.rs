@@ -267,3 +267,15 @@ fn joint_limit_hit_mid_line_names_joint_and_fraction() {
     assert!(f > 0.1 && f < 0.99, "mid-line, not at an end: {f}");
     assert!(p["time"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn ending_at_a_singularity_is_a_warning_not_a_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let prog = write(&dir, "s.prg", "MOVEJ J(0, 0, 0, 0, 0, 0) ; stretched straight up\n");
+    modarm()
+        .args(["check", "schemes/arm6.ron", &prog])
+        .assert()
+        .code(0)
+        .stdout(predicate::str::contains("warning[singular]: line 1:1"))
+        .stdout(predicate::str::contains("1 warnings"));
+}

@@ -674,6 +674,13 @@ impl<'a> Machine<'a> {
             sink.sample(self.t + profile.time_at(s), &q);
         }
         self.t += profile.duration;
+        if let Some(sigma) = self.planner.cartesian.as_mut().and_then(|c| c.singularity(&goal)) {
+            let msg = format!(
+                "the move ends close to a singularity (smallest singular value {sigma:.1e}): \
+                 straight moves from here may not be followable"
+            );
+            self.problem(sink, cmd, "singular", msg, Extra { fraction: 1.0, ..Extra::default() });
+        }
         self.q = goal;
         format!("ok {:.2} s", profile.duration)
     }

@@ -19,6 +19,7 @@ pub struct KinematicCartesian<'a> {
     chain: &'a Chain,
     solver: Solver<'a>,
     line: LineOptions,
+    length_scale: f64,
 }
 
 impl<'a> KinematicCartesian<'a> {
@@ -29,8 +30,13 @@ impl<'a> KinematicCartesian<'a> {
         // An iteration cap rather than the wall clock, so a dry run gives
         // the same answer on a loaded CI machine.
         let opts = IkOptions { mask, budget: Duration::from_secs(2), max_iterations: 3000, ..IkOptions::default() };
-        let solver = Solver::new(chain, opts).ok()?;
-        Some(KinematicCartesian { chain, solver, line: LineOptions { mask, ..LineOptions::default() } })
+        let solver = Solver::new(chain, opts.clone()).ok()?;
+        Some(KinematicCartesian {
+            chain,
+            solver,
+            line: LineOptions { mask, ..LineOptions::default() },
+            length_scale: opts.length_scale,
+        })
     }
 }
 
@@ -45,6 +51,16 @@ impl Cartesian for KinematicCartesian<'_> {
             }),
             Err(e) => Err(Miss { position_mm: f64::NAN, angle_deg: f64::NAN, message: e.to_string() }),
         }
+    }
+
+    fn singularity(&mut self, q: &[f64]) -> Option<f64> {
+        // Only a full-pose arm has a meaningful measure: with fewer joints
+        // than constrained components the Jacobian is always rank-deficient.
+        if self.chain.dof() < 6 {
+            return None;
+        }
+        let s = self.chain.sigma_min(q, &Mask::FULL, self.length_scale);
+        (s < self.line.singular_threshold).then_some(s)
     }
 
     fn line(&mut self, from: &[f64], to: &Iso, out: &mut Vec<f64>) -> Result<(), LineFailure> {

@@ -35,6 +35,13 @@ pub trait Cartesian {
     /// after `from`, `dof` values each, the last one at `to`, to `out`.
     /// On failure `out` holds the samples reached.
     fn line(&mut self, from: &[f64], to: &Iso, out: &mut Vec<f64>) -> Result<(), LineFailure>;
+
+    /// Some(smallest singular value) when `q` is close to a singularity
+    /// (the arm loses a direction of motion there); None otherwise or when
+    /// the solver cannot tell.
+    fn singularity(&mut self, _q: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// What a moving module touched.
