@@ -283,7 +283,7 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
         text: &source.text,
         positions: Some(&positions),
         same_scheme,
-        planner: crate::sim::planner(&chain, &scheme),
+        planner: crate::sim::planner(&catalog, &chain, &scheme),
         inputs: &inputs,
     };
     let mut rec = Recorder::default();
