@@ -4,11 +4,12 @@ world poses computed by the real forward kinematics (`modarm fk`), so the
 shipped taught positions are exactly what HOLD would have stored.
 
 usage: programs/teach.py SCHEME OUT.ron NAME=j1,j2,..;j1,j2,..|-  [NAME=...]
-       (`-` leaves an element untaught)
+       (`-` leaves an element untaught; MODARM=path picks the binary,
+       default target/debug/modarm, run from the repository root)
 """
-import json, subprocess, sys
+import json, os, subprocess, sys
 
-MODARM = "target/debug/modarm"
+MODARM = os.environ.get("MODARM", "target/debug/modarm")
 
 
 def run(*args):
