@@ -1,0 +1,53 @@
+//! The interpreter's trajectory: synchronised joint moves with the
+//! trapezoidal timing, streamed to the sink.
+
+use modarm::catalog::default_catalog;
+use modarm::diag::Source;
+use modarm::kinematics::Chain;
+use modarm::program::interp::{Command, Outcome, Problem, Sink};
+use modarm::program::{dry_run, inputs::Inputs, Positions};
+
+#[derive(Default)]
+struct Record {
+    samples: Vec<(f64, Vec<f64>)>,
+    problems: Vec<Problem>,
+}
+
+impl Sink for Record {
+    fn done(&mut self, _c: &Command, _o: &Outcome) {}
+    fn problem(&mut self, p: &Problem) {
+        self.problems.push(p.clone());
+    }
+    fn sample(&mut self, t: f64, q: &[f64]) {
+        self.samples.push((t, q.to_vec()));
+    }
+}
+
+#[test]
+fn joint_moves_are_synchronised_and_timed_by_the_slowest_joint() {
+    let catalog = default_catalog();
+    let path = format!("{}/schemes/arm6.ron", env!("CARGO_MANIFEST_DIR"));
+    let scheme = modarm::scheme::load(&Source::new(&path, std::fs::read_to_string(&path).unwrap()), &catalog).unwrap();
+    let chain = Chain::build(&catalog, &scheme).unwrap();
+    // Home is (0, 20, 60, 0, 40, 0): J2 moves 40 deg, J1 10 deg, at 1/2 speed.
+    let text = "MOVEJ J(10, 60, 60, 0, 40, 0) SPEED 1/2\n";
+    let mut rec = Record::default();
+    let summary =
+        dry_run(text, &catalog, &chain, &scheme, &Positions::for_scheme(&scheme), &Inputs::default(), &mut rec)
+            .unwrap();
+    assert!(rec.problems.is_empty(), "{:?}", rec.problems);
+    // 12 deg/s * 1/2 = 6 deg/s, 24 deg/s^2: 40/6 + 6/24 s.
+    let expect = 40.0 / 6.0 + 0.25;
+    assert!((summary.cycle_time - expect).abs() < 1e-9, "{}", summary.cycle_time);
+    let (t_last, q_last) = rec.samples.last().unwrap();
+    assert!((t_last - expect).abs() < 1e-9);
+    assert!((q_last[0].to_degrees() - 10.0).abs() < 1e-9 && (q_last[1].to_degrees() - 60.0).abs() < 1e-9);
+    // Every sample: J1 and J2 have covered the same fraction of their move.
+    for (t, q) in &rec.samples[1..] {
+        let f1 = q[0].to_degrees() / 10.0;
+        let f2 = (q[1].to_degrees() - 20.0) / 40.0;
+        assert!((f1 - f2).abs() < 1e-9, "t={t}: {f1} vs {f2}");
+    }
+    // Times increase: a streamed, ordered trajectory.
+    assert!(rec.samples.windows(2).all(|w| w[1].0 >= w[0].0));
+}
