@@ -67,8 +67,15 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 
     // The dry run, recorded.
     let mut rec = Recorder::new(&chain);
-    let summary = match crate::program::dry_run(&source.text, &chain, &scheme, &positions, &Inputs::default(), &mut rec)
-    {
+    let summary = match crate::program::dry_run(
+        &source.text,
+        &catalog,
+        &chain,
+        &scheme,
+        &positions,
+        &Inputs::default(),
+        &mut rec,
+    ) {
         Ok(s) => s,
         Err(diags) => {
             let report = Report::new(source.clone(), diags);

@@ -20,6 +20,9 @@ pub struct LineFailure {
     pub message: String,
     /// The joint (0-based) that blocked it, when one did.
     pub joint: Option<usize>,
+    /// Problem kind: "joint-limit" when a joint limit blocks the line,
+    /// "line-not-followable" otherwise (singularity, out of reach).
+    pub kind: &'static str,
 }
 
 /// Cartesian motion on the kinematic model.
@@ -32,6 +35,13 @@ pub trait Cartesian {
     /// after `from`, `dof` values each, the last one at `to`, to `out`.
     /// On failure `out` holds the samples reached.
     fn line(&mut self, from: &[f64], to: &Iso, out: &mut Vec<f64>) -> Result<(), LineFailure>;
+
+    /// Some(smallest singular value) when `q` is close to a singularity
+    /// (the arm loses a direction of motion there); None otherwise or when
+    /// the solver cannot tell.
+    fn singularity(&mut self, _q: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// What a moving module touched.

@@ -1,0 +1,126 @@
+//! The planner interfaces of [`super::plan`] implemented with the real
+//! kinematics (damped least-squares IK, straight-line planning) and the
+//! collision model (shape distances, centres, floor and obstacles, swept by
+//! conservative advancement).
+
+use std::time::Duration;
+
+use crate::catalog::Catalog;
+use crate::collision::{self, CollisionModel, DEFAULT_RESOLUTION};
+use crate::kinematics::cartesian::{LineOptions, LineStop};
+use crate::kinematics::ik::{IkOptions, Mask, Solver};
+use crate::kinematics::{Chain, Iso};
+use crate::scheme::Scheme;
+
+use super::plan::{Cartesian, Collision, Contact, LineFailure, Miss, Other};
+
+/// IK and straight lines through `crate::kinematics`.
+pub struct KinematicCartesian<'a> {
+    chain: &'a Chain,
+    solver: Solver<'a>,
+    line: LineOptions,
+    length_scale: f64,
+}
+
+impl<'a> KinematicCartesian<'a> {
+    /// None when the chain has no joints to solve for.
+    pub fn new(chain: &'a Chain) -> Option<KinematicCartesian<'a>> {
+        // Fewer than 6 joints cannot match a full pose: position only.
+        let mask = if chain.dof() >= 6 { Mask::FULL } else { Mask::POSITION };
+        // An iteration cap rather than the wall clock, so a dry run gives
+        // the same answer on a loaded CI machine.
+        let opts = IkOptions { mask, budget: Duration::from_secs(2), max_iterations: 3000, ..IkOptions::default() };
+        let solver = Solver::new(chain, opts.clone()).ok()?;
+        Some(KinematicCartesian {
+            chain,
+            solver,
+            line: LineOptions { mask, ..LineOptions::default() },
+            length_scale: opts.length_scale,
+        })
+    }
+}
+
+impl Cartesian for KinematicCartesian<'_> {
+    fn solve(&mut self, target: &Iso, seed: &[f64]) -> Result<Vec<f64>, Miss> {
+        match self.solver.solve(target, seed) {
+            Ok(sol) if sol.report.reached => Ok(sol.q),
+            Ok(sol) => Err(Miss {
+                position_mm: sol.report.position_error,
+                angle_deg: sol.report.orientation_error.to_degrees(),
+                message: String::new(),
+            }),
+            Err(e) => Err(Miss { position_mm: f64::NAN, angle_deg: f64::NAN, message: e.to_string() }),
+        }
+    }
+
+    fn singularity(&mut self, q: &[f64]) -> Option<f64> {
+        // Only a full-pose arm has a meaningful measure: with fewer joints
+        // than constrained components the Jacobian is always rank-deficient.
+        if self.chain.dof() < 6 {
+            return None;
+        }
+        let s = self.chain.sigma_min(q, &Mask::FULL, self.length_scale);
+        (s < self.line.singular_threshold).then_some(s)
+    }
+
+    fn line(&mut self, from: &[f64], to: &Iso, out: &mut Vec<f64>) -> Result<(), LineFailure> {
+        let plan = self.chain.line(from, to, &self.line).map_err(|e| LineFailure {
+            fraction: 0.0,
+            message: e.to_string(),
+            joint: None,
+            kind: "line-not-followable",
+        })?;
+        for s in plan.samples.iter().skip(1) {
+            out.extend_from_slice(s);
+        }
+        match plan.stop {
+            None => Ok(()),
+            Some(stop) => {
+                let (joint, kind) = match stop {
+                    LineStop::JointLimit { joint } => (Some(joint), "joint-limit"),
+                    _ => (None, "line-not-followable"),
+                };
+                Err(LineFailure { fraction: plan.done, message: stop.to_string(), joint, kind })
+            }
+        }
+    }
+}
+
+/// Swept checks through `crate::collision`.
+pub struct ModelCollision {
+    model: CollisionModel,
+    obstacles: Vec<String>,
+    min_centre: f64,
+    clearance: f64,
+}
+
+impl ModelCollision {
+    pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> ModelCollision {
+        ModelCollision {
+            model: CollisionModel::new(catalog, scheme, chain),
+            obstacles: scheme.obstacles.iter().map(|o| o.name.clone()).collect(),
+            min_centre: scheme.collision.min_centre_distance,
+            clearance: scheme.collision.clearance,
+        }
+    }
+}
+
+impl Collision for ModelCollision {
+    fn sweep(&mut self, from: &[f64], to: &[f64]) -> Option<Contact> {
+        let sweep = self.model.sweep(from, to, DEFAULT_RESOLUTION);
+        let first = sweep.first?;
+        let c = first.contacts.first()?;
+        let other = match c.b {
+            collision::Other::Module(m) => Other::Module(m.module),
+            collision::Other::Floor => Other::Floor,
+            collision::Other::Obstacle(i) => Other::Obstacle(self.obstacles.get(i).cloned().unwrap_or_default()),
+        };
+        let (check, limit) = match c.kind {
+            collision::Check::Centre => ("centre-distance", self.min_centre),
+            collision::Check::Shape => ("shape distance", self.clearance),
+            collision::Check::Floor => ("height above the floor", 0.0),
+            collision::Check::Obstacle => ("distance to the obstacle", self.clearance),
+        };
+        Some(Contact { fraction: first.fraction, module: c.a.module, other, distance: c.distance, limit, check })
+    }
+}
