@@ -419,7 +419,9 @@ fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
                 pb,
             };
         }
-        if vv - vw <= 1e-10 * vv {
+        // |v| is within (vv - vw) / |v| of the distance: stop at 0.1 um
+        // (GJK converges only linearly on curved shapes).
+        if vv - vw <= 1e-4 * vv.sqrt() + 1e-12 * vv {
             break;
         }
         s[n] = w;

@@ -63,8 +63,8 @@ pub struct CollisionModel {
     pub(crate) groups: Vec<Group>,
     /// Group pairs (a nearer the base) of modules allowed to meet.
     pub(crate) group_pairs: Vec<(usize, usize)>,
-    /// Pairs of `chain.centres` indices checked by the paper's check.
-    pub(crate) centre_pairs: Vec<(usize, usize)>,
+    /// The paper's check: centre positions and which pairs count.
+    pub(crate) centres: super::centre::Centres,
     /// Groups checked against the floor (the base stands on it).
     pub(crate) floor_groups: Vec<usize>,
     type_names: Vec<String>,
@@ -76,13 +76,12 @@ pub struct CollisionModel {
     /// Generation in which `body_c`/`posed` were last computed.
     pub(crate) posed_gen: Vec<u32>,
     pub(crate) generation: u32,
-    pub(crate) centres_w: Vec<Point3<f64>>,
-    contacts: Vec<Contact>,
+    pub(crate) contacts: Vec<Contact>,
     /// Swept-check bounds: per joint the motion of a point per unit of
     /// joint motion; per group / centre the last joint that moves it.
-    pub(crate) reach: Vec<f64>,
-    pub(crate) group_last: Vec<Option<usize>>,
-    pub(crate) centre_last: Vec<Option<usize>>,
+    pub(crate) reach: super::swept::Reach,
+    pub(crate) sweep_pref: Vec<f64>,
+    pub(crate) sweep_items: Vec<super::swept::Item>,
 }
 
 /// Whether modules `a` and `b` (module numbers, base 0) are checked
@@ -139,14 +138,8 @@ impl CollisionModel {
                 }
             }
         }
-        let mut centre_pairs = Vec::new();
-        for i in 0..chain.centres.len() {
-            for j in i + 1..chain.centres.len() {
-                if checked_pair(chain.centres[i].module, chain.centres[j].module, allowed) {
-                    centre_pairs.push((i, j));
-                }
-            }
-        }
+        let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
+        let centres = super::centre::Centres::new(&centre_modules, allowed);
         let floor_groups = (0..groups.len())
             .filter(|g| groups[*g].module != 0)
             .collect();
@@ -165,11 +158,11 @@ impl CollisionModel {
             c: Point3::origin(),
             r: 0.0,
         };
-        let (reach, group_last, centre_last) = super::swept::joint_reach(chain, &groups);
+        let reach = super::swept::Reach::new(chain, &groups);
         CollisionModel {
             reach,
-            group_last,
-            centre_last,
+            sweep_pref: Vec::new(),
+            sweep_items: Vec::new(),
             frames: Frames::new(chain),
             chain: chain.clone(),
             obstacles,
@@ -180,12 +173,11 @@ impl CollisionModel {
             posed: vec![dummy; n],
             posed_gen: vec![0; n],
             generation: 0,
-            centres_w: vec![Point3::origin(); chain.centres.len()],
             contacts: Vec::with_capacity(16),
             bodies,
             groups,
             group_pairs,
-            centre_pairs,
+            centres,
             floor_groups,
             type_names,
         }
@@ -271,13 +263,6 @@ impl CollisionModel {
             module: m,
             type_id: self.chain.modules[m].type_id,
             item: b,
-        }
-    }
-
-    /// Centre world positions for the current frames.
-    pub(crate) fn pose_centres(&mut self) {
-        for k in 0..self.chain.centres.len() {
-            self.centres_w[k] = self.chain.centre(&self.frames, k);
         }
     }
 
@@ -379,35 +364,6 @@ impl CollisionModel {
         }
     }
 
-    fn centre_contacts(&mut self) {
-        self.pose_centres();
-        let min2 = self.min_centre_distance * self.min_centre_distance;
-        for p in 0..self.centre_pairs.len() {
-            let (i, j) = self.centre_pairs[p];
-            let d2 = (self.centres_w[j] - self.centres_w[i]).norm_squared();
-            if d2 < min2 {
-                let ci = &self.chain.centres[i];
-                let cj = &self.chain.centres[j];
-                let c = Contact {
-                    kind: Check::Centre,
-                    a: Member {
-                        module: ci.module,
-                        type_id: self.chain.modules[ci.module].type_id,
-                        item: i,
-                    },
-                    b: Other::Module(Member {
-                        module: cj.module,
-                        type_id: self.chain.modules[cj.module].type_id,
-                        item: j,
-                    }),
-                    distance: d2.sqrt(),
-                    points: [self.centres_w[i].into(), self.centres_w[j].into()],
-                };
-                self.contacts.push(c);
-            }
-        }
-    }
-
     /// Every checked pair with its exact distance at `q` (for listings and
     /// drawings; slower than [`CollisionModel::check`], allocates).
     pub fn all_distances(&mut self, q: &[f64]) -> Vec<Contact> {
@@ -415,24 +371,7 @@ impl CollisionModel {
         self.begin();
         self.pose_centres();
         let mut out = Vec::new();
-        for &(i, j) in &self.centre_pairs {
-            let (ci, cj) = (&self.chain.centres[i], &self.chain.centres[j]);
-            out.push(Contact {
-                kind: Check::Centre,
-                a: Member {
-                    module: ci.module,
-                    type_id: self.chain.modules[ci.module].type_id,
-                    item: i,
-                },
-                b: Other::Module(Member {
-                    module: cj.module,
-                    type_id: self.chain.modules[cj.module].type_id,
-                    item: j,
-                }),
-                distance: (self.centres_w[j] - self.centres_w[i]).norm(),
-                points: [self.centres_w[i].into(), self.centres_w[j].into()],
-            });
-        }
+        self.all_centre_distances(&mut out);
         for b in 0..self.bodies.len() {
             self.pose_body(b);
         }

@@ -4,7 +4,10 @@
 //! Every point of the arm moves at most `sum_j w_j |dq_j| ds` when the
 //! fraction of the motion advances by `ds` (w_j: the farthest any body
 //! point beyond revolute joint j can be from its axis, 1 for a prismatic
-//! joint), which bounds how fast any distance can shrink. Poses are checked
+//! joint), which bounds how fast a distance to the floor or an obstacle
+//! can shrink. Two parts of the arm move rigidly together under the joints
+//! before both, so their distance changes only through the joints between
+//! them: a much smaller rate for neighbours on the chain. Poses are checked
 //! so that no point moves more than `resolution` (default 2 mm) between two
 //! of them, except where the distance bounds prove the whole stretch up to
 //! the next pose free (conservative advancement): that is what keeps long
@@ -14,16 +17,13 @@
 use crate::catalog::{JointKind, Part};
 use crate::kinematics::{Chain, Frames};
 
+use super::distance::distance_within;
 use super::model::{CollisionModel, Group, FLOOR_TOLERANCE};
 use super::report::Contact;
 use super::shapes::Posed;
 
 /// The default largest motion of any point between two checked poses, mm.
 pub const DEFAULT_RESOLUTION: f64 = 2.0;
-
-/// Refine a bound to exact distances only when it alone would allow less
-/// than this many minimum steps.
-const REFINE: f64 = 8.0;
 
 /// The first collision along a motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,69 +49,141 @@ impl Sweep {
     }
 }
 
-/// Per joint: the largest distance from its axis line (for revolute joints;
-/// 1 for prismatic ones) of any body point it moves, over every
-/// configuration; and per group the index of the last joint that moves it.
-pub(crate) fn joint_reach(
-    chain: &Chain,
-    groups: &[Group],
-) -> (Vec<f64>, Vec<Option<usize>>, Vec<Option<usize>>) {
-    let n = chain.dof();
-    let mut frames = Frames::new(chain);
-    let home = chain.home();
-    chain.fk_all(&home, &mut frames);
-    let last_joint = |module: usize, part: Part| -> Option<usize> {
-        (0..n).rev().find(|&j| {
+/// Motion bounds of a chain for swept checks, fixed at build time.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Reach {
+    /// Number of joints.
+    pub n: usize,
+    /// Per item (groups, then centres): the last joint that moves it.
+    pub last: Vec<Option<usize>>,
+    /// `arm[item * n + j]`: how far a point of the item moves per unit of
+    /// joint j's motion (rad or mm), for j up to `last[item]`: a bound on
+    /// its distance from a revolute axis over every configuration, 1 for a
+    /// prismatic joint.
+    pub arm: Vec<f64>,
+}
+
+impl Reach {
+    /// Items are `groups` then the chain's centres.
+    pub(crate) fn new(chain: &Chain, groups: &[Group]) -> Reach {
+        let n = chain.dof();
+        let mut frames = Frames::new(chain);
+        chain.fk_all(&chain.home(), &mut frames);
+        let last_joint = |module: usize, part: Part| -> Option<usize> {
+            (0..n).rev().find(|&j| {
+                let m = chain.joints[j].module;
+                m < module || (m == module && part == Part::Moving)
+            })
+        };
+        let origin = |j: usize| {
             let m = chain.joints[j].module;
-            m < module || (m == module && part == Part::Moving)
-        })
-    };
-    let origin = |j: usize| {
-        let m = chain.joints[j].module;
-        (frames.fixed[m] * chain.modules[m].axis).translation.vector
-    };
-    let slack = |j: usize| {
-        let info = &chain.joints[j];
-        match info.kind {
-            JointKind::Prismatic => (info.max - info.home)
-                .abs()
-                .max((info.home - info.min).abs()),
-            JointKind::Revolute => 0.0,
+            (frames.fixed[m] * chain.modules[m].axis).translation.vector
+        };
+        // How far a prismatic joint can move its side from the home pose.
+        let slack = |j: usize| {
+            let info = &chain.joints[j];
+            match info.kind {
+                JointKind::Prismatic => (info.max - info.home)
+                    .abs()
+                    .max((info.home - info.min).abs()),
+                JointKind::Revolute => 0.0,
+            }
+        };
+        // Items: (world point at home, radius, part frame's last joint).
+        let mut items: Vec<(nalgebra::Point3<f64>, f64, Option<usize>)> = groups
+            .iter()
+            .map(|g| {
+                (
+                    frames.part(g.module, g.part) * g.bound.0,
+                    g.bound.1,
+                    last_joint(g.module, g.part),
+                )
+            })
+            .collect();
+        items.extend(chain.centres.iter().map(|c| {
+            (
+                frames.part(c.module, c.part) * c.at,
+                0.0,
+                last_joint(c.module, c.part),
+            )
+        }));
+        // The distance between consecutive joint origins is fixed by the
+        // rigid link between them (plus a prismatic joint's travel).
+        let link: Vec<f64> = (0..n.saturating_sub(1))
+            .map(|j| (origin(j + 1) - origin(j)).norm() + slack(j))
+            .collect();
+        let mut arm = vec![0.0; items.len() * n];
+        for (i, &(p, r, last)) in items.iter().enumerate() {
+            let Some(k) = last else { continue };
+            let mut d = (p.coords - origin(k)).norm() + r + slack(k);
+            for j in (0..=k).rev() {
+                if j < k {
+                    d += link[j];
+                }
+                arm[i * n + j] = match chain.joints[j].kind {
+                    JointKind::Revolute => d,
+                    JointKind::Prismatic => 1.0,
+                };
+            }
         }
-    };
-    let mut far = vec![0.0f64; n];
-    let group_last: Vec<Option<usize>> = groups
-        .iter()
-        .map(|g| last_joint(g.module, g.part))
-        .collect();
-    for (g, grp) in groups.iter().enumerate() {
-        if let Some(k) = group_last[g] {
-            let c = frames.part(grp.module, grp.part) * grp.bound.0;
-            far[k] = far[k].max((c.coords - origin(k)).norm() + grp.bound.1 + slack(k));
+        Reach {
+            n,
+            last: items.iter().map(|i| i.2).collect(),
+            arm,
         }
     }
-    let centre_last: Vec<Option<usize>> = chain
-        .centres
-        .iter()
-        .map(|c| last_joint(c.module, c.part))
-        .collect();
-    for (k, c) in chain.centres.iter().enumerate() {
-        if let Some(j) = centre_last[k] {
-            let p = frames.part(c.module, c.part) * c.at;
-            far[j] = far[j].max((p.coords - origin(j)).norm() + slack(j));
+
+    /// `pref[item * n + j]`: the motion of the item per unit fraction of
+    /// the motion `dq` due to joints 0..=j.
+    fn prefix(&self, dq: &[f64], pref: &mut Vec<f64>) {
+        pref.clear();
+        pref.resize(self.arm.len(), 0.0);
+        for item in 0..self.last.len() {
+            let mut acc = 0.0;
+            for j in 0..self.n {
+                acc += self.arm[item * self.n + j] * dq[j].abs();
+                pref[item * self.n + j] = acc;
+            }
         }
     }
-    for j in (0..n.saturating_sub(1)).rev() {
-        let link = (origin(j + 1) - origin(j)).norm() + slack(j);
-        far[j] = far[j].max(link + far[j + 1]);
+}
+
+/// Rates (mm of point motion per unit fraction) for one motion.
+struct Rates<'a> {
+    reach: &'a Reach,
+    pref: &'a [f64],
+    groups: usize,
+}
+
+impl Rates<'_> {
+    #[inline]
+    fn upto(&self, item: usize, j: Option<usize>) -> f64 {
+        j.map_or(0.0, |j| self.pref[item * self.reach.n + j])
     }
-    let reach = (0..n)
-        .map(|j| match chain.joints[j].kind {
-            JointKind::Revolute => far[j],
-            JointKind::Prismatic => 1.0,
-        })
-        .collect();
-    (reach, group_last, centre_last)
+
+    /// How fast item `i` (a group, or centre `i - groups`) moves in the world.
+    #[inline]
+    fn abs(&self, i: usize) -> f64 {
+        self.upto(i, self.reach.last[i])
+    }
+
+    /// How fast the distance between items `a` and `b` can change: joints
+    /// before both move them rigidly together, so only the joints between
+    /// count, acting on the item farther out.
+    #[inline]
+    fn rel(&self, a: usize, b: usize) -> f64 {
+        let (ka, kb) = (self.reach.last[a], self.reach.last[b]);
+        if ka <= kb {
+            self.upto(b, kb) - self.upto(b, ka)
+        } else {
+            self.upto(a, ka) - self.upto(a, kb)
+        }
+    }
+
+    #[inline]
+    fn centre(&self, k: usize) -> usize {
+        self.groups + k
+    }
 }
 
 impl CollisionModel {
@@ -120,23 +192,37 @@ impl CollisionModel {
     /// notes); reports the first contact with its fraction, refined by
     /// bisection to a tenth of the resolution.
     pub fn sweep(&mut self, q0: &[f64], q1: &[f64], resolution: f64) -> Sweep {
-        let n = q0.len();
         let resolution = if resolution > 0.0 {
             resolution
         } else {
             DEFAULT_RESOLUTION
         };
-        // Motion per unit fraction: prefix sums of w_j |dq_j| along the chain.
-        let mut prefix = vec![0.0; n];
-        let mut acc = 0.0;
-        for j in 0..n {
-            acc += self.reach[j] * (q1[j] - q0[j]).abs();
-            prefix[j] = acc;
-        }
-        let rate = |last: Option<usize>| last.map_or(0.0, |k| prefix[k]);
-        let g_rate: Vec<f64> = self.group_last.iter().map(|l| rate(*l)).collect();
-        let c_rate: Vec<f64> = self.centre_last.iter().map(|l| rate(*l)).collect();
-        let total = g_rate.iter().chain(&c_rate).fold(0.0f64, |a, b| a.max(*b));
+        let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+        let mut pref = std::mem::take(&mut self.sweep_pref);
+        self.reach.prefix(&dq, &mut pref);
+        let reach = std::mem::take(&mut self.reach);
+        let rates = Rates {
+            reach: &reach,
+            pref: &pref,
+            groups: self.groups.len(),
+        };
+        let total = (0..reach.last.len())
+            .map(|i| rates.abs(i))
+            .fold(0.0f64, f64::max);
+        let result = self.sweep_with(q0, q1, resolution, total, &rates);
+        self.reach = reach;
+        self.sweep_pref = pref;
+        result
+    }
+
+    fn sweep_with(
+        &mut self,
+        q0: &[f64],
+        q1: &[f64],
+        resolution: f64,
+        total: f64,
+        rates: &Rates,
+    ) -> Sweep {
         let mut q = q0.to_vec();
         let mut samples = 0;
         if total <= 0.0 {
@@ -157,7 +243,7 @@ impl CollisionModel {
             self.chain.fk_all(&q, &mut self.frames);
             samples += 1;
             let horizon = 1.0 - s;
-            match self.advance(&g_rate, &c_rate, horizon, min_step * REFINE) {
+            match self.advance(rates, horizon) {
                 None => {
                     // First contact: bisect between the last clean pose and here.
                     let mut hi = s;
@@ -199,121 +285,181 @@ impl CollisionModel {
     }
 
     /// At the pose in `self.frames`: None if it collides, else a fraction
-    /// of motion over which nothing can come into contact (at most
-    /// `horizon`). Bounds are refined to exact distances only where they
-    /// would allow less than `refine` (or less than `horizon`).
-    fn advance(
-        &mut self,
-        g_rate: &[f64],
-        c_rate: &[f64],
-        horizon: f64,
-        refine: f64,
-    ) -> Option<f64> {
+    /// of motion (at most `horizon`) over which nothing can come into
+    /// contact. Centre distances are exact; the shape items (group pairs,
+    /// floor, obstacles) first get a bounding-sphere step, and only those
+    /// whose step is below the best step found so far are refined to body
+    /// spheres and then exact distances, the smallest first, so that few
+    /// exact distances are computed.
+    fn advance(&mut self, rates: &Rates, horizon: f64) -> Option<f64> {
         self.begin();
-        let want = horizon.min(refine);
-        let mut safe = horizon;
-        // The paper's check.
+        let mut best = horizon;
+        // The paper's check (exact, cheap).
         self.pose_centres();
         let min = self.min_centre_distance;
-        for &(i, j) in &self.centre_pairs {
-            let d = (self.centres_w[j] - self.centres_w[i]).norm();
-            if d < min {
-                return None;
-            }
-            let r = c_rate[i] + c_rate[j];
-            if r > 0.0 {
-                safe = safe.min((d - min) / r);
-            }
-        }
-        let clearance = self.clearance;
-        for p in 0..self.group_pairs.len() {
-            let (ga, gb) = self.group_pairs[p];
-            let r = g_rate[ga] + g_rate[gb];
-            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
-                - self.groups[ga].bound.1
-                - self.groups[gb].bound.1;
-            if gap >= clearance && (r <= 0.0 || (gap - clearance) >= want * r) {
-                if r > 0.0 {
-                    safe = safe.min((gap - clearance) / r);
-                }
-                continue;
-            }
-            for ba in self.groups[ga].bodies.clone() {
-                for bb in self.groups[gb].bodies.clone() {
-                    self.pose_body(ba);
-                    self.pose_body(bb);
-                    let bgap = (self.body_c[bb] - self.body_c[ba]).norm()
-                        - self.bodies[ba].bound.1
-                        - self.bodies[bb].bound.1;
-                    let d = if bgap >= clearance && (r <= 0.0 || (bgap - clearance) >= want * r) {
-                        bgap
-                    } else {
-                        let cut = clearance + r * want;
-                        let d =
-                            super::distance::distance_within(&self.posed[ba], &self.posed[bb], cut)
-                                .distance;
-                        if d < clearance {
-                            return None;
-                        }
-                        d
-                    };
-                    if r > 0.0 {
-                        safe = safe.min((d - clearance) / r);
-                    }
-                }
-            }
-        }
-        for i in 0..self.floor_groups.len() {
-            let g = self.floor_groups[i];
-            let r = g_rate[g];
-            let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
-            if low >= 0.0 && (r <= 0.0 || low >= want * r) {
-                if r > 0.0 {
-                    safe = safe.min(low / r);
-                }
-                continue;
-            }
-            for b in self.groups[g].bodies.clone() {
-                self.pose_body(b);
-                let low = self.posed[b].min_z() + FLOOR_TOLERANCE;
-                if low < 0.0 {
+        let min2 = min * min;
+        let c = &self.centres;
+        for i in 0..c.x.len() {
+            for j in c.start[i]..c.x.len() {
+                let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                if d2 < min2 && !c.allowed.contains(&(i, j)) {
                     return None;
                 }
-                if r > 0.0 {
-                    safe = safe.min(low / r);
+                let r = rates.rel(rates.centre(i), rates.centre(j));
+                if r > 0.0 && d2 < (min + r * best).powi(2) && !c.allowed.contains(&(i, j)) {
+                    best = best.min((d2.sqrt() - min) / r);
                 }
             }
         }
-        for o in 0..self.obstacles.len() {
-            let (oc, or) = self.obstacles[o].bound;
-            let obstacle: Posed = self.obstacles[o].posed;
-            for (g, &r) in g_rate.iter().enumerate() {
-                let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1;
-                if gap >= clearance && (r <= 0.0 || (gap - clearance) >= want * r) {
-                    if r > 0.0 {
-                        safe = safe.min((gap - clearance) / r);
-                    }
-                    continue;
+        // Coarse steps of the shape items.
+        let clearance = self.clearance;
+        let mut items = std::mem::take(&mut self.sweep_items);
+        items.clear();
+        for (p, &(ga, gb)) in self.group_pairs.iter().enumerate() {
+            let r = rates.rel(ga, gb);
+            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
+                - self.groups[ga].bound.1
+                - self.groups[gb].bound.1
+                - clearance;
+            if gap < 0.0 || gap < r * best {
+                items.push(Item {
+                    step: if gap < 0.0 { -1.0 } else { gap / r },
+                    what: What::Pair(p),
+                });
+            }
+        }
+        for &g in &self.floor_groups {
+            let r = rates.abs(g);
+            let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
+            if low < 0.0 || low < r * best {
+                items.push(Item {
+                    step: if low < 0.0 { -1.0 } else { low / r },
+                    what: What::Floor(g),
+                });
+            }
+        }
+        for (o, obs) in self.obstacles.iter().enumerate() {
+            let (oc, or) = obs.bound;
+            for g in 0..self.groups.len() {
+                let r = rates.abs(g);
+                let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
+                if gap < 0.0 || gap < r * best {
+                    items.push(Item {
+                        step: if gap < 0.0 { -1.0 } else { gap / r },
+                        what: What::Obstacle(o, g),
+                    });
                 }
+            }
+        }
+        // The most limiting item first, then every item that still limits.
+        if let Some(k) = (0..items.len()).min_by(|&a, &b| items[a].step.total_cmp(&items[b].step)) {
+            items.swap(0, k);
+        }
+        let mut result = Some(());
+        for it in &items {
+            if it.step >= best {
+                continue;
+            }
+            match self.refine(rates, it.what, best) {
+                None => {
+                    result = None;
+                    break;
+                }
+                Some(step) => best = best.min(step),
+            }
+        }
+        self.sweep_items = items;
+        result.map(|()| best.max(0.0))
+    }
+
+    /// Body-level step of one item (None: in contact now), not looking
+    /// closer at anything that cannot limit below `best`.
+    fn refine(&mut self, rates: &Rates, what: What, mut best: f64) -> Option<f64> {
+        let clearance = self.clearance;
+        match what {
+            What::Pair(p) => {
+                let (ga, gb) = self.group_pairs[p];
+                let r = rates.rel(ga, gb);
+                for ba in self.groups[ga].bodies.clone() {
+                    for bb in self.groups[gb].bodies.clone() {
+                        self.pose_body(ba);
+                        self.pose_body(bb);
+                        let gap = (self.body_c[bb] - self.body_c[ba]).norm()
+                            - self.bodies[ba].bound.1
+                            - self.bodies[bb].bound.1
+                            - clearance;
+                        if gap >= 0.0 && gap >= r * best {
+                            continue;
+                        }
+                        let d =
+                            distance_within(&self.posed[ba], &self.posed[bb], clearance + r * best)
+                                .distance
+                                - clearance;
+                        if d < 0.0 {
+                            return None;
+                        }
+                        if d < r * best {
+                            best = d / r;
+                        }
+                    }
+                }
+            }
+            What::Floor(g) => {
+                let r = rates.abs(g);
                 for b in self.groups[g].bodies.clone() {
                     self.pose_body(b);
-                    let d = super::distance::distance_within(
-                        &self.posed[b],
-                        &obstacle,
-                        clearance + r * want,
-                    )
-                    .distance;
-                    if d < clearance {
+                    let low = self.posed[b].min_z() + FLOOR_TOLERANCE;
+                    if low < 0.0 {
                         return None;
                     }
-                    if r > 0.0 {
-                        safe = safe.min((d - clearance) / r);
+                    if low < r * best {
+                        best = low / r;
+                    }
+                }
+            }
+            What::Obstacle(o, g) => {
+                let r = rates.abs(g);
+                let (oc, or) = self.obstacles[o].bound;
+                let obstacle: Posed = self.obstacles[o].posed;
+                for b in self.groups[g].bodies.clone() {
+                    self.pose_body(b);
+                    let gap =
+                        (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 - clearance;
+                    if gap >= 0.0 && gap >= r * best {
+                        continue;
+                    }
+                    let d = distance_within(&self.posed[b], &obstacle, clearance + r * best)
+                        .distance
+                        - clearance;
+                    if d < 0.0 {
+                        return None;
+                    }
+                    if d < r * best {
+                        best = d / r;
                     }
                 }
             }
         }
-        Some(safe.max(0.0))
+        Some(best)
     }
+}
+
+/// A shape item of the swept check with its coarse step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Item {
+    step: f64,
+    what: What,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum What {
+    /// Index into the group pairs.
+    Pair(usize),
+    /// A group against the floor.
+    Floor(usize),
+    /// Obstacle, group.
+    Obstacle(usize, usize),
 }
 
 fn lerp(q0: &[f64], q1: &[f64], s: f64, out: &mut [f64]) {
