@@ -1,0 +1,302 @@
+//! The collision engine on the example schemes: the folding snake is
+//! clean at home and collides folded, swept motions catch what lies
+//! between clean end poses, adjacent pairs are never reported, obstacles
+//! and the floor are.
+
+use modarm::catalog::default_catalog;
+use modarm::collision::{Check, CollisionModel, Other};
+use modarm::diag::Source;
+use modarm::scheme::{load, Scheme};
+
+fn scheme_text(file: &str) -> String {
+    std::fs::read_to_string(format!("{}/schemes/{file}", env!("CARGO_MANIFEST_DIR")))
+        .expect("example scheme")
+}
+
+fn scheme(text: &str) -> Scheme {
+    load(
+        &Source::new("test.ron", text.to_string()),
+        &default_catalog(),
+    )
+    .expect("valid scheme")
+}
+
+fn model(file: &str) -> CollisionModel {
+    model_of(&scheme(&scheme_text(file)))
+}
+
+fn model_of(s: &Scheme) -> CollisionModel {
+    CollisionModel::build(&default_catalog(), s).expect("compiles")
+}
+
+fn q(m: &CollisionModel, user: &[f64]) -> Vec<f64> {
+    m.chain.from_user(user)
+}
+
+#[test]
+fn folding_is_clean_at_home_and_collides_folded() {
+    let mut m = model("folding.ron");
+    let home = m.chain.home();
+    assert!(m.check(&home).is_empty(), "home: {:?}", m.check(&home));
+    let folded = q(&m, &[0.0, 170.0, 170.0, 0.0]);
+    let contacts = m.check(&folded).to_vec();
+    // The first and the third rotation modules meet, and overlap.
+    let c = contacts
+        .iter()
+        .find(|c| {
+            c.kind == Check::Shape
+                && c.a.module == 1
+                && matches!(c.b, Other::Module(b) if b.module == 5)
+        })
+        .expect("module 1 meets module 5");
+    assert!(c.distance < 0.0, "they overlap: {}", c.distance);
+    // Closest points: for overlaps, the deepest points, that far apart along the separating axis.
+    let [pa, pb] = c.points;
+    assert!(pa.iter().chain(&pb).all(|v| v.is_finite()));
+    // The paper's check sees it too.
+    let centres = m.centre_check(&folded).to_vec();
+    assert!(centres
+        .iter()
+        .any(|c| c.kind == Check::Centre && c.distance < m.min_centre_distance));
+    assert!(m.collides(&folded));
+}
+
+#[test]
+fn shape_distances_of_a_folded_pair_are_exact() {
+    // Folded at 160/160 the couplings of modules 1 and 5 are a few mm
+    // apart; --all lists every pair with its exact distance.
+    let mut m = model("folding.ron");
+    let all = m.all_distances(&q(&m, &[0.0, 160.0, 160.0, 0.0]));
+    let d = all
+        .iter()
+        .filter(|c| {
+            c.kind == Check::Shape
+                && c.a.module == 1
+                && matches!(c.b, Other::Module(b) if b.module == 5)
+        })
+        .map(|c| c.distance)
+        .fold(f64::INFINITY, f64::min);
+    assert!(d > 2.0 && d < 5.0, "closest pair of modules 1 and 5: {d}");
+    for c in &all {
+        let [a, b] = c.points;
+        if c.kind == Check::Shape && c.distance > 0.0 {
+            let gap =
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            assert!(
+                (gap - c.distance).abs() < 1e-3,
+                "points {gap} apart, distance {}",
+                c.distance
+            );
+        }
+    }
+}
+
+#[test]
+fn adjacent_modules_are_never_reported() {
+    for file in [
+        "folding.ron",
+        "arm6.ron",
+        "arm8.ron",
+        "scara4.ron",
+        "planar3.ron",
+        "arm5.ron",
+    ] {
+        let mut m = model(file);
+        let n = m.chain.dof();
+        let mut seed = 7u64;
+        for _ in 0..200 {
+            let user: Vec<f64> = m
+                .chain
+                .joints
+                .iter()
+                .map(|j| {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let t = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                    j.to_user(j.min + (j.max - j.min) * t)
+                })
+                .collect();
+            assert_eq!(user.len(), n);
+            let qq = m.chain.from_user(&user);
+            let mut seen = m.check(&qq).to_vec();
+            seen.extend(m.all_distances(&qq));
+            for c in &seen {
+                if let Other::Module(b) = c.b {
+                    assert!(
+                        b.module >= c.a.module + 2,
+                        "{file}: modules {} and {} reported",
+                        c.a.module,
+                        b.module
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_motion_through_a_fold_is_caught_with_its_fraction() {
+    let mut m = model("folding.ron");
+    let start = q(&m, &[0.0, -160.0, -140.0, 0.0]);
+    let end = q(&m, &[0.0, -160.0, -90.0, 0.0]);
+    assert!(
+        m.check(&start).is_empty() && m.check(&end).is_empty(),
+        "both end poses are clean"
+    );
+    let sweep = m.sweep(&start, &end, 2.0);
+    let first = sweep.first.expect("the motion passes through a collision");
+    assert!(
+        first.fraction > 0.0 && first.fraction < 0.5,
+        "fraction {}",
+        first.fraction
+    );
+    assert!(first
+        .contacts
+        .iter()
+        .any(|c| c.kind == Check::Shape && c.a.module == 1));
+    // The reported pose is the first contact: a little earlier is clean.
+    let before: Vec<f64> = start
+        .iter()
+        .zip(&end)
+        .map(|(a, b)| a + (b - a) * (first.fraction - 0.01))
+        .collect();
+    assert!(m.check(&before).is_empty());
+    // A clean motion stays clean.
+    let home = m.chain.home();
+    let bent = q(&m, &[30.0, 40.0, -40.0, 20.0]);
+    assert!(m.check(&bent).is_empty());
+    assert!(!m.sweep(&home, &bent, 2.0).collides());
+}
+
+#[test]
+fn swept_checks_agree_with_dense_sampling() {
+    // Finer than the resolution, a plain pose-by-pose scan finds the same
+    // first contact (within the resolution) on several motions.
+    let mut m = model("folding.ron");
+    let motions = [
+        ([0.0, -160.0, -140.0, 0.0], [0.0, -160.0, -90.0, 0.0]),
+        ([0.0, 0.0, 0.0, 0.0], [0.0, 170.0, 170.0, 0.0]),
+        ([-60.0, 120.0, 30.0, 0.0], [60.0, 150.0, 150.0, 90.0]),
+        ([0.0, 20.0, 20.0, 0.0], [0.0, 150.0, 140.0, 0.0]),
+    ];
+    for (a, b) in motions {
+        let (qa, qb) = (q(&m, &a), q(&m, &b));
+        let sweep = m.sweep(&qa, &qb, 2.0);
+        let steps = 4000;
+        let dense = (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
+            let qs: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + (y - x) * s).collect();
+            m.collides(&qs)
+        });
+        match (sweep.first.as_ref().map(|f| f.fraction), dense) {
+            (None, None) => {}
+            (Some(f), Some(d)) => {
+                assert!((f - d).abs() < 0.02, "{a:?}->{b:?}: swept {f}, dense {d}")
+            }
+            (f, d) => panic!("{a:?}->{b:?}: swept {f:?}, dense {d:?}"),
+        }
+    }
+}
+
+#[test]
+fn obstacles_and_the_floor_are_reported() {
+    let text = scheme_text("arm6.ron");
+    let mut s = scheme(&text);
+    let mut m = model_of(&s);
+    // Something below the floor: tip the arm over.
+    let mut found_floor = false;
+    for j2 in [90.0, -90.0, 110.0, -110.0] {
+        let mut user = m.chain.to_user(&m.chain.home());
+        user[1] = j2;
+        let qq = m.chain.from_user(&user);
+        if m.chain.out_of_limits(&qq).is_some() {
+            continue;
+        }
+        if m.check(&qq)
+            .iter()
+            .any(|c| c.kind == Check::Floor && c.distance < 0.0 && c.b == Other::Floor)
+        {
+            found_floor = true;
+        }
+    }
+    assert!(
+        found_floor,
+        "tipping arm6 over puts something below the floor"
+    );
+    // An obstacle around the tool point at home (80 mm beyond the last face).
+    m.check(&m.chain.home());
+    let tool = m.frames().tool.translation.vector;
+    s.obstacles.push(modarm::scheme::Obstacle {
+        name: "fixture".into(),
+        shape: modarm::catalog::Shape::Sphere {
+            center: [tool.x, tool.y, tool.z],
+            radius: 90.0,
+        },
+    });
+    let mut m = model_of(&s);
+    let home = m.chain.home();
+    let hits = m.check(&home).to_vec();
+    let fixture = s.obstacles.len() - 1;
+    let hit = hits
+        .iter()
+        .find(|c| c.kind == Check::Obstacle && c.b == Other::Obstacle(fixture))
+        .expect("the obstacle is hit");
+    assert_eq!(
+        hit.a.module,
+        m.chain.module_count() - 1,
+        "the last module meets it"
+    );
+    assert!(
+        (hit.distance + 10.0).abs() < 1e-6,
+        "overlap 10 mm: {}",
+        hit.distance
+    );
+    let report = m.report(&home, &hits);
+    assert!(report.collides);
+    assert!(report.contacts.iter().any(|c| c.b.name == "fixture"));
+}
+
+#[test]
+fn allowed_pairs_are_not_reported() {
+    let text = scheme_text("folding.ron").replace(
+        "collision: (min_centre_distance: 70, clearance: 2),",
+        "collision: (min_centre_distance: 70, clearance: 2, allowed: [(1, 5)]),",
+    );
+    let mut m = model_of(&scheme(&text));
+    let folded = q(&m, &[0.0, 170.0, 170.0, 0.0]);
+    for c in m.check(&folded) {
+        if let Other::Module(b) = c.b {
+            assert!(
+                !(c.a.module == 1 && b.module == 5),
+                "allowed pair reported: {c:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn validation_rejects_overlap_and_floor_at_home() {
+    let catalog = default_catalog();
+    let folded = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 170, 0]");
+    let report =
+        load(&Source::new("folded.ron", folded), &catalog).expect_err("folded home overlaps");
+    let json = serde_json::to_string(&report.to_json()).unwrap();
+    assert!(json.contains("E0315"), "{json}");
+    let tipped = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 0, 0]");
+    let report = load(&Source::new("tipped.ron", tipped), &catalog).expect_err("below the floor");
+    let json = serde_json::to_string(&report.to_json()).unwrap();
+    assert!(json.contains("E0316"), "{json}");
+    for file in [
+        "folding.ron",
+        "arm5.ron",
+        "arm6.ron",
+        "arm8.ron",
+        "planar3.ron",
+        "scara4.ron",
+    ] {
+        assert!(
+            load(&Source::new(file, scheme_text(file)), &catalog).is_ok(),
+            "{file} is valid at home"
+        );
+    }
+}
