@@ -1,8 +1,13 @@
 //! Collision benches: the paper's centre check, the full self-collision
 //! check of the 8-DOF example (FK included), a swept 90-degree motion of
 //! every joint, and single primitive distances.
+//!
+//! Measured in CPU time of the benchmark thread (from the kernel's
+//! per-thread run time), not wall time: the build machine is shared, and
+//! wall time there mostly measures the other jobs.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, SamplingMode, Throughput};
 use modarm::catalog::{default_catalog, Shape};
 use modarm::collision::{distance, CollisionModel, Posed};
 use modarm::diag::Source;
@@ -21,7 +26,7 @@ fn user(m: &CollisionModel, v: &[f64]) -> Vec<f64> {
     m.chain.from_user(v)
 }
 
-fn checks(c: &mut Criterion) {
+fn checks(c: &mut Criterion<CpuTime>) {
     let mut m = model("arm8.ron");
     let home = m.chain.home();
     // Poses: home, a stretched pose and a curled (but clean) pose.
@@ -30,6 +35,9 @@ fn checks(c: &mut Criterion) {
         user(&m, &[50.0, 30.0, -40.0, 20.0, 60.0, -30.0, 45.0, 10.0]),
         user(&m, &[150.0, -60.0, 80.0, 120.0, -45.0, 100.0, -90.0, 30.0]),
     ];
+    let mut c = c.benchmark_group("check");
+    // Equal samples long enough for the kernel's run-time accounting.
+    c.sampling_mode(SamplingMode::Flat);
     for (k, q) in poses.iter().enumerate() {
         let n = m.check(q).len();
         eprintln!("arm8 pose {k}: {n} contacts");
@@ -72,7 +80,7 @@ fn posed(shape: Shape, t: [f64; 3], rpy: [f64; 3]) -> Posed {
     Posed::new(&shape, &at)
 }
 
-fn primitives(c: &mut Criterion) {
+fn primitives(c: &mut Criterion<CpuTime>) {
     let cube = Shape::Box {
         center: [0.0; 3],
         size: [60.0; 3],
@@ -130,12 +138,84 @@ fn primitives(c: &mut Criterion) {
             posed(cube, [40.0, 20.0, 10.0], tilt),
         ),
     ];
+    let mut c = c.benchmark_group("distance");
+    c.sampling_mode(SamplingMode::Flat);
     for (name, a, b) in cases {
-        c.bench_function(&format!("distance {name}"), |bn| {
+        c.bench_function(name, |bn| {
             bn.iter(|| black_box(distance(black_box(&a), black_box(&b))))
         });
     }
 }
 
-criterion_group!(benches, checks, primitives);
+/// CPU time of the calling thread, ns (`/proc/thread-self/schedstat`).
+pub struct CpuTime;
+
+fn thread_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .expect("per-thread CPU time from /proc/thread-self/schedstat (Linux)")
+}
+
+impl Measurement for CpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_ns()
+    }
+    fn end(&self, start: u64) -> u64 {
+        thread_ns() - start
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &Nanos
+    }
+}
+
+struct Nanos;
+
+impl ValueFormatter for Nanos {
+    fn scale_values(&self, typical: f64, values: &mut [f64]) -> &'static str {
+        let (div, unit) = if typical < 1e3 {
+            (1.0, "ns")
+        } else if typical < 1e6 {
+            (1e3, "µs")
+        } else {
+            (1e6, "ms")
+        };
+        values.iter_mut().for_each(|v| *v /= div);
+        unit
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        let n = match throughput {
+            Throughput::Bytes(n) | Throughput::BytesDecimal(n) | Throughput::Elements(n) => {
+                *n as f64
+            }
+        };
+        values.iter_mut().for_each(|v| *v = n * 1e9 / *v);
+        "elem/s"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(CpuTime).sample_size(20);
+    targets = checks, primitives
+}
 criterion_main!(benches);

@@ -224,8 +224,7 @@ fn obstacles_and_the_floor_are_reported() {
         "tipping arm6 over puts something below the floor"
     );
     // An obstacle around the tool point at home (80 mm beyond the last face).
-    m.check(&m.chain.home());
-    let tool = m.frames().tool.translation.vector;
+    let tool = m.chain.fk_tool(&m.chain.home()).translation.vector;
     s.obstacles.push(modarm::scheme::Obstacle {
         name: "fixture".into(),
         shape: modarm::catalog::Shape::Sphere {
@@ -297,6 +296,44 @@ fn validation_rejects_overlap_and_floor_at_home() {
         assert!(
             load(&Source::new(file, scheme_text(file)), &catalog).is_ok(),
             "{file} is valid at home"
+        );
+    }
+}
+
+#[test]
+fn distances_agree_with_bodies_posed_by_the_chains_fk() {
+    use modarm::collision::{distance, Posed};
+    use modarm::kinematics::Frames;
+    let mut m = model("arm8.ron");
+    let qq = q(&m, &[150.0, -60.0, 80.0, 120.0, -45.0, 100.0, -90.0, 30.0]);
+    let mut frames = Frames::new(&m.chain);
+    m.chain.fk_all(&qq, &mut frames);
+    let all = m.all_distances(&qq);
+    let posed = |b: usize| {
+        let body = &m.bodies[b];
+        Posed::new(&body.shape, frames.part(body.module, body.part))
+    };
+    let mut compared = 0;
+    for c in &all {
+        match (c.kind, c.b) {
+            (Check::Shape, Other::Module(b)) => {
+                let d = distance(&posed(c.a.item), &posed(b.item)).distance;
+                assert!((d - c.distance).abs() < 1e-4, "{d} vs {}", c.distance);
+                compared += 1;
+            }
+            (Check::Floor, _) => assert!((posed(c.a.item).min_z() - c.distance).abs() < 1e-9),
+            _ => {}
+        }
+    }
+    assert!(compared > 100);
+    // The centre check uses the chain's centres.
+    for c in all.iter().filter(|c| c.kind == Check::Centre) {
+        let p = m.chain.centre(&frames, c.a.item);
+        assert!(
+            (p.x - c.points[0][0]).abs()
+                + (p.y - c.points[0][1]).abs()
+                + (p.z - c.points[0][2]).abs()
+                < 1e-9
         );
     }
 }

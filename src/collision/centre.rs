@@ -74,7 +74,7 @@ impl CollisionModel {
     /// The paper's check alone at joint values `q` (rad / mm): every
     /// checked centre pair closer than the minimum centre distance.
     pub fn centre_check(&mut self, q: &[f64]) -> &[Contact] {
-        self.chain.fk_all(q, &mut self.frames);
+        self.fk(q);
         self.contacts.clear();
         self.centre_contacts();
         &self.contacts
@@ -103,8 +103,8 @@ impl CollisionModel {
 
     /// World positions of the centres for the current frames.
     pub(crate) fn pose_centres(&mut self) {
-        for k in 0..self.chain.centres.len() {
-            let p = self.chain.centre(&self.frames, k);
+        for (k, (anchor, at)) in self.centre_local.iter().enumerate() {
+            let p = self.joint[*anchor] * at;
             self.centres.x[k] = p.x;
             self.centres.y[k] = p.y;
             self.centres.z[k] = p.z;

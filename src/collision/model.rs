@@ -8,8 +8,9 @@
 
 use nalgebra::Point3;
 
-use crate::catalog::{Catalog, Part, Shape};
-use crate::kinematics::{Chain, Frames};
+use crate::catalog::{Catalog, JointKind, Part, Shape};
+use crate::kinematics::pose::{post_rotate_x, post_translate_x};
+use crate::kinematics::{Chain, Frames, Iso};
 use crate::scheme::Scheme;
 
 use super::distance::{distance, distance_within, floor_distance};
@@ -31,6 +32,11 @@ pub struct BodyDef {
     pub group: usize,
     /// Bounding sphere in the part's frame.
     pub(crate) bound: (Point3<f64>, f64),
+    /// The joint frame that carries it (0 world, k + 1 joint k after its
+    /// motion), the shape and its bounding centre in that frame.
+    pub(crate) anchor: usize,
+    pub(crate) local: Posed,
+    pub(crate) c: Point3<f64>,
 }
 
 /// A rigid group: the bodies on one part of one module.
@@ -39,7 +45,11 @@ pub(crate) struct Group {
     pub module: usize,
     pub part: Part,
     pub bodies: std::ops::Range<usize>,
+    /// Bounding sphere in the part's frame.
     pub bound: (Point3<f64>, f64),
+    /// As for bodies: carrying joint frame and bounding centre in it.
+    pub anchor: usize,
+    pub c: Point3<f64>,
 }
 
 /// An obstacle of the work cell, posed once.
@@ -68,8 +78,10 @@ pub struct CollisionModel {
     /// Groups checked against the floor (the base stands on it).
     pub(crate) floor_groups: Vec<usize>,
     type_names: Vec<String>,
-    // Per-check buffers.
-    pub(crate) frames: Frames,
+    /// Centres of the paper's check: carrying joint frame, point in it.
+    pub(crate) centre_local: Vec<(usize, Point3<f64>)>,
+    // Per-check buffers: the joint frames ([0] the world).
+    pub(crate) joint: Vec<Iso>,
     pub(crate) group_c: Vec<Point3<f64>>,
     pub(crate) body_c: Vec<Point3<f64>>,
     pub(crate) posed: Vec<Posed>,
@@ -98,6 +110,33 @@ impl CollisionModel {
     /// Builds the model of `scheme` (compiled as `chain`) with `catalog`'s
     /// bodies.
     pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> CollisionModel {
+        // Everything rides on the frame of the last joint before it: the
+        // constant transform from that frame to the part's is folded into
+        // the shapes once, so FK only computes the joint frames.
+        let n = chain.dof();
+        let zero = vec![0.0; n];
+        let mut frames0 = Frames::new(chain);
+        chain.fk_all(&zero, &mut frames0);
+        let mut joint0 = vec![Iso::identity(); n + 1];
+        joint_frames(chain, &zero, &mut joint0);
+        let anchor_of = |module: usize, part: Part| -> (usize, Iso) {
+            let k = (0..n)
+                .rev()
+                .find(|&j| {
+                    let jm = chain.joints[j].module;
+                    jm < module || (jm == module && part == Part::Moving)
+                })
+                .map_or(0, |j| j + 1);
+            (k, joint0[k].inverse() * frames0.part(module, part))
+        };
+        let centre_local = chain
+            .centres
+            .iter()
+            .map(|c| {
+                let (k, t) = anchor_of(c.module, c.part);
+                (k, t * c.at)
+            })
+            .collect();
         let mut bodies = Vec::new();
         let mut groups = Vec::new();
         let mut type_names = Vec::new();
@@ -109,22 +148,31 @@ impl CollisionModel {
             for part in [Part::Fixed, Part::Moving] {
                 let start = bodies.len();
                 for b in ty.bodies.iter().filter(|b| b.part == part) {
+                    let k = anchor_of(m, part);
+                    let bound = local_bound(&b.shape);
                     bodies.push(BodyDef {
                         module: m,
                         part,
                         name: b.name.clone(),
                         shape: b.shape.clone(),
                         group: groups.len(),
-                        bound: local_bound(&b.shape),
+                        bound,
+                        anchor: k.0,
+                        local: Posed::new(&b.shape, &k.1),
+                        c: k.1 * bound.0,
                     });
                 }
                 if bodies.len() > start {
                     let spheres: Vec<_> = bodies[start..].iter().map(|b| b.bound).collect();
+                    let bound = enclosing_sphere(&spheres);
+                    let k = anchor_of(m, part);
                     groups.push(Group {
                         module: m,
                         part,
                         bodies: start..bodies.len(),
-                        bound: enclosing_sphere(&spheres),
+                        bound,
+                        anchor: k.0,
+                        c: k.1 * bound.0,
                     });
                 }
             }
@@ -143,7 +191,7 @@ impl CollisionModel {
         let floor_groups = (0..groups.len())
             .filter(|g| groups[*g].module != 0)
             .collect();
-        let id = crate::kinematics::Iso::identity();
+        let id = Iso::identity();
         let obstacles = scheme
             .obstacles
             .iter()
@@ -163,7 +211,8 @@ impl CollisionModel {
             reach,
             sweep_pref: Vec::new(),
             sweep_items: Vec::new(),
-            frames: Frames::new(chain),
+            joint: vec![Iso::identity(); n + 1],
+            centre_local,
             chain: chain.clone(),
             obstacles,
             clearance: scheme.collision.clearance,
@@ -205,17 +254,12 @@ impl CollisionModel {
         self.type_names.get(m).map_or("?", String::as_str)
     }
 
-    /// The frames of the last check (FK of its joint values).
-    pub fn frames(&self) -> &Frames {
-        &self.frames
-    }
-
     /// Every contact at joint values `q` (rad / mm): centre pairs below the
     /// minimum centre distance, body pairs and obstacles closer than the
     /// clearance, bodies below the floor. Empty = clean. Does not allocate
     /// (beyond growing the contact buffer the first time it is needed).
     pub fn check(&mut self, q: &[f64]) -> &[Contact] {
-        self.chain.fk_all(q, &mut self.frames);
+        self.fk(q);
         self.check_posed()
     }
 
@@ -224,13 +268,10 @@ impl CollisionModel {
         !self.check(q).is_empty()
     }
 
-    /// [`CollisionModel::check`] for frames the caller already has (FK of
-    /// the same chain), e.g. from a renderer.
-    pub fn check_frames(&mut self, frames: &Frames) -> &[Contact] {
-        self.frames.fixed.copy_from_slice(&frames.fixed);
-        self.frames.moving.copy_from_slice(&frames.moving);
-        self.frames.tool = frames.tool;
-        self.check_posed()
+    /// The joint frames for `q` (rad / mm), nothing else.
+    #[inline]
+    pub(crate) fn fk(&mut self, q: &[f64]) {
+        joint_frames(&self.chain, q, &mut self.joint);
     }
 
     /// Starts a new pose: group centres in world coordinates.
@@ -241,7 +282,7 @@ impl CollisionModel {
             self.generation = 1;
         }
         for (g, grp) in self.groups.iter().enumerate() {
-            self.group_c[g] = self.frames.part(grp.module, grp.part) * grp.bound.0;
+            self.group_c[g] = self.joint[grp.anchor] * grp.c;
         }
     }
 
@@ -250,9 +291,9 @@ impl CollisionModel {
     pub(crate) fn pose_body(&mut self, b: usize) {
         if self.posed_gen[b] != self.generation {
             let body = &self.bodies[b];
-            let frame = self.frames.part(body.module, body.part);
-            self.body_c[b] = frame * body.bound.0;
-            self.posed[b] = Posed::new(&body.shape, frame);
+            let frame = &self.joint[body.anchor];
+            self.body_c[b] = frame * body.c;
+            self.posed[b] = body.local.transformed(frame);
             self.posed_gen[b] = self.generation;
         }
     }
@@ -367,7 +408,7 @@ impl CollisionModel {
     /// Every checked pair with its exact distance at `q` (for listings and
     /// drawings; slower than [`CollisionModel::check`], allocates).
     pub fn all_distances(&mut self, q: &[f64]) -> Vec<Contact> {
-        self.chain.fk_all(q, &mut self.frames);
+        self.fk(q);
         self.begin();
         self.pose_centres();
         let mut out = Vec::new();
@@ -491,6 +532,30 @@ impl CollisionModel {
             clearance_mm: self.clearance,
             min_centre_distance_mm: self.min_centre_distance,
             contacts: records,
+        }
+    }
+}
+
+/// `out[k + 1]`: joint k's frame after its motion (x along its axis);
+/// `out[0]`: the world. The chain's folded segments make this one product
+/// per joint.
+#[inline]
+pub(crate) fn joint_frames(chain: &Chain, q: &[f64], out: &mut [Iso]) {
+    let n = chain.kinds.len();
+    debug_assert_eq!(q.len(), n);
+    out[0] = Iso::identity();
+    let mut t = chain.segs[0];
+    for i in 0..n {
+        match chain.kinds[i] {
+            JointKind::Revolute => {
+                let (s, c) = q[i].sin_cos();
+                post_rotate_x(&mut t, s, c);
+            }
+            JointKind::Prismatic => post_translate_x(&mut t, q[i]),
+        }
+        out[i + 1] = t;
+        if i + 1 < n {
+            t *= chain.segs[i + 1];
         }
     }
 }

@@ -61,6 +61,29 @@ impl Posed {
         }
     }
 
+    /// This shape moved by `iso`.
+    #[inline]
+    pub fn transformed(&self, iso: &Iso) -> Posed {
+        match *self {
+            Posed::Sphere { c, r } => Posed::Sphere { c: iso * c, r },
+            Posed::Capsule { a, b, r } => Posed::Capsule {
+                a: iso * a,
+                b: iso * b,
+                r,
+            },
+            Posed::Cylinder { a, b, r } => Posed::Cylinder {
+                a: iso * a,
+                b: iso * b,
+                r,
+            },
+            Posed::Box { c, rot, half } => Posed::Box {
+                c: iso * c,
+                rot: iso.rotation.matrix() * rot,
+                half,
+            },
+        }
+    }
+
     /// The point of the shape farthest along `u` (any length, not zero).
     #[inline]
     pub fn support(&self, u: &Vector3<f64>) -> Point3<f64> {

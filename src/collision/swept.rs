@@ -240,7 +240,7 @@ impl CollisionModel {
         let mut clean: Option<f64> = None;
         loop {
             lerp(q0, q1, s, &mut q);
-            self.chain.fk_all(&q, &mut self.frames);
+            self.fk(&q);
             samples += 1;
             let horizon = 1.0 - s;
             match self.advance(rates, horizon) {
