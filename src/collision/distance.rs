@@ -11,7 +11,7 @@
 //! shape axes, their cross products, the centre line): exact for box-box
 //! (the 15 SAT axes), an upper bound of the true depth otherwise.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::shapes::Posed;
 
@@ -67,9 +67,31 @@ pub fn distance_within(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
                 r: rb,
             },
         ) => rounded(*p0, *p1, *ra, *q0, *q1, *rb),
-        (Sphere { c, r }, Box { .. }) => sphere_box(*c, *r, b),
-        (Box { .. }, Sphere { c, r }) => flip(sphere_box(*c, *r, a)),
-        _ => general(a, b, cutoff),
+        (Sphere { c: p, r }, Box { c, rot, half }) => sphere_box(*p, *r, *c, rot, half),
+        (Box { c, rot, half }, Sphere { c: p, r }) => flip(sphere_box(*p, *r, *c, rot, half)),
+        _ => general(a, b, cutoff, 0.0),
+    }
+}
+
+/// A lower bound of the distance between `a` and `b`, at most `rel` (a
+/// fraction) below it, or any bound above `cutoff`: what a swept check
+/// needs to know how far it may advance. Overlaps give the exact (negative)
+/// distance as [`distance`] does.
+pub fn distance_lower_bound(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> f64 {
+    match (a, b) {
+        (Posed::Box { .. } | Posed::Cylinder { .. }, _)
+        | (_, Posed::Box { .. } | Posed::Cylinder { .. }) => {
+            if matches!(
+                (a, b),
+                (Posed::Sphere { .. }, Posed::Box { .. })
+                    | (Posed::Box { .. }, Posed::Sphere { .. })
+            ) {
+                distance_within(a, b, cutoff).distance
+            } else {
+                general(a, b, cutoff, rel.max(0.0)).distance
+            }
+        }
+        _ => distance_within(a, b, cutoff).distance,
     }
 }
 
@@ -176,10 +198,13 @@ pub fn segment_segment(
 }
 
 /// A sphere (centre `p`, radius `r`) against a box.
-fn sphere_box(p: Point3<f64>, r: f64, bx: &Posed) -> Separation {
-    let Posed::Box { c, rot, half } = bx else {
-        unreachable!("sphere_box is called with a box")
-    };
+fn sphere_box(
+    p: Point3<f64>,
+    r: f64,
+    c: Point3<f64>,
+    rot: &Matrix3<f64>,
+    half: &Vector3<f64>,
+) -> Separation {
     let local = rot.transpose() * (p - c);
     let clamped = Vector3::new(
         local.x.clamp(-half.x, half.x),
@@ -381,7 +406,7 @@ fn tetra_closest(s: &[Vert]) -> Option<Closest> {
 
 /// GJK between the cores of `a` and `b`, then the margins, then (if the
 /// cores overlap) the depth over candidate axes.
-fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
+fn general(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> Separation {
     let ma = a.margin();
     let mb = b.margin();
     let core_cut = cutoff + ma + mb;
@@ -412,6 +437,15 @@ fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
         let vw = v.dot(&w.w);
         if vw > 0.0 && vw * vw > core_cut * core_cut * vv {
             // Proven apart beyond the cutoff: a lower bound is enough.
+            let (pa, pb) = witness(&s, n, &bary);
+            return Separation {
+                distance: vw / vv.sqrt() - ma - mb,
+                pa,
+                pb,
+            };
+        }
+        if rel > 0.0 && vw > 0.0 && vv - vw <= rel * vv {
+            // The lower bound vw / |v| is within `rel` of the distance.
             let (pa, pb) = witness(&s, n, &bary);
             return Separation {
                 distance: vw / vv.sqrt() - ma - mb,

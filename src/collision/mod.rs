@@ -7,7 +7,7 @@ pub mod distance;
 pub mod home;
 pub mod shapes;
 
-pub use distance::{distance, distance_within, Separation};
+pub use distance::{distance, distance_lower_bound, distance_within, Separation};
 pub use shapes::Posed;
 pub mod model;
 pub mod report;

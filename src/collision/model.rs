@@ -94,6 +94,7 @@ pub struct CollisionModel {
     pub(crate) reach: super::swept::Reach,
     pub(crate) sweep_pref: Vec<f64>,
     pub(crate) sweep_items: Vec<super::swept::Item>,
+    pub(crate) moving: super::swept::Moving,
 }
 
 /// Whether modules `a` and `b` (module numbers, base 0) are checked
@@ -211,6 +212,7 @@ impl CollisionModel {
             reach,
             sweep_pref: Vec::new(),
             sweep_items: Vec::new(),
+            moving: Default::default(),
             joint: vec![Iso::identity(); n + 1],
             centre_local,
             chain: chain.clone(),

@@ -17,7 +17,7 @@
 use crate::catalog::{JointKind, Part};
 use crate::kinematics::{Chain, Frames};
 
-use super::distance::distance_within;
+use super::distance::{distance_lower_bound, distance_within};
 use super::model::{CollisionModel, Group, FLOOR_TOLERANCE};
 use super::report::Contact;
 use super::shapes::Posed;
@@ -187,169 +187,190 @@ impl Rates<'_> {
 }
 
 impl CollisionModel {
-    /// Checks the straight joint-space motion `q0` -> `q1` (rad / mm) with
-    /// poses at most `resolution` mm of point motion apart (see the module
-    /// notes); reports the first contact with its fraction, refined by
-    /// bisection to a tenth of the resolution.
+    /// Checks the straight joint-space motion `q0` -> `q1` (rad / mm, one
+    /// value per joint each) with poses at most `resolution` mm of point
+    /// motion apart (see the module notes); reports the first contact with
+    /// its fraction, refined by bisection to a tenth of the resolution.
     pub fn sweep(&mut self, q0: &[f64], q1: &[f64], resolution: f64) -> Sweep {
         let resolution = if resolution > 0.0 {
             resolution
         } else {
             DEFAULT_RESOLUTION
         };
-        let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
-        let mut pref = std::mem::take(&mut self.sweep_pref);
-        self.reach.prefix(&dq, &mut pref);
-        let reach = std::mem::take(&mut self.reach);
-        let rates = Rates {
-            reach: &reach,
-            pref: &pref,
-            groups: self.groups.len(),
-        };
-        let total = (0..reach.last.len())
-            .map(|i| rates.abs(i))
-            .fold(0.0f64, f64::max);
-        let result = self.sweep_with(q0, q1, resolution, total, &rates);
-        self.reach = reach;
-        self.sweep_pref = pref;
-        result
-    }
-
-    fn sweep_with(
-        &mut self,
-        q0: &[f64],
-        q1: &[f64],
-        resolution: f64,
-        total: f64,
-        rates: &Rates,
-    ) -> Sweep {
-        let mut q = q0.to_vec();
-        let mut samples = 0;
-        if total <= 0.0 {
-            samples += 1;
-            let hit = self.check(q0);
-            let first = (!hit.is_empty()).then(|| FirstContact {
+        let mut samples = 1;
+        // The start pose, fully: afterwards only what moves is looked at.
+        let hit = self.check(q0);
+        if !hit.is_empty() {
+            let first = FirstContact {
                 fraction: 0.0,
                 joints: q0.to_vec(),
                 contacts: hit.to_vec(),
-            });
-            return Sweep { samples, first };
+            };
+            return Sweep {
+                samples,
+                first: Some(first),
+            };
+        }
+        let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+        let mut pref = std::mem::take(&mut self.sweep_pref);
+        self.reach.prefix(&dq, &mut pref);
+        let mut mv = std::mem::take(&mut self.moving);
+        let total = self.moving_items(&pref, &mut mv);
+        self.sweep_pref = pref;
+        if total <= 0.0 {
+            self.moving = mv;
+            return Sweep {
+                samples,
+                first: None,
+            };
         }
         let min_step = resolution / total;
+        let mut q = q0.to_vec();
+        let mut clean = 0.0f64;
         let mut s = 0.0f64;
-        let mut clean: Option<f64> = None;
-        loop {
+        // The frames of the start pose are in place (the check above).
+        let hit = loop {
+            let step = match self.advance(&mv, 1.0 - s) {
+                None => break Some(s),
+                Some(step) => step,
+            };
+            if s >= 1.0 {
+                break None;
+            }
+            clean = s;
+            s = (s + step.max(min_step)).min(1.0);
             lerp(q0, q1, s, &mut q);
             self.fk(&q);
             samples += 1;
-            let horizon = 1.0 - s;
-            match self.advance(rates, horizon) {
-                None => {
-                    // First contact: bisect between the last clean pose and here.
-                    let mut hi = s;
-                    if let Some(mut lo) = clean {
-                        while (hi - lo) * total > 0.1 * resolution {
-                            let mid = 0.5 * (lo + hi);
-                            lerp(q0, q1, mid, &mut q);
-                            samples += 1;
-                            if self.collides(&q) {
-                                hi = mid;
-                            } else {
-                                lo = mid;
-                            }
-                        }
-                    }
-                    lerp(q0, q1, hi, &mut q);
-                    let contacts = self.check(&q).to_vec();
-                    return Sweep {
-                        samples,
-                        first: Some(FirstContact {
-                            fraction: hi,
-                            joints: q,
-                            contacts,
-                        }),
-                    };
-                }
-                Some(safe) => {
-                    if s >= 1.0 {
-                        return Sweep {
-                            samples,
-                            first: None,
-                        };
-                    }
-                    clean = Some(s);
-                    s = (s + safe.max(min_step)).min(1.0);
+        };
+        let result = hit.map(|s| {
+            // First contact: bisect between the last clean pose and here.
+            let (mut lo, mut hi) = (clean, s);
+            while (hi - lo) * total > 0.1 * resolution {
+                let mid = 0.5 * (lo + hi);
+                lerp(q0, q1, mid, &mut q);
+                samples += 1;
+                if self.collides(&q) {
+                    hi = mid;
+                } else {
+                    lo = mid;
                 }
             }
+            lerp(q0, q1, hi, &mut q);
+            let contacts = self.check(&q).to_vec();
+            FirstContact {
+                fraction: hi,
+                joints: q.clone(),
+                contacts,
+            }
+        });
+        self.moving = mv;
+        Sweep {
+            samples,
+            first: result,
         }
     }
 
-    /// At the pose in `self.frames`: None if it collides, else a fraction
-    /// of motion (at most `horizon`) over which nothing can come into
-    /// contact. Centre distances are exact; the shape items (group pairs,
-    /// floor, obstacles) first get a bounding-sphere step, and only those
-    /// whose step is below the best step found so far are refined to body
-    /// spheres and then exact distances, the smallest first, so that few
-    /// exact distances are computed.
-    fn advance(&mut self, rates: &Rates, horizon: f64) -> Option<f64> {
-        self.begin();
-        let mut best = horizon;
-        // The paper's check (exact, cheap).
-        self.pose_centres();
-        let min = self.min_centre_distance;
-        let min2 = min * min;
+    /// The items whose distances change along the motion, with how fast
+    /// (mm per unit fraction); returns the fastest point motion.
+    fn moving_items(&self, pref: &[f64], mv: &mut Moving) -> f64 {
+        let rates = Rates {
+            reach: &self.reach,
+            pref,
+            groups: self.groups.len(),
+        };
+        mv.clear();
         let c = &self.centres;
         for i in 0..c.x.len() {
             for j in c.start[i]..c.x.len() {
-                let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
-                let d2 = dx * dx + dy * dy + dz * dz;
-                if d2 < min2 && !c.allowed.contains(&(i, j)) {
-                    return None;
-                }
                 let r = rates.rel(rates.centre(i), rates.centre(j));
-                if r > 0.0 && d2 < (min + r * best).powi(2) && !c.allowed.contains(&(i, j)) {
-                    best = best.min((d2.sqrt() - min) / r);
+                if r > 0.0 && !c.allowed.contains(&(i, j)) {
+                    mv.centres.push((i, j, r));
                 }
             }
         }
-        // Coarse steps of the shape items.
-        let clearance = self.clearance;
-        let mut items = std::mem::take(&mut self.sweep_items);
-        items.clear();
-        for (p, &(ga, gb)) in self.group_pairs.iter().enumerate() {
+        for &(ga, gb) in &self.group_pairs {
             let r = rates.rel(ga, gb);
-            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
-                - self.groups[ga].bound.1
-                - self.groups[gb].bound.1
-                - clearance;
-            if gap < 0.0 || gap < r * best {
-                items.push(Item {
-                    step: if gap < 0.0 { -1.0 } else { gap / r },
-                    what: What::Pair(p),
-                });
+            if r > 0.0 {
+                mv.pairs.push((ga, gb, r));
             }
         }
         for &g in &self.floor_groups {
             let r = rates.abs(g);
-            let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
-            if low < 0.0 || low < r * best {
+            if r > 0.0 {
+                mv.floor.push((g, r));
+            }
+        }
+        for o in 0..self.obstacles.len() {
+            for g in 0..self.groups.len() {
+                let r = rates.abs(g);
+                if r > 0.0 {
+                    mv.obstacles.push((o, g, r));
+                }
+            }
+        }
+        (0..self.reach.last.len())
+            .map(|i| rates.abs(i))
+            .fold(0.0f64, f64::max)
+    }
+
+    /// At the pose of the last FK: None if a moving item is in contact,
+    /// else a fraction of motion (at most `horizon`) over which none can
+    /// come into contact. Centre distances are exact; the shape items
+    /// (group pairs, floor, obstacles) first get a bounding-sphere step, and
+    /// only those below the best step found so far are refined (body
+    /// spheres, then distance bounds), the smallest first, so that few
+    /// distances are computed.
+    fn advance(&mut self, mv: &Moving, horizon: f64) -> Option<f64> {
+        self.begin();
+        let mut best = horizon;
+        self.pose_centres();
+        let min = self.min_centre_distance;
+        let c = &self.centres;
+        for &(i, j, r) in &mv.centres {
+            let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let reach = min + r * best;
+            if d2 < reach * reach {
+                let d = d2.sqrt();
+                if d < min {
+                    return None;
+                }
+                best = (d - min) / r;
+            }
+        }
+        let clearance = self.clearance;
+        let mut items = std::mem::take(&mut self.sweep_items);
+        items.clear();
+        for &(ga, gb, r) in &mv.pairs {
+            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
+                - self.groups[ga].bound.1
+                - self.groups[gb].bound.1
+                - clearance;
+            if gap < r * best {
                 items.push(Item {
-                    step: if low < 0.0 { -1.0 } else { low / r },
-                    what: What::Floor(g),
+                    step: gap / r,
+                    what: What::Pair(ga, gb, r),
                 });
             }
         }
-        for (o, obs) in self.obstacles.iter().enumerate() {
-            let (oc, or) = obs.bound;
-            for g in 0..self.groups.len() {
-                let r = rates.abs(g);
-                let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
-                if gap < 0.0 || gap < r * best {
-                    items.push(Item {
-                        step: if gap < 0.0 { -1.0 } else { gap / r },
-                        what: What::Obstacle(o, g),
-                    });
-                }
+        for &(g, r) in &mv.floor {
+            let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
+            if low < r * best {
+                items.push(Item {
+                    step: low / r,
+                    what: What::Floor(g, r),
+                });
+            }
+        }
+        for &(o, g, r) in &mv.obstacles {
+            let (oc, or) = self.obstacles[o].bound;
+            let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
+            if gap < r * best {
+                items.push(Item {
+                    step: gap / r,
+                    what: What::Obstacle(o, g, r),
+                });
             }
         }
         // The most limiting item first, then every item that still limits.
@@ -361,7 +382,7 @@ impl CollisionModel {
             if it.step >= best {
                 continue;
             }
-            match self.refine(rates, it.what, best) {
+            match self.refine(it.what, best) {
                 None => {
                     result = None;
                     break;
@@ -375,12 +396,10 @@ impl CollisionModel {
 
     /// Body-level step of one item (None: in contact now), not looking
     /// closer at anything that cannot limit below `best`.
-    fn refine(&mut self, rates: &Rates, what: What, mut best: f64) -> Option<f64> {
+    fn refine(&mut self, what: What, mut best: f64) -> Option<f64> {
         let clearance = self.clearance;
         match what {
-            What::Pair(p) => {
-                let (ga, gb) = self.group_pairs[p];
-                let r = rates.rel(ga, gb);
+            What::Pair(ga, gb, r) => {
                 for ba in self.groups[ga].bodies.clone() {
                     for bb in self.groups[gb].bodies.clone() {
                         self.pose_body(ba);
@@ -389,24 +408,21 @@ impl CollisionModel {
                             - self.bodies[ba].bound.1
                             - self.bodies[bb].bound.1
                             - clearance;
-                        if gap >= 0.0 && gap >= r * best {
+                        if gap >= r * best {
                             continue;
                         }
-                        let d =
-                            distance_within(&self.posed[ba], &self.posed[bb], clearance + r * best)
-                                .distance
-                                - clearance;
-                        if d < 0.0 {
-                            return None;
-                        }
+                        let d = self.bound_or_contact(
+                            &self.posed[ba],
+                            &self.posed[bb],
+                            clearance + r * best,
+                        )?;
                         if d < r * best {
                             best = d / r;
                         }
                     }
                 }
             }
-            What::Floor(g) => {
-                let r = rates.abs(g);
+            What::Floor(g, r) => {
                 for b in self.groups[g].bodies.clone() {
                     self.pose_body(b);
                     let low = self.posed[b].min_z() + FLOOR_TOLERANCE;
@@ -418,23 +434,18 @@ impl CollisionModel {
                     }
                 }
             }
-            What::Obstacle(o, g) => {
-                let r = rates.abs(g);
+            What::Obstacle(o, g, r) => {
                 let (oc, or) = self.obstacles[o].bound;
                 let obstacle: Posed = self.obstacles[o].posed;
                 for b in self.groups[g].bodies.clone() {
                     self.pose_body(b);
                     let gap =
                         (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 - clearance;
-                    if gap >= 0.0 && gap >= r * best {
+                    if gap >= r * best {
                         continue;
                     }
-                    let d = distance_within(&self.posed[b], &obstacle, clearance + r * best)
-                        .distance
-                        - clearance;
-                    if d < 0.0 {
-                        return None;
-                    }
+                    let d =
+                        self.bound_or_contact(&self.posed[b], &obstacle, clearance + r * best)?;
                     if d < r * best {
                         best = d / r;
                     }
@@ -442,6 +453,37 @@ impl CollisionModel {
             }
         }
         Some(best)
+    }
+
+    /// The gap beyond the clearance between two shapes as a lower bound
+    /// (within 5 %), or None if they are closer than the clearance.
+    #[inline]
+    fn bound_or_contact(&self, a: &Posed, b: &Posed, cutoff: f64) -> Option<f64> {
+        let clearance = self.clearance;
+        let lower = distance_lower_bound(a, b, cutoff, 0.05);
+        if lower >= clearance {
+            return Some(lower - clearance);
+        }
+        let exact = distance_within(a, b, clearance).distance;
+        (exact >= clearance).then_some(exact - clearance)
+    }
+}
+
+/// What changes along one motion: (items, rate in mm per unit fraction).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Moving {
+    centres: Vec<(usize, usize, f64)>,
+    pairs: Vec<(usize, usize, f64)>,
+    floor: Vec<(usize, f64)>,
+    obstacles: Vec<(usize, usize, f64)>,
+}
+
+impl Moving {
+    fn clear(&mut self) {
+        self.centres.clear();
+        self.pairs.clear();
+        self.floor.clear();
+        self.obstacles.clear();
     }
 }
 
@@ -454,12 +496,12 @@ pub(crate) struct Item {
 
 #[derive(Debug, Clone, Copy)]
 enum What {
-    /// Index into the group pairs.
-    Pair(usize),
+    /// Two groups and their relative rate.
+    Pair(usize, usize, f64),
     /// A group against the floor.
-    Floor(usize),
+    Floor(usize, f64),
     /// Obstacle, group.
-    Obstacle(usize, usize),
+    Obstacle(usize, usize, f64),
 }
 
 fn lerp(q0: &[f64], q1: &[f64], s: f64, out: &mut [f64]) {
