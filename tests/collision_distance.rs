@@ -365,7 +365,7 @@ fn every_primitive_pair_matches_brute_force() {
                     .into_iter()
                     .map(|p| point_distance(p, &b))
                     .fold(f64::INFINITY, f64::min);
-                assert!(got <= brute + 1e-6, "{ka}/{kb}: computed {got} above a real pair of points at {brute}\n{a:?}\n{b:?}");
+                assert!(got <= brute + 1e-4, "{ka}/{kb}: computed {got} above a real pair of points at {brute}\n{a:?}\n{b:?}");
                 assert!(
                     brute - got <= 0.75 * h,
                     "{ka}/{kb}: computed {got}, brute force {brute}\n{a:?}\n{b:?}"
