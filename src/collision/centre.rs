@@ -58,15 +58,15 @@ impl Centres {
     fn count_below(&self, i: usize, min2: f64) -> usize {
         let (px, py, pz) = (self.x[i], self.y[i], self.z[i]);
         let s = self.start[i];
-        let (xs, ys, zs) = (&self.x[s..], &self.y[s..], &self.z[s..]);
-        let mut count = 0;
-        for k in 0..xs.len() {
-            let dx = xs[k] - px;
-            let dy = ys[k] - py;
-            let dz = zs[k] - pz;
-            count += usize::from(dx * dx + dy * dy + dz * dz < min2);
+        let n = self.x.len();
+        // Equal-length slices: no bounds checks, so the loop vectorises.
+        let (xs, ys, zs) = (&self.x[s..n], &self.y[s..n], &self.z[s..n]);
+        let mut count = 0u64;
+        for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
+            let (dx, dy, dz) = (x - px, y - py, z - pz);
+            count += u64::from(dx * dx + dy * dy + dz * dz < min2);
         }
-        count
+        count as usize
     }
 }
 
