@@ -56,14 +56,15 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
         },
         (Check::Obstacle, Other::Obstacle(o)) => Problem {
             code: "E0315",
-            message: format!(
-                "at home, {} {} is {} mm from obstacle \"{}\" (clearance {})",
-                name(c.a.module),
-                r.a.body.as_deref().unwrap_or(""),
-                fmt_num(c.distance),
-                r.b.name,
-                fmt_num(model.clearance)
-            ),
+            message: {
+                let what = format!("at home, {} {}", name(c.a.module), r.a.body.as_deref().unwrap_or(""));
+                let clearance = fmt_num(model.clearance);
+                if c.distance < 0.0 {
+                    format!("{what} overlaps obstacle \"{}\" by {} mm (clearance {clearance})", r.b.name, fmt_num(-c.distance))
+                } else {
+                    format!("{what} is {} mm from obstacle \"{}\" (clearance {clearance})", fmt_num(c.distance), r.b.name)
+                }
+            },
             path: FieldPath::field("obstacles").i(*o),
             help: "move the obstacle or change the home pose".into(),
         },
