@@ -343,11 +343,12 @@ impl CollisionModel {
         let mut items = std::mem::take(&mut self.sweep_items);
         items.clear();
         for &(ga, gb, r) in &mv.pairs {
-            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
-                - self.groups[ga].bound.1
-                - self.groups[gb].bound.1
-                - clearance;
-            if gap < r * best {
+            // Squared first: most pairs are far and need no square root.
+            let reach = self.groups[ga].bound.1 + self.groups[gb].bound.1 + clearance;
+            let d2 = (self.group_c[gb] - self.group_c[ga]).norm_squared();
+            let limit = reach + r * best;
+            if d2 < limit * limit {
+                let gap = d2.sqrt() - reach;
                 items.push(Item {
                     step: gap / r,
                     what: What::Pair(ga, gb, r),
