@@ -46,12 +46,8 @@ fn checks(c: &mut Criterion<CpuTime>) {
         m.check(&home);
         b.iter(|| black_box(m.centres_clear()))
     });
-    c.bench_function("centre check, arm8, with FK", |b| {
-        b.iter(|| black_box(m.centre_check(black_box(&home)).len()))
-    });
-    c.bench_function("full check, arm8 home, with FK", |b| {
-        b.iter(|| black_box(m.check(black_box(&home)).len()))
-    });
+    c.bench_function("centre check, arm8, with FK", |b| b.iter(|| black_box(m.centre_check(black_box(&home)).len())));
+    c.bench_function("full check, arm8 home, with FK", |b| b.iter(|| black_box(m.check(black_box(&home)).len())));
     c.bench_function("full check, arm8 3 poses, with FK (per pose)", |b| {
         let mut k = 0;
         b.iter(|| {
@@ -73,77 +69,30 @@ fn checks(c: &mut Criterion<CpuTime>) {
 }
 
 fn posed(shape: Shape, t: [f64; 3], rpy: [f64; 3]) -> Posed {
-    let at = Iso::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    );
+    let at = Iso::from_parts(Translation3::new(t[0], t[1], t[2]), Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]));
     Posed::new(&shape, &at)
 }
 
 fn primitives(c: &mut Criterion<CpuTime>) {
-    let cube = Shape::Box {
-        center: [0.0; 3],
-        size: [60.0; 3],
-    };
-    let cylinder = Shape::Cylinder {
-        from: [-30.0, 0.0, 0.0],
-        to: [40.0, 0.0, 0.0],
-        radius: 26.0,
-    };
-    let capsule = Shape::Capsule {
-        from: [-30.0, 0.0, 0.0],
-        to: [40.0, 0.0, 0.0],
-        radius: 20.0,
-    };
-    let sphere = Shape::Sphere {
-        center: [0.0; 3],
-        radius: 20.0,
-    };
+    let cube = Shape::Box { center: [0.0; 3], size: [60.0; 3] };
+    let cylinder = Shape::Cylinder { from: [-30.0, 0.0, 0.0], to: [40.0, 0.0, 0.0], radius: 26.0 };
+    let capsule = Shape::Capsule { from: [-30.0, 0.0, 0.0], to: [40.0, 0.0, 0.0], radius: 20.0 };
+    let sphere = Shape::Sphere { center: [0.0; 3], radius: 20.0 };
     let far = [90.0, 50.0, 40.0];
     let tilt = [0.3, 0.5, 0.7];
     let cases = [
-        (
-            "capsule-capsule",
-            posed(capsule.clone(), [0.0; 3], [0.0; 3]),
-            posed(capsule.clone(), far, tilt),
-        ),
-        (
-            "sphere-box",
-            posed(sphere, [0.0; 3], [0.0; 3]),
-            posed(cube.clone(), far, tilt),
-        ),
-        (
-            "box-box",
-            posed(cube.clone(), [0.0; 3], [0.0; 3]),
-            posed(cube.clone(), far, tilt),
-        ),
-        (
-            "cylinder-box",
-            posed(cylinder.clone(), [0.0; 3], [0.0; 3]),
-            posed(cube.clone(), far, tilt),
-        ),
-        (
-            "cylinder-cylinder",
-            posed(cylinder.clone(), [0.0; 3], [0.0; 3]),
-            posed(cylinder.clone(), far, tilt),
-        ),
-        (
-            "capsule-box",
-            posed(capsule, [0.0; 3], [0.0; 3]),
-            posed(cube.clone(), far, tilt),
-        ),
-        (
-            "box-box overlapping",
-            posed(cube.clone(), [0.0; 3], [0.0; 3]),
-            posed(cube, [40.0, 20.0, 10.0], tilt),
-        ),
+        ("capsule-capsule", posed(capsule.clone(), [0.0; 3], [0.0; 3]), posed(capsule.clone(), far, tilt)),
+        ("sphere-box", posed(sphere, [0.0; 3], [0.0; 3]), posed(cube.clone(), far, tilt)),
+        ("box-box", posed(cube.clone(), [0.0; 3], [0.0; 3]), posed(cube.clone(), far, tilt)),
+        ("cylinder-box", posed(cylinder.clone(), [0.0; 3], [0.0; 3]), posed(cube.clone(), far, tilt)),
+        ("cylinder-cylinder", posed(cylinder.clone(), [0.0; 3], [0.0; 3]), posed(cylinder.clone(), far, tilt)),
+        ("capsule-box", posed(capsule, [0.0; 3], [0.0; 3]), posed(cube.clone(), far, tilt)),
+        ("box-box overlapping", posed(cube.clone(), [0.0; 3], [0.0; 3]), posed(cube, [40.0, 20.0, 10.0], tilt)),
     ];
     let mut c = c.benchmark_group("distance");
     c.sampling_mode(SamplingMode::Flat);
     for (name, a, b) in cases {
-        c.bench_function(name, |bn| {
-            bn.iter(|| black_box(distance(black_box(&a), black_box(&b))))
-        });
+        c.bench_function(name, |bn| bn.iter(|| black_box(distance(black_box(&a), black_box(&b)))));
     }
 }
 
@@ -194,16 +143,9 @@ impl ValueFormatter for Nanos {
         values.iter_mut().for_each(|v| *v /= div);
         unit
     }
-    fn scale_throughputs(
-        &self,
-        _typical: f64,
-        throughput: &Throughput,
-        values: &mut [f64],
-    ) -> &'static str {
+    fn scale_throughputs(&self, _typical: f64, throughput: &Throughput, values: &mut [f64]) -> &'static str {
         let n = match throughput {
-            Throughput::Bytes(n) | Throughput::BytesDecimal(n) | Throughput::Elements(n) => {
-                *n as f64
-            }
+            Throughput::Bytes(n) | Throughput::BytesDecimal(n) | Throughput::Elements(n) => *n as f64,
         };
         values.iter_mut().for_each(|v| *v = n * 1e9 / *v);
         "elem/s"

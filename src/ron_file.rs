@@ -19,55 +19,50 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
     let offset = source.offset(e.position.line, e.position.col);
     let end = token_end(&source.text, offset);
     let (code, message, help): (&'static str, String, Option<String>) = match &e.code {
-        E::NoSuchStructField {
-            expected, found, ..
-        } => (
-            "E0102",
-            format!("unknown field `{found}`"),
-            Some(format!("expected one of {}", list(expected))),
-        ),
+        E::NoSuchStructField { expected, found, .. } => {
+            ("E0102", format!("unknown field `{found}`"), Some(format!("expected one of {}", list(expected))))
+        }
         E::MissingStructField { field, outer } => (
             "E0103",
-            format!(
-                "missing field `{field}`{}",
-                outer
-                    .as_ref()
-                    .map(|o| format!(" in `{o}`"))
-                    .unwrap_or_default()
-            ),
+            format!("missing field `{field}`{}", outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default()),
             Some(format!("add `{field}: ...`")),
         ),
-        E::DuplicateStructField { field, .. } => (
-            "E0104",
-            format!("field `{field}` is given twice"),
-            Some("keep one of them".into()),
-        ),
-        E::NoSuchEnumVariant {
-            expected, found, ..
-        } => (
-            "E0105",
-            format!("unknown variant `{found}`"),
-            Some(format!("expected one of {}", list(expected))),
-        ),
-        E::InvalidValueForType { expected, found } => {
-            ("E0106", format!("expected {expected}, found {found}"), None)
+        E::DuplicateStructField { field, .. } => {
+            ("E0104", format!("field `{field}` is given twice"), Some("keep one of them".into()))
         }
-        E::ExpectedDifferentLength { expected, found } => (
-            "E0106",
-            format!("expected {expected}, found {found} elements"),
-            None,
-        ),
+        E::NoSuchEnumVariant { expected, found, .. } => {
+            ("E0105", format!("unknown variant `{found}`"), Some(format!("expected one of {}", list(expected))))
+        }
+        E::InvalidValueForType { expected, found } => ("E0106", format!("expected {expected}, found {found}"), None),
+        E::ExpectedDifferentLength { expected, found } => {
+            ("E0106", format!("expected {expected}, found {found} elements"), None)
+        }
         E::Message(m) => ("E0106", m.clone(), None),
-        E::Eof => (
-            "E0101",
-            "unexpected end of file".into(),
-            Some("a bracket or parenthesis is not closed".into()),
-        ),
-        other => ("E0101", format!("syntax error: {other}"), None),
+        E::Eof => ("E0101", "unexpected end of file".into(), Some("a bracket or parenthesis is not closed".into())),
+        other => {
+            let text = other.to_string();
+            // ron says "Expected integer" etc. for a value of the wrong type.
+            let typed = ["integer", "float", "boolean", "string", "char", "option", "unit", "array", "map"]
+                .iter()
+                .any(|t| text.to_ascii_lowercase().starts_with(&format!("expected {t}")));
+            if typed {
+                ("E0106", format!("wrong type: {}", lower_first(&text)), None)
+            } else {
+                ("E0101", format!("syntax error: {}", lower_first(&text)), None)
+            }
+        }
     };
-    let mut d = Diagnostic::error(code, message)
-        .at(offset..end)
-        .label("here");
+    // ron points just past an unknown field's name: point at the name itself.
+    let (offset, end) = match &e.code {
+        E::NoSuchStructField { found, .. } => {
+            match source.text[..offset.min(source.text.len())].rfind(found.as_str()) {
+                Some(i) => (i, i + found.len()),
+                None => (offset, end),
+            }
+        }
+        _ => (offset, end),
+    };
+    let mut d = Diagnostic::error(code, message).at(offset..end).label("here");
     if let Some(h) = help {
         d = d.help(h);
     }
@@ -75,11 +70,7 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
 }
 
 fn list(names: &[&str]) -> String {
-    names
-        .iter()
-        .map(|n| format!("`{n}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
 }
 
 /// End of the identifier or number starting at `offset` (at least 1 byte).
@@ -90,4 +81,12 @@ fn token_end(text: &str, offset: usize) -> usize {
         .find(|(_, c)| !(c.is_alphanumeric() || *c == '_' || *c == '.' || *c == '-'))
         .map_or(rest.len(), |(i, _)| i);
     offset + n.max(1).min(rest.len())
+}
+
+fn lower_first(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().chain(c).collect(),
+        None => String::new(),
+    }
 }

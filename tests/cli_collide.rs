@@ -17,9 +17,7 @@ fn home_is_clear_and_exits_0() {
         .args(["collide", &scheme("folding.ron")])
         .assert()
         .success()
-        .stdout(predicate::str::starts_with(
-            "clear at joints [0.000 0.000 0.000 0.000]",
-        ));
+        .stdout(predicate::str::starts_with("clear at joints [0.000 0.000 0.000 0.000]"));
 }
 
 #[test]
@@ -28,26 +26,15 @@ fn a_folded_pose_is_a_collision_and_exits_1() {
         .args(["collide", &scheme("folding.ron"), "--joints", "0 170 170 0"])
         .assert()
         .code(1)
-        .stdout(predicate::str::contains(
-            "collision at joints [0.000 170.000 170.000 0.000]",
-        ))
-        .stdout(predicate::str::contains(
-            "module 1 (rotation) coupling - module 5 (rotation) coupling",
-        ))
+        .stdout(predicate::str::contains("collision at joints [0.000 170.000 170.000 0.000]"))
+        .stdout(predicate::str::contains("module 1 (rotation) coupling - module 5 (rotation) coupling"))
         .stdout(predicate::str::contains("centres"));
 }
 
 #[test]
 fn json_names_pairs_checks_distances_and_points() {
     let out = modarm()
-        .args([
-            "collide",
-            &scheme("folding.ron"),
-            "--joints",
-            "0 170 170 0",
-            "--format",
-            "json",
-        ])
+        .args(["collide", &scheme("folding.ron"), "--joints", "0 170 170 0", "--format", "json"])
         .assert()
         .code(1)
         .get_output()
@@ -84,19 +71,10 @@ fn all_lists_every_pair_sorted_by_distance() {
         .stdout
         .clone();
     let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
-    let d: Vec<f64> = v["contacts"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["distance_mm"].as_f64().unwrap())
-        .collect();
+    let d: Vec<f64> = v["contacts"].as_array().unwrap().iter().map(|c| c["distance_mm"].as_f64().unwrap()).collect();
     assert!(d.len() > 100, "{} pairs", d.len());
     assert!(d.windows(2).all(|w| w[0] <= w[1]));
-    assert!(v["contacts"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .all(|c| c["collides"] == false));
+    assert!(v["contacts"].as_array().unwrap().iter().all(|c| c["collides"] == false));
 }
 
 #[test]
@@ -137,19 +115,9 @@ fn bad_joint_values_are_reported() {
         .assert()
         .code(1)
         .stderr(predicate::str::contains("--joints has 2 values"));
+    modarm().args(["collide", &scheme("folding.ron"), "--joints", "0 x 0 0"]).assert().code(2);
     modarm()
-        .args(["collide", &scheme("folding.ron"), "--joints", "0 x 0 0"])
-        .assert()
-        .code(2);
-    modarm()
-        .args([
-            "collide",
-            &scheme("folding.ron"),
-            "--to",
-            "0 0 0 0",
-            "--resolution",
-            "0",
-        ])
+        .args(["collide", &scheme("folding.ron"), "--to", "0 0 0 0", "--resolution", "0"])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("--resolution"));

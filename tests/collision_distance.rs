@@ -9,10 +9,7 @@ use nalgebra::{Point3, Rotation3, Translation3, Vector3};
 
 fn iso(t: [f64; 3], rpy_deg: [f64; 3]) -> Iso {
     let [r, p, y] = rpy_deg.map(f64::to_radians);
-    Iso::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        Rotation3::from_euler_angles(r, p, y),
-    )
+    Iso::from_parts(Translation3::new(t[0], t[1], t[2]), Rotation3::from_euler_angles(r, p, y))
 }
 
 fn boxs(center: [f64; 3], size: [f64; 3], at: &Iso) -> Posed {
@@ -36,70 +33,29 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 fn assert_dist(a: &Posed, b: &Posed, want: f64) {
     // GJK stops within 0.1 um of the distance; closed forms are exact.
     let s = distance(a, b);
-    assert!(
-        close(s.distance, want, 1e-4),
-        "distance {} != {want} for {a:?} / {b:?}",
-        s.distance
-    );
+    assert!(close(s.distance, want, 1e-4), "distance {} != {want} for {a:?} / {b:?}", s.distance);
     let r = distance(b, a);
-    assert!(
-        close(r.distance, want, 1e-4),
-        "reversed distance {} != {want}",
-        r.distance
-    );
+    assert!(close(r.distance, want, 1e-4), "reversed distance {} != {want}", r.distance);
     if want > 0.0 {
         // The closest points are that far apart and lie on the shapes.
-        assert!(
-            close((s.pa - s.pb).norm(), want, 1e-4),
-            "points {:?} {:?} not {want} apart",
-            s.pa,
-            s.pb
-        );
+        assert!(close((s.pa - s.pb).norm(), want, 1e-4), "points {:?} {:?} not {want} apart", s.pa, s.pb);
     }
 }
 
 #[test]
 fn sphere_and_capsule_pairs_match_hand_values() {
     let id = Iso::identity();
-    assert_dist(
-        &sph([0.0; 3], 10.0, &id),
-        &sph([30.0, 40.0, 0.0], 5.0, &id),
-        35.0,
-    );
-    assert_dist(
-        &sph([0.0; 3], 10.0, &id),
-        &sph([3.0, 4.0, 0.0], 5.0, &id),
-        -10.0,
-    );
+    assert_dist(&sph([0.0; 3], 10.0, &id), &sph([30.0, 40.0, 0.0], 5.0, &id), 35.0);
+    assert_dist(&sph([0.0; 3], 10.0, &id), &sph([3.0, 4.0, 0.0], 5.0, &id), -10.0);
     // A sphere beside the middle of a capsule, and beyond its end.
-    assert_dist(
-        &sph([0.0, 20.0, 0.0], 5.0, &id),
-        &cap([-50.0, 0.0, 0.0], [50.0, 0.0, 0.0], 10.0, &id),
-        5.0,
-    );
-    assert_dist(
-        &sph([80.0, 0.0, 0.0], 5.0, &id),
-        &cap([-50.0, 0.0, 0.0], [50.0, 0.0, 0.0], 10.0, &id),
-        15.0,
-    );
+    assert_dist(&sph([0.0, 20.0, 0.0], 5.0, &id), &cap([-50.0, 0.0, 0.0], [50.0, 0.0, 0.0], 10.0, &id), 5.0);
+    assert_dist(&sph([80.0, 0.0, 0.0], 5.0, &id), &cap([-50.0, 0.0, 0.0], [50.0, 0.0, 0.0], 10.0, &id), 15.0);
     // Crossing capsules 30 apart in z, and intersecting ones (depth r1 + r2).
     let a = cap([-50.0, 0.0, 0.0], [50.0, 0.0, 0.0], 5.0, &id);
-    assert_dist(
-        &a,
-        &cap([0.0, -50.0, 30.0], [0.0, 50.0, 30.0], 7.0, &id),
-        18.0,
-    );
-    assert_dist(
-        &a,
-        &cap([0.0, -50.0, 0.0], [0.0, 50.0, 0.0], 7.0, &id),
-        -12.0,
-    );
+    assert_dist(&a, &cap([0.0, -50.0, 30.0], [0.0, 50.0, 30.0], 7.0, &id), 18.0);
+    assert_dist(&a, &cap([0.0, -50.0, 0.0], [0.0, 50.0, 0.0], 7.0, &id), -12.0);
     // Parallel capsules.
-    assert_dist(
-        &a,
-        &cap([-20.0, 25.0, 0.0], [90.0, 25.0, 0.0], 5.0, &id),
-        15.0,
-    );
+    assert_dist(&a, &cap([-20.0, 25.0, 0.0], [90.0, 25.0, 0.0], 5.0, &id), 15.0);
 }
 
 #[test]
@@ -117,18 +73,10 @@ fn box_pairs_match_hand_values() {
     let id = Iso::identity();
     let a = boxs([0.0; 3], [60.0, 60.0, 60.0], &id);
     assert_dist(&a, &boxs([100.0, 0.0, 0.0], [60.0, 60.0, 60.0], &id), 40.0);
-    assert_dist(
-        &a,
-        &boxs([100.0, 100.0, 0.0], [60.0, 60.0, 60.0], &id),
-        (2.0f64 * 40.0 * 40.0).sqrt(),
-    );
+    assert_dist(&a, &boxs([100.0, 100.0, 0.0], [60.0, 60.0, 60.0], &id), (2.0f64 * 40.0 * 40.0).sqrt());
     // Turned 45 deg about z: its edge reaches 30*sqrt(2) towards a.
     let turned = iso([100.0, 0.0, 0.0], [0.0, 0.0, 45.0]);
-    assert_dist(
-        &a,
-        &boxs([0.0; 3], [60.0, 60.0, 60.0], &turned),
-        70.0 - 30.0 * 2f64.sqrt(),
-    );
+    assert_dist(&a, &boxs([0.0; 3], [60.0, 60.0, 60.0], &turned), 70.0 - 30.0 * 2f64.sqrt());
     // Overlapping by 10 along x: depth 10 (SAT is exact for boxes).
     assert_dist(&a, &boxs([50.0, 5.0, 0.0], [60.0, 60.0, 60.0], &id), -10.0);
 }
@@ -138,31 +86,15 @@ fn cylinder_pairs_match_hand_values() {
     let id = Iso::identity();
     let c = cyl([0.0, 0.0, 0.0], [0.0, 0.0, 100.0], 20.0, &id);
     // Side by side, parallel.
-    assert_dist(
-        &c,
-        &cyl([70.0, 0.0, 0.0], [70.0, 0.0, 100.0], 10.0, &id),
-        40.0,
-    );
+    assert_dist(&c, &cyl([70.0, 0.0, 0.0], [70.0, 0.0, 100.0], 10.0, &id), 40.0);
     // Coaxial, end to end.
-    assert_dist(
-        &c,
-        &cyl([0.0, 0.0, 130.0], [0.0, 0.0, 200.0], 30.0, &id),
-        30.0,
-    );
+    assert_dist(&c, &cyl([0.0, 0.0, 130.0], [0.0, 0.0, 200.0], 30.0, &id), 30.0);
     // A horizontal cylinder above the end face.
-    assert_dist(
-        &c,
-        &cyl([-50.0, 0.0, 115.0], [50.0, 0.0, 115.0], 5.0, &id),
-        10.0,
-    );
+    assert_dist(&c, &cyl([-50.0, 0.0, 115.0], [50.0, 0.0, 115.0], 5.0, &id), 10.0);
     // A cylinder resting beside a box face, and a sphere off the rim.
     assert_dist(&c, &boxs([55.0, 0.0, 50.0], [20.0, 20.0, 20.0], &id), 25.0);
     assert_dist(&c, &sph([23.0, 0.0, 104.0], 1.0, &id), 4.0);
-    assert_dist(
-        &c,
-        &cap([40.0, -60.0, 50.0], [40.0, 60.0, 50.0], 5.0, &id),
-        15.0,
-    );
+    assert_dist(&c, &cap([40.0, -60.0, 50.0], [40.0, 60.0, 50.0], 5.0, &id), 15.0);
 }
 
 #[test]
@@ -170,11 +102,7 @@ fn floor_heights_are_exact() {
     let tilted = iso([0.0, 0.0, 100.0], [0.0, 90.0, 0.0]);
     let c = cyl([0.0, 0.0, -50.0], [0.0, 0.0, 50.0], 20.0, &tilted); // lying along x
     assert!(close(c.min_z(), 80.0, 1e-9));
-    let b = boxs(
-        [0.0; 3],
-        [60.0, 60.0, 60.0],
-        &iso([0.0, 0.0, 10.0], [45.0, 0.0, 0.0]),
-    );
+    let b = boxs([0.0; 3], [60.0, 60.0, 60.0], &iso([0.0, 0.0, 10.0], [45.0, 0.0, 0.0]));
     assert!(close(b.min_z(), 10.0 - 30.0 * 2f64.sqrt(), 1e-9));
 }
 
@@ -224,11 +152,7 @@ fn surface(s: &Posed, h: f64) -> Vec<Point3<f64>> {
     let steps = |len: f64| ((len / h).ceil() as usize).max(1);
     let frame = |d: Vector3<f64>| {
         let u = d.normalize();
-        let t = if u.x.abs() < 0.9 {
-            Vector3::x()
-        } else {
-            Vector3::y()
-        };
+        let t = if u.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
         let v = u.cross(&t).normalize();
         (u, v, u.cross(&v))
     };
@@ -297,10 +221,7 @@ fn surface(s: &Posed, h: f64) -> Vec<Point3<f64>> {
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
@@ -310,39 +231,13 @@ impl Lcg {
 
 fn random_shape(rng: &mut Lcg, kind: usize) -> Posed {
     let at = iso(
-        [
-            rng.range(-60.0, 60.0),
-            rng.range(-60.0, 60.0),
-            rng.range(-60.0, 60.0),
-        ],
-        [
-            rng.range(-180.0, 180.0),
-            rng.range(-90.0, 90.0),
-            rng.range(-180.0, 180.0),
-        ],
+        [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)],
+        [rng.range(-180.0, 180.0), rng.range(-90.0, 90.0), rng.range(-180.0, 180.0)],
     );
     match kind {
-        0 => boxs(
-            [0.0; 3],
-            [
-                rng.range(10.0, 40.0),
-                rng.range(10.0, 40.0),
-                rng.range(10.0, 40.0),
-            ],
-            &at,
-        ),
-        1 => cyl(
-            [0.0, 0.0, -rng.range(5.0, 20.0)],
-            [0.0, 0.0, rng.range(5.0, 20.0)],
-            rng.range(5.0, 15.0),
-            &at,
-        ),
-        2 => cap(
-            [0.0, 0.0, -rng.range(5.0, 20.0)],
-            [0.0, 0.0, rng.range(5.0, 20.0)],
-            rng.range(3.0, 10.0),
-            &at,
-        ),
+        0 => boxs([0.0; 3], [rng.range(10.0, 40.0), rng.range(10.0, 40.0), rng.range(10.0, 40.0)], &at),
+        1 => cyl([0.0, 0.0, -rng.range(5.0, 20.0)], [0.0, 0.0, rng.range(5.0, 20.0)], rng.range(5.0, 15.0), &at),
+        2 => cap([0.0, 0.0, -rng.range(5.0, 20.0)], [0.0, 0.0, rng.range(5.0, 20.0)], rng.range(3.0, 10.0), &at),
         _ => sph([0.0; 3], rng.range(3.0, 15.0), &at),
     }
 }
@@ -362,15 +257,12 @@ fn every_primitive_pair_matches_brute_force() {
                 if got < 1.0 {
                     continue; // overlaps: covered by the hand-computed cases
                 }
-                let brute = surface(&a, h)
-                    .into_iter()
-                    .map(|p| point_distance(p, &b))
-                    .fold(f64::INFINITY, f64::min);
-                assert!(got <= brute + 1e-4, "{ka}/{kb}: computed {got} above a real pair of points at {brute}\n{a:?}\n{b:?}");
+                let brute = surface(&a, h).into_iter().map(|p| point_distance(p, &b)).fold(f64::INFINITY, f64::min);
                 assert!(
-                    brute - got <= 0.75 * h,
-                    "{ka}/{kb}: computed {got}, brute force {brute}\n{a:?}\n{b:?}"
+                    got <= brute + 1e-4,
+                    "{ka}/{kb}: computed {got} above a real pair of points at {brute}\n{a:?}\n{b:?}"
                 );
+                assert!(brute - got <= 0.75 * h, "{ka}/{kb}: computed {got}, brute force {brute}\n{a:?}\n{b:?}");
                 done += 1;
                 checked += 1;
             }

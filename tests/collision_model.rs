@@ -9,16 +9,11 @@ use modarm::diag::Source;
 use modarm::scheme::{load, Scheme};
 
 fn scheme_text(file: &str) -> String {
-    std::fs::read_to_string(format!("{}/schemes/{file}", env!("CARGO_MANIFEST_DIR")))
-        .expect("example scheme")
+    std::fs::read_to_string(format!("{}/schemes/{file}", env!("CARGO_MANIFEST_DIR"))).expect("example scheme")
 }
 
 fn scheme(text: &str) -> Scheme {
-    load(
-        &Source::new("test.ron", text.to_string()),
-        &default_catalog(),
-    )
-    .expect("valid scheme")
+    load(&Source::new("test.ron", text.to_string()), &default_catalog()).expect("valid scheme")
 }
 
 fn model(file: &str) -> CollisionModel {
@@ -43,11 +38,7 @@ fn folding_is_clean_at_home_and_collides_folded() {
     // The first and the third rotation modules meet, and overlap.
     let c = contacts
         .iter()
-        .find(|c| {
-            c.kind == Check::Shape
-                && c.a.module == 1
-                && matches!(c.b, Other::Module(b) if b.module == 5)
-        })
+        .find(|c| c.kind == Check::Shape && c.a.module == 1 && matches!(c.b, Other::Module(b) if b.module == 5))
         .expect("module 1 meets module 5");
     assert!(c.distance < 0.0, "they overlap: {}", c.distance);
     // Closest points: for overlaps, the deepest points, that far apart along the separating axis.
@@ -55,9 +46,7 @@ fn folding_is_clean_at_home_and_collides_folded() {
     assert!(pa.iter().chain(&pb).all(|v| v.is_finite()));
     // The paper's check sees it too.
     let centres = m.centre_check(&folded).to_vec();
-    assert!(centres
-        .iter()
-        .any(|c| c.kind == Check::Centre && c.distance < m.min_centre_distance));
+    assert!(centres.iter().any(|c| c.kind == Check::Centre && c.distance < m.min_centre_distance));
     assert!(m.collides(&folded));
 }
 
@@ -69,38 +58,22 @@ fn shape_distances_of_a_folded_pair_are_exact() {
     let all = m.all_distances(&q(&m, &[0.0, 160.0, 160.0, 0.0]));
     let d = all
         .iter()
-        .filter(|c| {
-            c.kind == Check::Shape
-                && c.a.module == 1
-                && matches!(c.b, Other::Module(b) if b.module == 5)
-        })
+        .filter(|c| c.kind == Check::Shape && c.a.module == 1 && matches!(c.b, Other::Module(b) if b.module == 5))
         .map(|c| c.distance)
         .fold(f64::INFINITY, f64::min);
     assert!(d > 2.0 && d < 5.0, "closest pair of modules 1 and 5: {d}");
     for c in &all {
         let [a, b] = c.points;
         if c.kind == Check::Shape && c.distance > 0.0 {
-            let gap =
-                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-            assert!(
-                (gap - c.distance).abs() < 1e-3,
-                "points {gap} apart, distance {}",
-                c.distance
-            );
+            let gap = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            assert!((gap - c.distance).abs() < 1e-3, "points {gap} apart, distance {}", c.distance);
         }
     }
 }
 
 #[test]
 fn adjacent_modules_are_never_reported() {
-    for file in [
-        "folding.ron",
-        "arm6.ron",
-        "arm8.ron",
-        "scara4.ron",
-        "planar3.ron",
-        "arm5.ron",
-    ] {
+    for file in ["folding.ron", "arm6.ron", "arm8.ron", "scara4.ron", "planar3.ron", "arm5.ron"] {
         let mut m = model(file);
         let n = m.chain.dof();
         let mut seed = 7u64;
@@ -110,9 +83,7 @@ fn adjacent_modules_are_never_reported() {
                 .joints
                 .iter()
                 .map(|j| {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                     let t = (seed >> 11) as f64 / (1u64 << 53) as f64;
                     j.to_user(j.min + (j.max - j.min) * t)
                 })
@@ -123,12 +94,7 @@ fn adjacent_modules_are_never_reported() {
             seen.extend(m.all_distances(&qq));
             for c in &seen {
                 if let Other::Module(b) = c.b {
-                    assert!(
-                        b.module >= c.a.module + 2,
-                        "{file}: modules {} and {} reported",
-                        c.a.module,
-                        b.module
-                    );
+                    assert!(b.module >= c.a.module + 2, "{file}: modules {} and {} reported", c.a.module, b.module);
                 }
             }
         }
@@ -140,27 +106,13 @@ fn a_motion_through_a_fold_is_caught_with_its_fraction() {
     let mut m = model("folding.ron");
     let start = q(&m, &[0.0, -160.0, -140.0, 0.0]);
     let end = q(&m, &[0.0, -160.0, -90.0, 0.0]);
-    assert!(
-        m.check(&start).is_empty() && m.check(&end).is_empty(),
-        "both end poses are clean"
-    );
+    assert!(m.check(&start).is_empty() && m.check(&end).is_empty(), "both end poses are clean");
     let sweep = m.sweep(&start, &end, 2.0);
     let first = sweep.first.expect("the motion passes through a collision");
-    assert!(
-        first.fraction > 0.0 && first.fraction < 0.5,
-        "fraction {}",
-        first.fraction
-    );
-    assert!(first
-        .contacts
-        .iter()
-        .any(|c| c.kind == Check::Shape && c.a.module == 1));
+    assert!(first.fraction > 0.0 && first.fraction < 0.5, "fraction {}", first.fraction);
+    assert!(first.contacts.iter().any(|c| c.kind == Check::Shape && c.a.module == 1));
     // The reported pose is the first contact: a little earlier is clean.
-    let before: Vec<f64> = start
-        .iter()
-        .zip(&end)
-        .map(|(a, b)| a + (b - a) * (first.fraction - 0.01))
-        .collect();
+    let before: Vec<f64> = start.iter().zip(&end).map(|(a, b)| a + (b - a) * (first.fraction - 0.01)).collect();
     assert!(m.check(&before).is_empty());
     // A clean motion stays clean.
     let home = m.chain.home();
@@ -212,25 +164,16 @@ fn obstacles_and_the_floor_are_reported() {
         if m.chain.out_of_limits(&qq).is_some() {
             continue;
         }
-        if m.check(&qq)
-            .iter()
-            .any(|c| c.kind == Check::Floor && c.distance < 0.0 && c.b == Other::Floor)
-        {
+        if m.check(&qq).iter().any(|c| c.kind == Check::Floor && c.distance < 0.0 && c.b == Other::Floor) {
             found_floor = true;
         }
     }
-    assert!(
-        found_floor,
-        "tipping arm6 over puts something below the floor"
-    );
+    assert!(found_floor, "tipping arm6 over puts something below the floor");
     // An obstacle around the tool point at home (80 mm beyond the last face).
     let tool = m.chain.fk_tool(&m.chain.home()).translation.vector;
     s.obstacles.push(modarm::scheme::Obstacle {
         name: "fixture".into(),
-        shape: modarm::catalog::Shape::Sphere {
-            center: [tool.x, tool.y, tool.z],
-            radius: 90.0,
-        },
+        shape: modarm::catalog::Shape::Sphere { center: [tool.x, tool.y, tool.z], radius: 90.0 },
     });
     let mut m = model_of(&s);
     let home = m.chain.home();
@@ -240,16 +183,8 @@ fn obstacles_and_the_floor_are_reported() {
         .iter()
         .find(|c| c.kind == Check::Obstacle && c.b == Other::Obstacle(fixture))
         .expect("the obstacle is hit");
-    assert_eq!(
-        hit.a.module,
-        m.chain.module_count() - 1,
-        "the last module meets it"
-    );
-    assert!(
-        (hit.distance + 10.0).abs() < 1e-6,
-        "overlap 10 mm: {}",
-        hit.distance
-    );
+    assert_eq!(hit.a.module, m.chain.module_count() - 1, "the last module meets it");
+    assert!((hit.distance + 10.0).abs() < 1e-6, "overlap 10 mm: {}", hit.distance);
     let report = m.report(&home, &hits);
     assert!(report.collides);
     assert!(report.contacts.iter().any(|c| c.b.name == "fixture"));
@@ -265,10 +200,7 @@ fn allowed_pairs_are_not_reported() {
     let folded = q(&m, &[0.0, 170.0, 170.0, 0.0]);
     for c in m.check(&folded) {
         if let Other::Module(b) = c.b {
-            assert!(
-                !(c.a.module == 1 && b.module == 5),
-                "allowed pair reported: {c:?}"
-            );
+            assert!(!(c.a.module == 1 && b.module == 5), "allowed pair reported: {c:?}");
         }
     }
 }
@@ -277,26 +209,15 @@ fn allowed_pairs_are_not_reported() {
 fn validation_rejects_overlap_and_floor_at_home() {
     let catalog = default_catalog();
     let folded = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 170, 0]");
-    let report =
-        load(&Source::new("folded.ron", folded), &catalog).expect_err("folded home overlaps");
+    let report = load(&Source::new("folded.ron", folded), &catalog).expect_err("folded home overlaps");
     let json = serde_json::to_string(&report.to_json()).unwrap();
     assert!(json.contains("E0315"), "{json}");
     let tipped = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 0, 0]");
     let report = load(&Source::new("tipped.ron", tipped), &catalog).expect_err("below the floor");
     let json = serde_json::to_string(&report.to_json()).unwrap();
     assert!(json.contains("E0316"), "{json}");
-    for file in [
-        "folding.ron",
-        "arm5.ron",
-        "arm6.ron",
-        "arm8.ron",
-        "planar3.ron",
-        "scara4.ron",
-    ] {
-        assert!(
-            load(&Source::new(file, scheme_text(file)), &catalog).is_ok(),
-            "{file} is valid at home"
-        );
+    for file in ["folding.ron", "arm5.ron", "arm6.ron", "arm8.ron", "planar3.ron", "scara4.ron"] {
+        assert!(load(&Source::new(file, scheme_text(file)), &catalog).is_ok(), "{file} is valid at home");
     }
 }
 
@@ -329,11 +250,6 @@ fn distances_agree_with_bodies_posed_by_the_chains_fk() {
     // The centre check uses the chain's centres.
     for c in all.iter().filter(|c| c.kind == Check::Centre) {
         let p = m.chain.centre(&frames, c.a.item);
-        assert!(
-            (p.x - c.points[0][0]).abs()
-                + (p.y - c.points[0][1]).abs()
-                + (p.z - c.points[0][2]).abs()
-                < 1e-9
-        );
+        assert!((p.x - c.points[0][0]).abs() + (p.y - c.points[0][1]).abs() + (p.z - c.points[0][2]).abs() < 1e-9);
     }
 }

@@ -63,6 +63,17 @@ pub enum Command {
     /// (the paper's check), module shapes, the floor and the obstacles.
     /// Exit 1 on collision.
     Collide(CollideArgs),
+    /// Inverse kinematics: joint values that put the tool at a pose.
+    Ik(IkArgs),
+    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    #[command(subcommand)]
+    Bus(super::bus::BusCommand),
+    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
+    /// sheet, or every scheme of a batch into a directory.
+    Render(RenderArgs),
+    /// Dry-run a motion program without motors: every command shown as it
+    /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
+    Check(CheckArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -116,6 +127,48 @@ pub struct FkArgs {
     pub all: bool,
 }
 
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["pose", "batch", "bench"])))]
+pub struct IkArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Target tool pose "x y z rx ry rz" (mm, deg; R = Rz Ry Rx).
+    #[arg(long, short, allow_hyphen_values = true, value_name = "POSE")]
+    pub pose: Option<String>,
+    /// Solve one pose per line of FILE (`-` for stdin); one answer line per
+    /// pose (JSON lines with --format json). Blank and `#` lines are skipped.
+    #[arg(long, value_name = "FILE", conflicts_with = "pose")]
+    pub batch: Option<PathBuf>,
+    /// Measure the solver on N random reachable targets (FK of joints drawn
+    /// within limits, fixed RNG seed, mid-range seed) and print solve rate,
+    /// mean, median and p99.
+    #[arg(long, value_name = "N", conflicts_with_all = ["pose", "batch"])]
+    pub bench: Option<usize>,
+    /// Start joints "j1 j2 ..." (deg / mm); default the home pose. The
+    /// nearest solution to the seed wins.
+    #[arg(long, short, allow_hyphen_values = true, value_name = "JOINTS")]
+    pub seed: Option<String>,
+    /// Match the position only (any orientation).
+    #[arg(long, conflicts_with = "mask")]
+    pub position_only: bool,
+    /// Match only some components: six 0/1 flags "x y z rx ry rz".
+    #[arg(long, value_name = "FLAGS")]
+    pub mask: Option<String>,
+    /// Axes of the mask's components: world, or the target's tool frame.
+    #[arg(long, value_enum, default_value_t = MaskAxes::World, value_name = "AXES")]
+    pub mask_axes: MaskAxes,
+    /// Time budget per pose, restarts included (ms); default 50, 5 for --bench.
+    #[arg(long, value_name = "MS")]
+    pub budget_ms: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MaskAxes {
+    World,
+    Tool,
+}
+
 #[derive(Debug, Subcommand)]
 pub enum GenerateCommand {
     /// Write one man page per subcommand into DIR.
@@ -148,4 +201,69 @@ pub struct CollideArgs {
     /// List every checked pair with its distance, not only the collisions.
     #[arg(long)]
     pub all: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Views: iso, front (from -y), back, left, right or side (from +x), top, bottom.\n\
+Exit codes: 0 written; 1 the scheme or joint values are wrong; 2 usage error, unreadable input or unwritable output.\n\
+Nothing is left behind on failure: files are written to a temporary name and renamed.")]
+pub struct RenderArgs {
+    /// Scheme files (RON); several need --out-dir.
+    #[arg(required = true, value_name = "SCHEME")]
+    pub schemes: Vec<PathBuf>,
+    /// Output file (.png).
+    #[arg(short, long, value_name = "FILE", required_unless_present = "out_dir", conflicts_with = "out_dir")]
+    pub output: Option<PathBuf>,
+    /// Render every scheme at its home pose into DIR, one PNG per scheme.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Joint values "j1 j2 ..." (deg for rotation modules, mm for linear);
+    /// default the scheme's home pose.
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: Option<String>,
+    /// Picture size in pixels (default 800x600; 1200x900 for sheets).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Viewpoint: azimuth and elevation in degrees (azimuth from +x towards
+    /// +y), or a view name.
+    #[arg(long, value_name = "AZ,EL", allow_hyphen_values = true, conflicts_with = "views")]
+    pub view: Option<String>,
+    /// Camera distance from the scene's centre (mm); the picture is always
+    /// framed to fit, so this sets the strength of the perspective.
+    #[arg(long, value_name = "MM")]
+    pub distance: Option<f64>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+    /// Several viewpoints in one sheet, e.g. `iso,front,side,top` (the
+    /// default when given without a value).
+    #[arg(long, value_name = "NAMES", num_args = 0..=1, default_missing_value = "iso,front,side,top")]
+    pub views: Option<String>,
+    /// The assembly sheet: the scheme built up module by module.
+    #[arg(long, conflicts_with_all = ["views", "joints"])]
+    pub assembly: bool,
+    /// Leave out module numbers.
+    #[arg(long)]
+    pub no_labels: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file (RON) with the taught arrays; default the program's
+    /// `USES "file"` (relative to the program).
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Wait for Enter before each command (the paper's STEP); `q` aborts.
+    #[arg(long)]
+    pub step: bool,
+    /// Input script: lines `TIME IN N ON|OFF` (default: every awaited
+    /// input arrives at once, `IF IN` reads OFF).
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
 }

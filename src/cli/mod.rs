@@ -3,11 +3,15 @@
 //! prints; data goes to stdout, diagnostics to stderr.
 
 mod args;
+mod bus;
 mod catalog;
+mod check;
 mod collide;
 mod context;
 mod fk;
 mod generate;
+mod ik;
+mod render;
 mod scheme;
 
 use std::io::Write;
@@ -25,11 +29,7 @@ pub fn main() -> u8 {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() {
-                exit::USAGE
-            } else {
-                exit::OK
-            };
+            return if e.use_stderr() { exit::USAGE } else { exit::OK };
         }
     };
     let ctx = Context::new(&cli);
@@ -39,6 +39,10 @@ pub fn main() -> u8 {
         Command::Fk(a) => fk::run(&ctx, a),
         Command::Generate(cmd) => generate::run(cmd),
         Command::Collide(a) => collide::run(&ctx, a),
+        Command::Ik(a) => ik::run(&ctx, a),
+        Command::Bus(cmd) => bus::run(&ctx, cmd),
+        Command::Render(a) => render::run(&ctx, a),
+        Command::Check(a) => check::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

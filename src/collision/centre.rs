@@ -25,32 +25,17 @@ pub(crate) struct Centres {
 impl Centres {
     pub(crate) fn new(modules: &[usize], allowed_modules: &[(usize, usize)]) -> Centres {
         let n = modules.len();
-        let start = (0..n)
-            .map(|i| {
-                (i + 1..n)
-                    .find(|&j| modules[j] > modules[i] + 1)
-                    .unwrap_or(n)
-            })
-            .collect();
+        let start = (0..n).map(|i| (i + 1..n).find(|&j| modules[j] > modules[i] + 1).unwrap_or(n)).collect();
         let mut allowed = Vec::new();
         for i in 0..n {
             for j in i + 1..n {
                 let (a, b) = (modules[i], modules[j]);
-                if allowed_modules
-                    .iter()
-                    .any(|&(x, y)| (x == a && y == b) || (x == b && y == a))
-                {
+                if allowed_modules.iter().any(|&(x, y)| (x == a && y == b) || (x == b && y == a)) {
                     allowed.push((i, j));
                 }
             }
         }
-        Centres {
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            z: vec![0.0; n],
-            start,
-            allowed,
-        }
+        Centres { x: vec![0.0; n], y: vec![0.0; n], z: vec![0.0; n], start, allowed }
     }
 
     /// How many checked pairs with centre `i` are closer than `sqrt(min2)`.
@@ -136,11 +121,7 @@ impl CollisionModel {
 
     pub(crate) fn centre_contact(&self, i: usize, j: usize, distance: f64) -> Contact {
         let (ci, cj) = (&self.chain.centres[i], &self.chain.centres[j]);
-        let member = |module: usize, item: usize| Member {
-            module,
-            type_id: self.chain.modules[module].type_id,
-            item,
-        };
+        let member = |module: usize, item: usize| Member { module, type_id: self.chain.modules[module].type_id, item };
         Contact {
             kind: Check::Centre,
             a: member(ci.module, i),

@@ -39,34 +39,9 @@ pub fn distance_within(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
     use Posed::*;
     match (a, b) {
         (Sphere { c: p, r: ra }, Sphere { c: q, r: rb }) => rounded(*p, *p, *ra, *q, *q, *rb),
-        (
-            Sphere { c: p, r: ra },
-            Capsule {
-                a: q0,
-                b: q1,
-                r: rb,
-            },
-        ) => rounded(*p, *p, *ra, *q0, *q1, *rb),
-        (
-            Capsule {
-                a: p0,
-                b: p1,
-                r: ra,
-            },
-            Sphere { c: q, r: rb },
-        ) => rounded(*p0, *p1, *ra, *q, *q, *rb),
-        (
-            Capsule {
-                a: p0,
-                b: p1,
-                r: ra,
-            },
-            Capsule {
-                a: q0,
-                b: q1,
-                r: rb,
-            },
-        ) => rounded(*p0, *p1, *ra, *q0, *q1, *rb),
+        (Sphere { c: p, r: ra }, Capsule { a: q0, b: q1, r: rb }) => rounded(*p, *p, *ra, *q0, *q1, *rb),
+        (Capsule { a: p0, b: p1, r: ra }, Sphere { c: q, r: rb }) => rounded(*p0, *p1, *ra, *q, *q, *rb),
+        (Capsule { a: p0, b: p1, r: ra }, Capsule { a: q0, b: q1, r: rb }) => rounded(*p0, *p1, *ra, *q0, *q1, *rb),
         (Sphere { c: p, r }, Box { c, rot, half }) => sphere_box(*p, *r, *c, rot, half),
         (Box { c, rot, half }, Sphere { c: p, r }) => flip(sphere_box(*p, *r, *c, rot, half)),
         _ => general(a, b, cutoff, 0.0),
@@ -79,13 +54,8 @@ pub fn distance_within(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
 /// distance as [`distance`] does.
 pub fn distance_lower_bound(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> f64 {
     match (a, b) {
-        (Posed::Box { .. } | Posed::Cylinder { .. }, _)
-        | (_, Posed::Box { .. } | Posed::Cylinder { .. }) => {
-            if matches!(
-                (a, b),
-                (Posed::Sphere { .. }, Posed::Box { .. })
-                    | (Posed::Box { .. }, Posed::Sphere { .. })
-            ) {
+        (Posed::Box { .. } | Posed::Cylinder { .. }, _) | (_, Posed::Box { .. } | Posed::Cylinder { .. }) => {
+            if matches!((a, b), (Posed::Sphere { .. }, Posed::Box { .. }) | (Posed::Box { .. }, Posed::Sphere { .. })) {
                 distance_within(a, b, cutoff).distance
             } else {
                 general(a, b, cutoff, rel.max(0.0)).distance
@@ -96,35 +66,16 @@ pub fn distance_lower_bound(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> f64 
 }
 
 fn flip(s: Separation) -> Separation {
-    Separation {
-        distance: s.distance,
-        pa: s.pb,
-        pb: s.pa,
-    }
+    Separation { distance: s.distance, pa: s.pb, pb: s.pa }
 }
 
 /// Two segments (points are zero-length segments) with radii.
-fn rounded(
-    p0: Point3<f64>,
-    p1: Point3<f64>,
-    ra: f64,
-    q0: Point3<f64>,
-    q1: Point3<f64>,
-    rb: f64,
-) -> Separation {
+fn rounded(p0: Point3<f64>, p1: Point3<f64>, ra: f64, q0: Point3<f64>, q1: Point3<f64>, rb: f64) -> Separation {
     let (ca, cb) = segment_segment(p0, p1, q0, q1);
     let d = cb - ca;
     let n = d.norm();
-    let dir = if n > 1e-12 {
-        d / n
-    } else {
-        any_perpendicular(&(p1 - p0), &(q1 - q0))
-    };
-    Separation {
-        distance: n - ra - rb,
-        pa: ca + dir * ra,
-        pb: cb - dir * rb,
-    }
+    let dir = if n > 1e-12 { d / n } else { any_perpendicular(&(p1 - p0), &(q1 - q0)) };
+    Separation { distance: n - ra - rb, pa: ca + dir * ra, pb: cb - dir * rb }
 }
 
 /// A unit vector perpendicular to both directions where possible.
@@ -134,11 +85,7 @@ fn any_perpendicular(u: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
         return c.normalize();
     }
     let base = if u.norm_squared() > 1e-18 { *u } else { *v };
-    let trial = if base.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
+    let trial = if base.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
     let p = base.cross(&trial);
     if p.norm_squared() > 1e-18 {
         p.normalize()
@@ -176,11 +123,7 @@ pub fn segment_segment(
         } else {
             let b = d1.dot(&d2);
             let denom = a * e - b * b;
-            let s0 = if denom > EPS * a * e {
-                ((b * f - c * e) / denom).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let s0 = if denom > EPS * a * e { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
             let t0 = (b * s0 + f) / e;
             if t0 < 0.0 {
                 t = 0.0;
@@ -198,29 +141,16 @@ pub fn segment_segment(
 }
 
 /// A sphere (centre `p`, radius `r`) against a box.
-fn sphere_box(
-    p: Point3<f64>,
-    r: f64,
-    c: Point3<f64>,
-    rot: &Matrix3<f64>,
-    half: &Vector3<f64>,
-) -> Separation {
+fn sphere_box(p: Point3<f64>, r: f64, c: Point3<f64>, rot: &Matrix3<f64>, half: &Vector3<f64>) -> Separation {
     let local = rot.transpose() * (p - c);
-    let clamped = Vector3::new(
-        local.x.clamp(-half.x, half.x),
-        local.y.clamp(-half.y, half.y),
-        local.z.clamp(-half.z, half.z),
-    );
+    let clamped =
+        Vector3::new(local.x.clamp(-half.x, half.x), local.y.clamp(-half.y, half.y), local.z.clamp(-half.z, half.z));
     let gap = local - clamped;
     let g = gap.norm();
     if g > 0.0 {
         let q = c + rot * clamped;
         let n = rot * gap / g;
-        return Separation {
-            distance: g - r,
-            pa: p - n * r,
-            pb: q,
-        };
+        return Separation { distance: g - r, pa: p - n * r, pb: q };
     }
     // Centre inside: leave through the nearest face.
     let mut best = 0;
@@ -236,11 +166,7 @@ fn sphere_box(
     let mut face = local;
     face[best] = sign * half[best];
     let n = rot.column(best) * sign;
-    Separation {
-        distance: -(margin + r),
-        pa: p - n * r,
-        pb: c + rot * face,
-    }
+    Separation { distance: -(margin + r), pa: p - n * r, pb: c + rot * face }
 }
 
 #[derive(Clone, Copy)]
@@ -263,32 +189,13 @@ fn segment_closest(s: &[Vert], i: usize, j: usize) -> Closest {
     let (a, b) = (s[i].w, s[j].w);
     let ab = b - a;
     let den = ab.norm_squared();
-    let t = if den > 0.0 {
-        (-a.dot(&ab) / den).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if den > 0.0 { (-a.dot(&ab) / den).clamp(0.0, 1.0) } else { 0.0 };
     if t <= 0.0 {
-        Closest {
-            v: a,
-            n: 1,
-            idx: [i, 0, 0],
-            bary: [1.0, 0.0, 0.0],
-        }
+        Closest { v: a, n: 1, idx: [i, 0, 0], bary: [1.0, 0.0, 0.0] }
     } else if t >= 1.0 {
-        Closest {
-            v: b,
-            n: 1,
-            idx: [j, 0, 0],
-            bary: [1.0, 0.0, 0.0],
-        }
+        Closest { v: b, n: 1, idx: [j, 0, 0], bary: [1.0, 0.0, 0.0] }
     } else {
-        Closest {
-            v: a + ab * t,
-            n: 2,
-            idx: [i, j, 0],
-            bary: [1.0 - t, t, 0.0],
-        }
+        Closest { v: a + ab * t, n: 2, idx: [i, j, 0], bary: [1.0 - t, t, 0.0] }
     }
 }
 
@@ -300,62 +207,32 @@ fn triangle_closest(s: &[Vert], i: usize, j: usize, k: usize) -> Closest {
     let d1 = -ab.dot(&a);
     let d2 = -ac.dot(&a);
     if d1 <= 0.0 && d2 <= 0.0 {
-        return Closest {
-            v: a,
-            n: 1,
-            idx: [i, 0, 0],
-            bary: [1.0, 0.0, 0.0],
-        };
+        return Closest { v: a, n: 1, idx: [i, 0, 0], bary: [1.0, 0.0, 0.0] };
     }
     let d3 = -ab.dot(&b);
     let d4 = -ac.dot(&b);
     if d3 >= 0.0 && d4 <= d3 {
-        return Closest {
-            v: b,
-            n: 1,
-            idx: [j, 0, 0],
-            bary: [1.0, 0.0, 0.0],
-        };
+        return Closest { v: b, n: 1, idx: [j, 0, 0], bary: [1.0, 0.0, 0.0] };
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let t = d1 / (d1 - d3);
-        return Closest {
-            v: a + ab * t,
-            n: 2,
-            idx: [i, j, 0],
-            bary: [1.0 - t, t, 0.0],
-        };
+        return Closest { v: a + ab * t, n: 2, idx: [i, j, 0], bary: [1.0 - t, t, 0.0] };
     }
     let d5 = -ab.dot(&c);
     let d6 = -ac.dot(&c);
     if d6 >= 0.0 && d5 <= d6 {
-        return Closest {
-            v: c,
-            n: 1,
-            idx: [k, 0, 0],
-            bary: [1.0, 0.0, 0.0],
-        };
+        return Closest { v: c, n: 1, idx: [k, 0, 0], bary: [1.0, 0.0, 0.0] };
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let t = d2 / (d2 - d6);
-        return Closest {
-            v: a + ac * t,
-            n: 2,
-            idx: [i, k, 0],
-            bary: [1.0 - t, t, 0.0],
-        };
+        return Closest { v: a + ac * t, n: 2, idx: [i, k, 0], bary: [1.0 - t, t, 0.0] };
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return Closest {
-            v: b + (c - b) * t,
-            n: 2,
-            idx: [j, k, 0],
-            bary: [1.0 - t, t, 0.0],
-        };
+        return Closest { v: b + (c - b) * t, n: 2, idx: [j, k, 0], bary: [1.0 - t, t, 0.0] };
     }
     let sum = va + vb + vc;
     if sum.abs() <= 0.0 || sum.is_nan() {
@@ -370,18 +247,12 @@ fn triangle_closest(s: &[Vert], i: usize, j: usize, k: usize) -> Closest {
     }
     let v = vb / sum;
     let w = vc / sum;
-    Closest {
-        v: a + ab * v + ac * w,
-        n: 3,
-        idx: [i, j, k],
-        bary: [1.0 - v - w, v, w],
-    }
+    Closest { v: a + ab * v + ac * w, n: 3, idx: [i, j, k], bary: [1.0 - v - w, v, w] }
 }
 
 /// None: the origin is inside the tetrahedron.
 fn tetra_closest(s: &[Vert]) -> Option<Closest> {
-    const FACES: [(usize, usize, usize, usize); 4] =
-        [(0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0)];
+    const FACES: [(usize, usize, usize, usize); 4] = [(0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0)];
     let mut best: Option<Closest> = None;
     for (i, j, k, o) in FACES {
         let (a, b, c, d) = (s[i].w, s[j].w, s[k].w, s[o].w);
@@ -394,10 +265,7 @@ fn tetra_closest(s: &[Vert]) -> Option<Closest> {
             continue;
         }
         let c = triangle_closest(s, i, j, k);
-        if best
-            .as_ref()
-            .map_or(true, |b| c.v.norm_squared() < b.v.norm_squared())
-        {
+        if best.as_ref().map_or(true, |b| c.v.norm_squared() < b.v.norm_squared()) {
             best = Some(c);
         }
     }
@@ -414,11 +282,7 @@ fn general(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> Separation {
     if v.norm_squared() < 1e-18 {
         v = Vector3::x();
     }
-    let mut s = [Vert {
-        w: Vector3::zeros(),
-        pa: Point3::origin(),
-        pb: Point3::origin(),
-    }; 4];
+    let mut s = [Vert { w: Vector3::zeros(), pa: Point3::origin(), pb: Point3::origin() }; 4];
     let first = |u: &Vector3<f64>| {
         let pa = a.core_support(&-u);
         let pb = b.core_support(u);
@@ -438,20 +302,12 @@ fn general(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> Separation {
         if vw > 0.0 && vw * vw > core_cut * core_cut * vv {
             // Proven apart beyond the cutoff: a lower bound is enough.
             let (pa, pb) = witness(&s, n, &bary);
-            return Separation {
-                distance: vw / vv.sqrt() - ma - mb,
-                pa,
-                pb,
-            };
+            return Separation { distance: vw / vv.sqrt() - ma - mb, pa, pb };
         }
         if rel > 0.0 && vw > 0.0 && vv - vw <= rel * vv {
             // The lower bound vw / |v| is within `rel` of the distance.
             let (pa, pb) = witness(&s, n, &bary);
-            return Separation {
-                distance: vw / vv.sqrt() - ma - mb,
-                pa,
-                pb,
-            };
+            return Separation { distance: vw / vv.sqrt() - ma - mb, pa, pb };
         }
         // |v| is within (vv - vw) / |v| of the distance: stop at 0.1 um
         // (GJK converges only linearly on curved shapes).
@@ -488,11 +344,7 @@ fn general(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> Separation {
         return depth(a, b);
     }
     let dir = d / dist;
-    Separation {
-        distance: dist - ma - mb,
-        pa: pa - dir * ma,
-        pb: pb + dir * mb,
-    }
+    Separation { distance: dist - ma - mb, pa: pa - dir * ma, pb: pb + dir * mb }
 }
 
 fn witness(s: &[Vert; 4], n: usize, bary: &[f64; 4]) -> (Point3<f64>, Point3<f64>) {
@@ -547,11 +399,7 @@ fn depth(a: &Posed, b: &Posed) -> Separation {
     if !best.is_finite() {
         best = 0.0;
     }
-    Separation {
-        distance: -best.max(0.0),
-        pa: a.support(&best_u),
-        pb: b.support(&-best_u),
-    }
+    Separation { distance: -best.max(0.0), pa: a.support(&best_u), pb: b.support(&-best_u) }
 }
 
 /// Distance of a shape to the floor plane z = 0 (negative below it), with
@@ -559,9 +407,5 @@ fn depth(a: &Posed, b: &Posed) -> Separation {
 #[inline]
 pub fn floor_distance(a: &Posed) -> Separation {
     let p = a.lowest_point();
-    Separation {
-        distance: a.min_z(),
-        pa: p,
-        pb: Point3::new(p.x, p.y, 0.0),
-    }
+    Separation { distance: a.min_z(), pa: p, pb: Point3::new(p.x, p.y, 0.0) }
 }

@@ -52,7 +52,8 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
                 fmt_num(-c.distance)
             ),
             path: module_path(c.a.module),
-            help: "change this module's place or orientation, or the home pose, so that everything stays above z = 0".into(),
+            help: "change this module's place or orientation, or the home pose, so that everything stays above z = 0"
+                .into(),
         },
         (Check::Obstacle, Other::Obstacle(o)) => Problem {
             code: "E0315",
@@ -60,9 +61,17 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
                 let what = format!("at home, {} {}", name(c.a.module), r.a.body.as_deref().unwrap_or(""));
                 let clearance = fmt_num(model.clearance);
                 if c.distance < 0.0 {
-                    format!("{what} overlaps obstacle \"{}\" by {} mm (clearance {clearance})", r.b.name, fmt_num(-c.distance))
+                    format!(
+                        "{what} overlaps obstacle \"{}\" by {} mm (clearance {clearance})",
+                        r.b.name,
+                        fmt_num(-c.distance)
+                    )
                 } else {
-                    format!("{what} is {} mm from obstacle \"{}\" (clearance {clearance})", fmt_num(c.distance), r.b.name)
+                    format!(
+                        "{what} is {} mm from obstacle \"{}\" (clearance {clearance})",
+                        fmt_num(c.distance),
+                        r.b.name
+                    )
                 }
             },
             path: FieldPath::field("obstacles").i(*o),

@@ -101,10 +101,7 @@ pub struct CollisionModel {
 /// against each other: not the same, not parent and child, not allowed.
 pub fn checked_pair(a: usize, b: usize, allowed: &[(usize, usize)]) -> bool {
     let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-    hi > lo + 1
-        && !allowed
-            .iter()
-            .any(|&(x, y)| (x == lo && y == hi) || (x == hi && y == lo))
+    hi > lo + 1 && !allowed.iter().any(|&(x, y)| (x == lo && y == hi) || (x == hi && y == lo))
 }
 
 impl CollisionModel {
@@ -143,8 +140,7 @@ impl CollisionModel {
         let mut type_names = Vec::new();
         for (m, link) in chain.modules.iter().enumerate() {
             let ty = catalog.module(link.type_id);
-            type_names
-                .push(ty.map_or_else(|| format!("type {}", link.type_id), |t| t.name.clone()));
+            type_names.push(ty.map_or_else(|| format!("type {}", link.type_id), |t| t.name.clone()));
             let Some(ty) = ty else { continue };
             for part in [Part::Fixed, Part::Moving] {
                 let start = bodies.len();
@@ -189,9 +185,7 @@ impl CollisionModel {
         }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let centres = super::centre::Centres::new(&centre_modules, allowed);
-        let floor_groups = (0..groups.len())
-            .filter(|g| groups[*g].module != 0)
-            .collect();
+        let floor_groups = (0..groups.len()).filter(|g| groups[*g].module != 0).collect();
         let id = Iso::identity();
         let obstacles = scheme
             .obstacles
@@ -203,10 +197,7 @@ impl CollisionModel {
             })
             .collect();
         let n = bodies.len();
-        let dummy = Posed::Sphere {
-            c: Point3::origin(),
-            r: 0.0,
-        };
+        let dummy = Posed::Sphere { c: Point3::origin(), r: 0.0 };
         let reach = super::swept::Reach::new(chain, &groups);
         CollisionModel {
             reach,
@@ -235,20 +226,14 @@ impl CollisionModel {
     }
 
     /// Builds the chain and the model from a validated scheme.
-    pub fn build(
-        catalog: &Catalog,
-        scheme: &Scheme,
-    ) -> Result<CollisionModel, crate::kinematics::BuildError> {
+    pub fn build(catalog: &Catalog, scheme: &Scheme) -> Result<CollisionModel, crate::kinematics::BuildError> {
         let chain = Chain::build(catalog, scheme)?;
         Ok(CollisionModel::new(catalog, scheme, &chain))
     }
 
     /// Number of module body pairs the shape check covers.
     pub fn pair_count(&self) -> usize {
-        self.group_pairs
-            .iter()
-            .map(|&(a, b)| self.groups[a].bodies.len() * self.groups[b].bodies.len())
-            .sum()
+        self.group_pairs.iter().map(|&(a, b)| self.groups[a].bodies.len() * self.groups[b].bodies.len()).sum()
     }
 
     /// Module type name of module `m`.
@@ -302,11 +287,7 @@ impl CollisionModel {
 
     pub(crate) fn member(&self, b: usize) -> Member {
         let m = self.bodies[b].module;
-        Member {
-            module: m,
-            type_id: self.chain.modules[m].type_id,
-            item: b,
-        }
+        Member { module: m, type_id: self.chain.modules[m].type_id, item: b }
     }
 
     fn check_posed(&mut self) -> &[Contact] {
@@ -316,9 +297,7 @@ impl CollisionModel {
         let clearance = self.clearance;
         for p in 0..self.group_pairs.len() {
             let (ga, gb) = self.group_pairs[p];
-            let gap = (self.group_c[gb] - self.group_c[ga]).norm()
-                - self.groups[ga].bound.1
-                - self.groups[gb].bound.1;
+            let gap = (self.group_c[gb] - self.group_c[ga]).norm() - self.groups[ga].bound.1 - self.groups[gb].bound.1;
             if gap >= clearance {
                 continue;
             }
@@ -354,9 +333,7 @@ impl CollisionModel {
     fn body_pair(&mut self, ba: usize, bb: usize, clearance: f64) {
         self.pose_body(ba);
         self.pose_body(bb);
-        let gap = (self.body_c[bb] - self.body_c[ba]).norm()
-            - self.bodies[ba].bound.1
-            - self.bodies[bb].bound.1;
+        let gap = (self.body_c[bb] - self.body_c[ba]).norm() - self.bodies[ba].bound.1 - self.bodies[bb].bound.1;
         if gap >= clearance {
             return;
         }
@@ -471,10 +448,7 @@ impl CollisionModel {
 
     fn side(&self, m: &Member, centre: bool) -> Side {
         let body = if centre {
-            let n = self.chain.centres[..m.item]
-                .iter()
-                .filter(|c| c.module == m.module)
-                .count();
+            let n = self.chain.centres[..m.item].iter().filter(|c| c.module == m.module).count();
             format!("centre {}", n + 1)
         } else {
             self.bodies[m.item].name.clone()
@@ -495,19 +469,10 @@ impl CollisionModel {
             Other::Obstacle(o) => Side {
                 module: None,
                 type_id: None,
-                name: self
-                    .obstacles
-                    .get(*o)
-                    .map_or("?", |x| x.name.as_str())
-                    .to_string(),
+                name: self.obstacles.get(*o).map_or("?", |x| x.name.as_str()).to_string(),
                 body: None,
             },
-            Other::Floor => Side {
-                module: None,
-                type_id: None,
-                name: "floor".into(),
-                body: None,
-            },
+            Other::Floor => Side { module: None, type_id: None, name: "floor".into(), body: None },
         };
         let limit = match c.kind {
             Check::Centre => self.min_centre_distance,

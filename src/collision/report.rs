@@ -168,19 +168,12 @@ impl PoseReport {
         let j: Vec<String> = self.joints.iter().map(|v| fmt_dist(*v)).collect();
         let hits = self.contacts.iter().filter(|c| c.collides).count();
         if self.collides {
-            s.push_str(&format!(
-                "collision at joints [{}]: {hits} pair(s)\n",
-                j.join(" ")
-            ));
+            s.push_str(&format!("collision at joints [{}]: {hits} pair(s)\n", j.join(" ")));
         } else {
             s.push_str(&format!("clear at joints [{}]\n", j.join(" ")));
         }
         for c in &self.contacts {
-            s.push_str(&format!(
-                "  {}{}\n",
-                if c.collides { "" } else { "ok " },
-                c.line()
-            ));
+            s.push_str(&format!("  {}{}\n", if c.collides { "" } else { "ok " }, c.line()));
         }
         s
     }
@@ -195,10 +188,7 @@ impl SweepReport {
                 self.samples,
                 first.text()
             ),
-            _ => format!(
-                "clear along the whole motion ({} poses checked)\n",
-                self.samples
-            ),
+            _ => format!("clear along the whole motion ({} poses checked)\n", self.samples),
         }
     }
 }

@@ -39,20 +39,13 @@ impl Posed {
     #[inline]
     pub fn new(shape: &Shape, iso: &Iso) -> Posed {
         match shape {
-            Shape::Sphere { center, radius } => Posed::Sphere {
-                c: iso * Point3::from(*center),
-                r: *radius,
-            },
-            Shape::Capsule { from, to, radius } => Posed::Capsule {
-                a: iso * Point3::from(*from),
-                b: iso * Point3::from(*to),
-                r: *radius,
-            },
-            Shape::Cylinder { from, to, radius } => Posed::Cylinder {
-                a: iso * Point3::from(*from),
-                b: iso * Point3::from(*to),
-                r: *radius,
-            },
+            Shape::Sphere { center, radius } => Posed::Sphere { c: iso * Point3::from(*center), r: *radius },
+            Shape::Capsule { from, to, radius } => {
+                Posed::Capsule { a: iso * Point3::from(*from), b: iso * Point3::from(*to), r: *radius }
+            }
+            Shape::Cylinder { from, to, radius } => {
+                Posed::Cylinder { a: iso * Point3::from(*from), b: iso * Point3::from(*to), r: *radius }
+            }
             Shape::Box { center, size } => Posed::Box {
                 c: iso * Point3::from(*center),
                 rot: *iso.rotation.matrix(),
@@ -66,21 +59,9 @@ impl Posed {
     pub fn transformed(&self, iso: &Iso) -> Posed {
         match *self {
             Posed::Sphere { c, r } => Posed::Sphere { c: iso * c, r },
-            Posed::Capsule { a, b, r } => Posed::Capsule {
-                a: iso * a,
-                b: iso * b,
-                r,
-            },
-            Posed::Cylinder { a, b, r } => Posed::Cylinder {
-                a: iso * a,
-                b: iso * b,
-                r,
-            },
-            Posed::Box { c, rot, half } => Posed::Box {
-                c: iso * c,
-                rot: iso.rotation.matrix() * rot,
-                half,
-            },
+            Posed::Capsule { a, b, r } => Posed::Capsule { a: iso * a, b: iso * b, r },
+            Posed::Cylinder { a, b, r } => Posed::Cylinder { a: iso * a, b: iso * b, r },
+            Posed::Box { c, rot, half } => Posed::Box { c: iso * c, rot: iso.rotation.matrix() * rot, half },
         }
     }
 
@@ -119,11 +100,7 @@ impl Posed {
                 let len2 = d.norm_squared();
                 let along = u.dot(&d);
                 let end = if along >= 0.0 { *b } else { *a };
-                let perp = if len2 > 0.0 {
-                    u - d * (along / len2)
-                } else {
-                    *u
-                };
+                let perp = if len2 > 0.0 { u - d * (along / len2) } else { *u };
                 let pn = perp.norm();
                 if pn > 1e-12 * u.norm() {
                     end + perp * (*r / pn)
@@ -174,9 +151,7 @@ impl Posed {
                 a.z.min(b.z) - r * (1.0 - cos2).max(0.0).sqrt()
             }
             Posed::Box { c, rot, half } => {
-                c.z - (rot[(2, 0)].abs() * half.x
-                    + rot[(2, 1)].abs() * half.y
-                    + rot[(2, 2)].abs() * half.z)
+                c.z - (rot[(2, 0)].abs() * half.x + rot[(2, 1)].abs() * half.y + rot[(2, 2)].abs() * half.z)
             }
         }
     }

@@ -83,35 +83,21 @@ impl Reach {
         let slack = |j: usize| {
             let info = &chain.joints[j];
             match info.kind {
-                JointKind::Prismatic => (info.max - info.home)
-                    .abs()
-                    .max((info.home - info.min).abs()),
+                JointKind::Prismatic => (info.max - info.home).abs().max((info.home - info.min).abs()),
                 JointKind::Revolute => 0.0,
             }
         };
         // Items: (world point at home, radius, part frame's last joint).
         let mut items: Vec<(nalgebra::Point3<f64>, f64, Option<usize>)> = groups
             .iter()
-            .map(|g| {
-                (
-                    frames.part(g.module, g.part) * g.bound.0,
-                    g.bound.1,
-                    last_joint(g.module, g.part),
-                )
-            })
+            .map(|g| (frames.part(g.module, g.part) * g.bound.0, g.bound.1, last_joint(g.module, g.part)))
             .collect();
-        items.extend(chain.centres.iter().map(|c| {
-            (
-                frames.part(c.module, c.part) * c.at,
-                0.0,
-                last_joint(c.module, c.part),
-            )
-        }));
+        items.extend(
+            chain.centres.iter().map(|c| (frames.part(c.module, c.part) * c.at, 0.0, last_joint(c.module, c.part))),
+        );
         // The distance between consecutive joint origins is fixed by the
         // rigid link between them (plus a prismatic joint's travel).
-        let link: Vec<f64> = (0..n.saturating_sub(1))
-            .map(|j| (origin(j + 1) - origin(j)).norm() + slack(j))
-            .collect();
+        let link: Vec<f64> = (0..n.saturating_sub(1)).map(|j| (origin(j + 1) - origin(j)).norm() + slack(j)).collect();
         let mut arm = vec![0.0; items.len() * n];
         for (i, &(p, r, last)) in items.iter().enumerate() {
             let Some(k) = last else { continue };
@@ -126,11 +112,7 @@ impl Reach {
                 };
             }
         }
-        Reach {
-            n,
-            last: items.iter().map(|i| i.2).collect(),
-            arm,
-        }
+        Reach { n, last: items.iter().map(|i| i.2).collect(), arm }
     }
 
     /// `pref[item * n + j]`: the motion of the item per unit fraction of
@@ -192,24 +174,13 @@ impl CollisionModel {
     /// motion apart (see the module notes); reports the first contact with
     /// its fraction, refined by bisection to a tenth of the resolution.
     pub fn sweep(&mut self, q0: &[f64], q1: &[f64], resolution: f64) -> Sweep {
-        let resolution = if resolution > 0.0 {
-            resolution
-        } else {
-            DEFAULT_RESOLUTION
-        };
+        let resolution = if resolution > 0.0 { resolution } else { DEFAULT_RESOLUTION };
         let mut samples = 1;
         // The start pose, fully: afterwards only what moves is looked at.
         let hit = self.check(q0);
         if !hit.is_empty() {
-            let first = FirstContact {
-                fraction: 0.0,
-                joints: q0.to_vec(),
-                contacts: hit.to_vec(),
-            };
-            return Sweep {
-                samples,
-                first: Some(first),
-            };
+            let first = FirstContact { fraction: 0.0, joints: q0.to_vec(), contacts: hit.to_vec() };
+            return Sweep { samples, first: Some(first) };
         }
         let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
         let mut pref = std::mem::take(&mut self.sweep_pref);
@@ -219,10 +190,7 @@ impl CollisionModel {
         self.sweep_pref = pref;
         if total <= 0.0 {
             self.moving = mv;
-            return Sweep {
-                samples,
-                first: None,
-            };
+            return Sweep { samples, first: None };
         }
         let min_step = resolution / total;
         let mut q = q0.to_vec();
@@ -258,27 +226,16 @@ impl CollisionModel {
             }
             lerp(q0, q1, hi, &mut q);
             let contacts = self.check(&q).to_vec();
-            FirstContact {
-                fraction: hi,
-                joints: q.clone(),
-                contacts,
-            }
+            FirstContact { fraction: hi, joints: q.clone(), contacts }
         });
         self.moving = mv;
-        Sweep {
-            samples,
-            first: result,
-        }
+        Sweep { samples, first: result }
     }
 
     /// The items whose distances change along the motion, with how fast
     /// (mm per unit fraction); returns the fastest point motion.
     fn moving_items(&self, pref: &[f64], mv: &mut Moving) -> f64 {
-        let rates = Rates {
-            reach: &self.reach,
-            pref,
-            groups: self.groups.len(),
-        };
+        let rates = Rates { reach: &self.reach, pref, groups: self.groups.len() };
         mv.clear();
         let c = &self.centres;
         for i in 0..c.x.len() {
@@ -309,9 +266,7 @@ impl CollisionModel {
                 }
             }
         }
-        (0..self.reach.last.len())
-            .map(|i| rates.abs(i))
-            .fold(0.0f64, f64::max)
+        (0..self.reach.last.len()).map(|i| rates.abs(i)).fold(0.0f64, f64::max)
     }
 
     /// At the pose of the last FK: None if a moving item is in contact,
@@ -349,29 +304,20 @@ impl CollisionModel {
             let limit = reach + r * best;
             if d2 < limit * limit {
                 let gap = d2.sqrt() - reach;
-                items.push(Item {
-                    step: gap / r,
-                    what: What::Pair(ga, gb, r),
-                });
+                items.push(Item { step: gap / r, what: What::Pair(ga, gb, r) });
             }
         }
         for &(g, r) in &mv.floor {
             let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
             if low < r * best {
-                items.push(Item {
-                    step: low / r,
-                    what: What::Floor(g, r),
-                });
+                items.push(Item { step: low / r, what: What::Floor(g, r) });
             }
         }
         for &(o, g, r) in &mv.obstacles {
             let (oc, or) = self.obstacles[o].bound;
             let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
             if gap < r * best {
-                items.push(Item {
-                    step: gap / r,
-                    what: What::Obstacle(o, g, r),
-                });
+                items.push(Item { step: gap / r, what: What::Obstacle(o, g, r) });
             }
         }
         // The most limiting item first, then every item that still limits.
@@ -412,11 +358,7 @@ impl CollisionModel {
                         if gap >= r * best {
                             continue;
                         }
-                        let d = self.bound_or_contact(
-                            &self.posed[ba],
-                            &self.posed[bb],
-                            clearance + r * best,
-                        )?;
+                        let d = self.bound_or_contact(&self.posed[ba], &self.posed[bb], clearance + r * best)?;
                         if d < r * best {
                             best = d / r;
                         }
@@ -440,13 +382,11 @@ impl CollisionModel {
                 let obstacle: Posed = self.obstacles[o].posed;
                 for b in self.groups[g].bodies.clone() {
                     self.pose_body(b);
-                    let gap =
-                        (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 - clearance;
+                    let gap = (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 - clearance;
                     if gap >= r * best {
                         continue;
                     }
-                    let d =
-                        self.bound_or_contact(&self.posed[b], &obstacle, clearance + r * best)?;
+                    let d = self.bound_or_contact(&self.posed[b], &obstacle, clearance + r * best)?;
                     if d < r * best {
                         best = d / r;
                     }

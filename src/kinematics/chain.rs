@@ -13,12 +13,7 @@ pub enum BuildError {
     #[error("module {module}: unknown module type {kind}")]
     UnknownType { module: usize, kind: u8 },
     #[error("module {module}: module {parent} (type {parent_kind}) has no place {place}")]
-    UnknownPlace {
-        module: usize,
-        parent: usize,
-        parent_kind: u8,
-        place: u8,
-    },
+    UnknownPlace { module: usize, parent: usize, parent_kind: u8, place: u8 },
     #[error("module {module}: orientation {orientation} is not in 1..4")]
     BadOrientation { module: usize, orientation: u8 },
     #[error("the tool place {place} does not exist on module {module}")]
@@ -38,6 +33,8 @@ pub struct ModuleLink {
     /// From M to the joint frame (x along the axis, origin on it).
     pub axis: Iso,
     pub axis_inv: Iso,
+    /// The joint frame's rotation is the identity (axis along M's x).
+    pub axis_is_x: bool,
 }
 
 /// An actuated joint, in internal units (rad or mm, rad/s or mm/s).
@@ -119,30 +116,19 @@ impl Chain {
             joint: None,
             axis: Iso::identity(),
             axis_inv: Iso::identity(),
+            axis_is_x: true,
         }];
         let mut types: Vec<&ModuleType> = vec![&catalog.base];
         let mut joints = Vec::new();
-        let mut centres: Vec<CentrePoint> = catalog
-            .base
-            .centres
-            .iter()
-            .map(|c| CentrePoint {
-                module: 0,
-                part: c.part,
-                at: c.at.into(),
-            })
-            .collect();
+        let mut centres: Vec<CentrePoint> =
+            catalog.base.centres.iter().map(|c| CentrePoint { module: 0, part: c.part, at: c.at.into() }).collect();
         for (i, m) in scheme.modules.iter().enumerate() {
             let number = i + 1;
-            let ty =
-                catalog
-                    .modules
-                    .iter()
-                    .find(|t| t.id == m.kind)
-                    .ok_or(BuildError::UnknownType {
-                        module: number,
-                        kind: m.kind,
-                    })?;
+            let ty = catalog
+                .modules
+                .iter()
+                .find(|t| t.id == m.kind)
+                .ok_or(BuildError::UnknownType { module: number, kind: m.kind })?;
             let parent = types[i];
             let place = parent.place(m.place).ok_or(BuildError::UnknownPlace {
                 module: number,
@@ -151,13 +137,9 @@ impl Chain {
                 place: m.place,
             })?;
             if !(1..=4).contains(&m.orientation) {
-                return Err(BuildError::BadOrientation {
-                    module: number,
-                    orientation: m.orientation,
-                });
+                return Err(BuildError::BadOrientation { module: number, orientation: m.orientation });
             }
-            let mount = face_frame(place.origin, place.normal, place.x)
-                * quarter_turns_z(m.orientation - 1);
+            let mount = face_frame(place.origin, place.normal, place.x) * quarter_turns_z(m.orientation - 1);
             let (axis, joint) = match &ty.joint {
                 Some(j) => {
                     let index = joints.len();
@@ -187,27 +169,15 @@ impl Chain {
                 }
                 None => (Iso::identity(), None),
             };
-            centres.extend(ty.centres.iter().map(|c| CentrePoint {
-                module: number,
-                part: c.part,
-                at: c.at.into(),
-            }));
-            modules.push(ModuleLink {
-                type_id: ty.id,
-                mount,
-                joint,
-                axis,
-                axis_inv: axis.inverse(),
-            });
+            centres.extend(ty.centres.iter().map(|c| CentrePoint { module: number, part: c.part, at: c.at.into() }));
+            let axis_is_x = axis.rotation == nalgebra::Rotation3::identity();
+            modules.push(ModuleLink { type_id: ty.id, mount, joint, axis, axis_inv: axis.inverse(), axis_is_x });
             types.push(ty);
         }
         let last = *types.last().expect("at least one module");
         let tool_place = last
             .place(scheme.tool.place)
-            .ok_or(BuildError::UnknownToolPlace {
-                module: scheme.modules.len(),
-                place: scheme.tool.place,
-            })?;
+            .ok_or(BuildError::UnknownToolPlace { module: scheme.modules.len(), place: scheme.tool.place })?;
         let [rx, ry, rz] = scheme.tool.rpy.map(f64::to_radians);
         let tool = face_frame(tool_place.origin, tool_place.normal, tool_place.x)
             * Iso::from_parts(
@@ -229,14 +199,7 @@ impl Chain {
             }
         }
         segs.push(acc * tool);
-        Ok(Chain {
-            modules,
-            joints,
-            tool,
-            centres,
-            segs,
-            kinds,
-        })
+        Ok(Chain { modules, joints, tool, centres, segs, kinds })
     }
 
     /// Number of actuated joints.
@@ -261,29 +224,17 @@ impl Chain {
 
     /// Converts user values (deg / mm) to internal values.
     pub fn from_user(&self, user: &[f64]) -> Vec<f64> {
-        self.joints
-            .iter()
-            .zip(user)
-            .map(|(j, v)| j.from_user(*v))
-            .collect()
+        self.joints.iter().zip(user).map(|(j, v)| j.from_user(*v)).collect()
     }
 
     /// Converts internal values to user values (deg / mm).
     pub fn to_user(&self, q: &[f64]) -> Vec<f64> {
-        self.joints
-            .iter()
-            .zip(q)
-            .map(|(j, v)| j.to_user(*v))
-            .collect()
+        self.joints.iter().zip(q).map(|(j, v)| j.to_user(*v)).collect()
     }
 
     /// The first joint outside its limits: (index, value), internal units.
     /// A tolerance of 1e-9 absorbs round-off at the bounds.
     pub fn out_of_limits(&self, q: &[f64]) -> Option<(usize, f64)> {
-        self.joints
-            .iter()
-            .zip(q)
-            .position(|(j, v)| !(*v >= j.min - 1e-9 && *v <= j.max + 1e-9))
-            .map(|i| (i, q[i]))
+        self.joints.iter().zip(q).position(|(j, v)| !(*v >= j.min - 1e-9 && *v <= j.max + 1e-9)).map(|i| (i, q[i]))
     }
 }

@@ -28,9 +28,7 @@ pub struct Matrix {
 
 impl Matrix {
     pub fn of(scheme: &Scheme) -> Matrix {
-        Matrix {
-            columns: scheme.modules.clone(),
-        }
+        Matrix { columns: scheme.modules.clone() }
     }
 
     pub fn rows(&self) -> [Vec<u8>; 3] {
@@ -51,11 +49,7 @@ impl Matrix {
         for (i, raw) in text.split_inclusive('\n').enumerate() {
             let line_start = offset;
             offset += raw.len();
-            let content = raw
-                .split('#')
-                .next()
-                .unwrap_or("")
-                .trim_end_matches(['\n', '\r']);
+            let content = raw.split('#').next().unwrap_or("").trim_end_matches(['\n', '\r']);
             last_line = (i + 1, line_start..line_start + content.len());
             if content.trim().is_empty() {
                 continue;
@@ -120,11 +114,7 @@ impl Matrix {
             return Err(errors);
         }
         let columns = (0..rows[0].1.len())
-            .map(|c| ModuleRef {
-                kind: rows[0].1[c],
-                place: rows[1].1[c],
-                orientation: rows[2].1[c],
-            })
+            .map(|c| ModuleRef { kind: rows[0].1[c], place: rows[1].1[c], orientation: rows[2].1[c] })
             .collect();
         Ok(Matrix { columns })
     }
@@ -180,14 +170,7 @@ mod tests {
     fn parses_three_rows() {
         let m = Matrix::parse("1 1 2\n1 2 1\n1 1 3\n").unwrap();
         assert_eq!(m.columns.len(), 3);
-        assert_eq!(
-            m.columns[2],
-            ModuleRef {
-                kind: 2,
-                place: 1,
-                orientation: 3
-            }
-        );
+        assert_eq!(m.columns[2], ModuleRef { kind: 2, place: 1, orientation: 3 });
         assert_eq!(m.to_string(), "1 1 2\n1 2 1\n1 1 3\n");
     }
 
