@@ -265,7 +265,7 @@ fn tetra_closest(s: &[Vert]) -> Option<Closest> {
             continue;
         }
         let c = triangle_closest(s, i, j, k);
-        if best.as_ref().map_or(true, |b| c.v.norm_squared() < b.v.norm_squared()) {
+        if best.as_ref().is_none_or(|b| c.v.norm_squared() < b.v.norm_squared()) {
             best = Some(c);
         }
     }
