@@ -11,7 +11,7 @@
 //! shape axes, their cross products, the centre line): exact for box-box
 //! (the 15 SAT axes), an upper bound of the true depth otherwise.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::shapes::Posed;
 
@@ -42,9 +42,26 @@ pub fn distance_within(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
         (Sphere { c: p, r: ra }, Capsule { a: q0, b: q1, r: rb }) => rounded(*p, *p, *ra, *q0, *q1, *rb),
         (Capsule { a: p0, b: p1, r: ra }, Sphere { c: q, r: rb }) => rounded(*p0, *p1, *ra, *q, *q, *rb),
         (Capsule { a: p0, b: p1, r: ra }, Capsule { a: q0, b: q1, r: rb }) => rounded(*p0, *p1, *ra, *q0, *q1, *rb),
-        (Sphere { c, r }, Box { .. }) => sphere_box(*c, *r, b),
-        (Box { .. }, Sphere { c, r }) => flip(sphere_box(*c, *r, a)),
-        _ => general(a, b, cutoff),
+        (Sphere { c: p, r }, Box { c, rot, half }) => sphere_box(*p, *r, *c, rot, half),
+        (Box { c, rot, half }, Sphere { c: p, r }) => flip(sphere_box(*p, *r, *c, rot, half)),
+        _ => general(a, b, cutoff, 0.0),
+    }
+}
+
+/// A lower bound of the distance between `a` and `b`, at most `rel` (a
+/// fraction) below it, or any bound above `cutoff`: what a swept check
+/// needs to know how far it may advance. Overlaps give the exact (negative)
+/// distance as [`distance`] does.
+pub fn distance_lower_bound(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> f64 {
+    match (a, b) {
+        (Posed::Box { .. } | Posed::Cylinder { .. }, _) | (_, Posed::Box { .. } | Posed::Cylinder { .. }) => {
+            if matches!((a, b), (Posed::Sphere { .. }, Posed::Box { .. }) | (Posed::Box { .. }, Posed::Sphere { .. })) {
+                distance_within(a, b, cutoff).distance
+            } else {
+                general(a, b, cutoff, rel.max(0.0)).distance
+            }
+        }
+        _ => distance_within(a, b, cutoff).distance,
     }
 }
 
@@ -124,8 +141,7 @@ pub fn segment_segment(
 }
 
 /// A sphere (centre `p`, radius `r`) against a box.
-fn sphere_box(p: Point3<f64>, r: f64, bx: &Posed) -> Separation {
-    let Posed::Box { c, rot, half } = bx else { unreachable!("sphere_box is called with a box") };
+fn sphere_box(p: Point3<f64>, r: f64, c: Point3<f64>, rot: &Matrix3<f64>, half: &Vector3<f64>) -> Separation {
     let local = rot.transpose() * (p - c);
     let clamped =
         Vector3::new(local.x.clamp(-half.x, half.x), local.y.clamp(-half.y, half.y), local.z.clamp(-half.z, half.z));
@@ -249,7 +265,7 @@ fn tetra_closest(s: &[Vert]) -> Option<Closest> {
             continue;
         }
         let c = triangle_closest(s, i, j, k);
-        if best.as_ref().map_or(true, |b| c.v.norm_squared() < b.v.norm_squared()) {
+        if best.as_ref().is_none_or(|b| c.v.norm_squared() < b.v.norm_squared()) {
             best = Some(c);
         }
     }
@@ -258,7 +274,7 @@ fn tetra_closest(s: &[Vert]) -> Option<Closest> {
 
 /// GJK between the cores of `a` and `b`, then the margins, then (if the
 /// cores overlap) the depth over candidate axes.
-fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
+fn general(a: &Posed, b: &Posed, cutoff: f64, rel: f64) -> Separation {
     let ma = a.margin();
     let mb = b.margin();
     let core_cut = cutoff + ma + mb;
@@ -288,7 +304,14 @@ fn general(a: &Posed, b: &Posed, cutoff: f64) -> Separation {
             let (pa, pb) = witness(&s, n, &bary);
             return Separation { distance: vw / vv.sqrt() - ma - mb, pa, pb };
         }
-        if vv - vw <= 1e-10 * vv {
+        if rel > 0.0 && vw > 0.0 && vv - vw <= rel * vv {
+            // The lower bound vw / |v| is within `rel` of the distance.
+            let (pa, pb) = witness(&s, n, &bary);
+            return Separation { distance: vw / vv.sqrt() - ma - mb, pa, pb };
+        }
+        // |v| is within (vv - vw) / |v| of the distance: stop at 0.1 um
+        // (GJK converges only linearly on curved shapes).
+        if vv - vw <= 1e-4 * vv.sqrt() + 1e-12 * vv {
             break;
         }
         s[n] = w;

@@ -2,11 +2,12 @@
 //! distances between module bodies, to the floor and to the work cell's
 //! obstacles, and swept checks along motion.
 
+mod centre;
 pub mod distance;
 pub mod home;
 pub mod shapes;
 
-pub use distance::{distance, distance_within, Separation};
+pub use distance::{distance, distance_lower_bound, distance_within, Separation};
 pub use shapes::Posed;
 pub mod model;
 pub mod report;
