@@ -143,8 +143,8 @@ impl Monitor for Live {
         }
     }
 
-    fn check(&mut self, _q: &[f64], frames: &Frames) -> Option<String> {
-        let contacts = self.collision.check_frames(frames).to_vec();
+    fn check(&mut self, q: &[f64], _frames: &Frames) -> Option<String> {
+        let contacts = self.collision.check(q).to_vec();
         let hit = contacts.into_iter().find(|c| self.collision.is_collision(c));
         hit.map(|c| format!("collision: {}", self.collision.record(&c).line()))
     }
