@@ -16,3 +16,4 @@ mod ron_file;
 pub mod ron_tree;
 pub mod scheme;
 pub mod sim;
+pub mod teach;

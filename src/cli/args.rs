@@ -74,6 +74,10 @@ pub enum Command {
     /// Dry-run a motion program without motors: every command shown as it
     /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
     Check(CheckArgs),
+    /// The teach pendant: jog in JOINT, WORLD or TOOL axes and HOLD
+    /// positions into the program's COORD arrays (full screen on a
+    /// terminal; line commands otherwise or with --line).
+    Teach(super::teach::TeachArgs),
 }
 
 #[derive(Debug, Subcommand)]

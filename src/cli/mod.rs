@@ -13,6 +13,7 @@ mod generate;
 mod ik;
 mod render;
 mod scheme;
+mod teach;
 
 use std::io::Write;
 
@@ -43,6 +44,7 @@ pub fn main() -> u8 {
         Command::Bus(cmd) => bus::run(&ctx, cmd),
         Command::Render(a) => render::run(&ctx, a),
         Command::Check(a) => check::run(&ctx, a),
+        Command::Teach(a) => teach::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,

@@ -1,0 +1,128 @@
+//! `modarm teach`: the teach pendant. Loads the scheme (and the program
+//! whose COORD arrays are offered), picks the positions file, puts the
+//! pendant on the bus with --port, then runs the full-screen UI on a
+//! terminal or the line mode otherwise.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use crate::exit;
+use crate::teach::drives::BusDrives;
+use crate::teach::pendant::{program_arrays, Pendant};
+
+use super::{Context, Failure};
+
+#[derive(Debug, Args)]
+#[command(after_help = "Line commands (stdin not a terminal, or --line): mode joint|world|tool, \
+speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg), coord NAME, hold [N], \
+goto NAME[i], list, show, save, snap FILE.png, quit.\n\
+The positions file is rewritten atomically after every HOLD.\n\
+Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
+pub struct TeachArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program whose COORD arrays are offered (and whose `USES`
+    /// names the positions file).
+    #[arg(long, value_name = "PROGRAM")]
+    pub program: Option<PathBuf>,
+    /// Positions file to teach into (loaded when it exists); default the
+    /// program's `USES` file, else PROGRAM.positions.ron, else
+    /// SCHEME.positions.ron in the current directory.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Serial device of the bus (real drives or `modarm bus emulate`);
+    /// without it the pendant runs on the kinematic model alone.
+    #[arg(long, value_name = "PORT")]
+    pub port: Option<String>,
+    /// Baud rate of the bus.
+    #[arg(long, default_value_t = 115_200, requires = "port")]
+    pub baud: u32,
+    /// Reply timeout on the bus, ms.
+    #[arg(long, default_value_t = 100, value_name = "MS", requires = "port")]
+    pub timeout: u64,
+    /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
+    /// on the bus the drives' actual positions are used.
+    #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
+    pub joints: Option<String>,
+    /// Line mode even on a terminal.
+    #[arg(long)]
+    pub line: bool,
+}
+
+fn default_positions(a: &TeachArgs, uses: Option<&str>) -> PathBuf {
+    if let Some(p) = &a.positions {
+        return p.clone();
+    }
+    if let Some(prog) = &a.program {
+        let dir = prog.parent().unwrap_or(Path::new(""));
+        if let Some(u) = uses {
+            return dir.join(u);
+        }
+        let stem = prog.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "program".into());
+        return dir.join(format!("{stem}.positions.ron"));
+    }
+    let stem = a.scheme.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "scheme".into());
+    PathBuf::from(format!("{stem}.positions.ron"))
+}
+
+pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
+    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let (declared, uses) = match &a.program {
+        None => (Vec::new(), None),
+        Some(p) => {
+            let src = ctx.read(p)?;
+            let (program, _) = crate::program::parse(&src.text);
+            (program_arrays(&src.text), program.uses.map(|(f, _)| f))
+        }
+    };
+    if a.program.is_some() && declared.is_empty() {
+        eprintln!("note: the program declares no COORD arrays; `coord NAME` creates one");
+    }
+    let path = default_positions(a, uses.as_deref());
+    let mut pendant =
+        Pendant::new(catalog, scheme, chain.clone(), declared, Some(path.clone())).map_err(|e| Failure::Usage(e.0))?;
+    if a.joints.is_some() {
+        let q = ctx.joints(&chain, a.joints.as_deref())?;
+        pendant.set_q(q).map_err(|e| Failure::Wrong(e.0))?;
+    }
+    if !pendant.file_matches() {
+        eprintln!(
+            "warning: {} was taught on scheme `{}` with another matrix; HOLD re-teaches it on `{}`",
+            path.display(),
+            pendant.positions().scheme,
+            pendant.scheme.name
+        );
+    }
+    if let Some(port) = &a.port {
+        let interrupt = super::bus::catch_signals()?;
+        let pa = super::bus::PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: 3, trace: None };
+        let driver = super::bus::open(&pa)?;
+        let model = crate::collision::CollisionModel::new(&pendant.catalog, &pendant.scheme, &chain);
+        let drives = BusDrives::new(driver, chain, model, interrupt, port.clone());
+        if let Err(e) = pendant.attach(Box::new(drives)) {
+            eprintln!("error: {e}");
+            return Ok(exit::BUS);
+        }
+    }
+    let tty = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    if tty && !a.line {
+        return crate::teach::tui::run(&mut pendant).map_err(|e| Failure::Usage(format!("terminal: {e}")));
+    }
+    if !ctx.json() {
+        eprintln!(
+            "teach {} on {}; positions -> {}",
+            pendant.scheme.name,
+            pendant.bus_name().unwrap_or_else(|| "the model".into()),
+            path.display()
+        );
+    }
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut err = std::io::stderr();
+    let summary = crate::teach::line::run(&mut pendant, stdin.lock(), &mut out, &mut err, ctx.json());
+    Ok(if summary.errors > 0 { exit::INVALID } else { exit::OK })
+}

@@ -1,0 +1,85 @@
+//! The pendant on the bus: each jog's planned set-points are run by the
+//! executor of `modarm run` (lockstep moves, polling of the actual
+//! positions, deviation and stall watch, emergency stop), with a monitor
+//! that checks every polled pose for collisions.
+
+use std::sync::atomic::AtomicBool;
+
+use crate::bus::driver::Driver;
+use crate::bus::executor::{Executor, Monitor, Segment, Waypoint};
+use crate::bus::mapping::Mapping;
+use crate::bus::transport::Transport;
+use crate::collision::CollisionModel;
+use crate::kinematics::{Chain, Frames};
+
+use super::pendant::Drives;
+
+/// Drives behind a TMCL driver.
+pub struct BusDrives<T: Transport> {
+    pub driver: Driver<T>,
+    chain: Chain,
+    model: CollisionModel,
+    interrupt: &'static AtomicBool,
+    name: String,
+}
+
+impl<T: Transport> BusDrives<T> {
+    pub fn new(
+        driver: Driver<T>,
+        chain: Chain,
+        model: CollisionModel,
+        interrupt: &'static AtomicBool,
+        name: String,
+    ) -> Self {
+        BusDrives { driver, chain, model, interrupt, name }
+    }
+}
+
+/// Stops the drives when a polled pose collides.
+struct Watch<'a> {
+    model: &'a mut CollisionModel,
+}
+
+impl Monitor for Watch<'_> {
+    fn check(&mut self, q: &[f64], _frames: &Frames) -> Option<String> {
+        if self.model.collides(q) {
+            let c = self.model.check(q)[0];
+            Some(format!("collision at the actual pose: {}", self.model.record(&c).line().trim()))
+        } else {
+            None
+        }
+    }
+}
+
+impl<T: Transport> Drives for BusDrives<T> {
+    fn read(&mut self) -> Result<Vec<f64>, String> {
+        let mapping = Mapping::from_chain(&self.chain);
+        let mut counts = Vec::new();
+        for a in mapping.addresses() {
+            counts.push(self.driver.actual(a).map_err(|e| e.to_string())?);
+        }
+        Ok(mapping.to_joints(&counts))
+    }
+
+    fn move_path(&mut self, path: &[Vec<f64>], speed: f64) -> Result<Vec<f64>, (String, Option<Vec<f64>>)> {
+        let seg = Segment {
+            line: 0,
+            text: "jog".into(),
+            speed,
+            waypoints: path.iter().map(|q| Waypoint { q: q.clone(), duration: 0.0 }).collect(),
+        };
+        let report = {
+            let mut ex = Executor::new(&mut self.driver, &self.chain, self.interrupt);
+            ex.run(std::slice::from_ref(&seg), &mut Watch { model: &mut self.model })
+        };
+        let actual = self.read().ok().or(report.last_q.clone());
+        match report.stop {
+            None => actual.ok_or_else(|| ("cannot read the drives after the move".to_string(), None)),
+            Some(reason) => Err((reason.to_string(), actual)),
+        }
+    }
+
+    fn describe(&self) -> String {
+        self.name.clone()
+    }
+}
