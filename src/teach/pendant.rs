@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::catalog::{Catalog, JointKind};
 use crate::collision::{Check, CollisionModel};
-use crate::kinematics::ik::{rotation_log, Axes, Mask};
+use crate::kinematics::ik::{rotation_log, Axes};
 use crate::kinematics::pose::fmt_num;
 use crate::kinematics::step::{StepOptions, Twist};
 use crate::kinematics::{Chain, Iso, Pose};
@@ -424,11 +424,25 @@ impl Pendant {
         }
     }
 
-    /// Smallest singular value of the weighted Jacobian (full pose, or
-    /// position only below 6 joints).
+    /// Smallest singular value of the weighted Jacobian (tool point
+    /// motion in units of `length_scale` mm per rad): of its 6 largest, or
+    /// below 6 joints of all of them (then 0 means two joints do the same).
     pub fn sigma_min(&self) -> f64 {
-        let mask = if self.chain.dof() >= 6 { Mask::FULL } else { Mask::POSITION };
-        self.chain.sigma_min(&self.q, &mask, StepOptions::default().length_scale)
+        let l = StepOptions::default().length_scale;
+        let mut j = self.chain.jacobian(&self.q);
+        for (c, joint) in self.chain.joints.iter().enumerate() {
+            let s = if joint.kind == JointKind::Prismatic { l } else { 1.0 };
+            for r in 0..6 {
+                j[(r, c)] *= if r < 3 { s / l } else { s };
+            }
+        }
+        let mut v: Vec<f64> = j.singular_values().iter().copied().collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        let k = self.chain.dof().min(6);
+        if k == 0 {
+            return 0.0;
+        }
+        v.get(k - 1).copied().unwrap_or(0.0)
     }
 
     /// Time to move `from` -> `to` at the current speed: the slowest
@@ -471,7 +485,7 @@ impl Pendant {
             }
         };
         while s > 0.0 {
-            s = (s - 0.02).max(0.0);
+            s = (s - 0.002).max(0.0);
             lerp(s, &mut q);
             if !self.model.collides(&q) {
                 return (q, Some(why));
@@ -769,6 +783,11 @@ impl Pendant {
         };
         let overwrite = self.positions.get(&name, index).is_some();
         self.positions.teach(&self.chain, &name, index, &self.q);
+        // Printed values: no floating noise (29.999999999999996 -> 30).
+        if let Some(Some(t)) = self.positions.arrays.get_mut(&name).and_then(|a| a.get_mut(index - 1)) {
+            t.joints.iter_mut().for_each(|v| *v = crate::kinematics::pose::clean(*v));
+            t.world.iter_mut().for_each(|v| *v = crate::kinematics::pose::clean(*v));
+        }
         self.positions.scheme = self.scheme.name.clone();
         self.positions.matrix = crate::scheme::matrix::Matrix::of(&self.scheme).rows().to_vec();
         let saved = self.save()?;

@@ -176,7 +176,7 @@ fn command(p: &mut Pendant, text: &str) -> String {
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["line"] == 1)
         .map(|v| v["message"].as_str().map(str::to_string).unwrap_or_else(|| v["type"].to_string()))
-        .last()
+        .next_back()
         .unwrap_or_default()
 }
 
