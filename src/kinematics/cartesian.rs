@@ -65,7 +65,9 @@ impl std::fmt::Display for LineStop {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             LineStop::JointLimit { joint } => write!(f, "joint J{} reaches its limit", joint + 1),
-            LineStop::Singularity { sigma_min } => write!(f, "singularity (smallest singular value {sigma_min:.2e})"),
+            LineStop::Singularity { sigma_min } => {
+                write!(f, "singularity (smallest singular value {sigma_min:.2e})")
+            }
             LineStop::Unreachable { position_error, orientation_error } => write!(
                 f,
                 "unreachable: closest {position_error:.1} mm / {:.1} deg away",
