@@ -298,3 +298,62 @@ fn the_file_survives_a_kill_mid_session() {
         .code(0);
     drop(stdin);
 }
+
+/// `modarm bus emulate` in the background on a pseudo-terminal.
+struct Emulator {
+    child: std::process::Child,
+    link: std::path::PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+impl Emulator {
+    fn start() -> Emulator {
+        let dir = tempfile::tempdir().unwrap();
+        let link = dir.path().join("bus");
+        let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("modarm"))
+            .args(["bus", "emulate", "--drives", "6", "--link"])
+            .arg(&link)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        while !link.exists() {
+            assert!(t0.elapsed() < std::time::Duration::from_secs(10), "emulator did not come up");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        Emulator { child, link, _dir: dir }
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[test]
+fn on_the_bus_the_drives_follow_and_their_positions_are_read_back() {
+    let emu = Emulator::start();
+    let port = emu.link.to_str().unwrap().to_string();
+    let (lines, code, err) = session(
+        "schemes/arm6.ron",
+        &["--port", &port],
+        "speed 1/2\njog j2 +10\njog j3 +20\ncoord A\nhold\njog j1 -5\ngoto A[1]\nquit\n",
+    );
+    assert_eq!(code, 0, "{err}");
+    let s = states(&lines);
+    assert_eq!(s[0]["state"]["on_bus"], true);
+    // After the go-to the drives are back at the held pose (within a count).
+    let held = nums(&s[4]["state"]["joints"]);
+    let back = nums(&s.last().unwrap()["state"]["joints"]);
+    for (a, b) in held.iter().zip(&back) {
+        assert!((a - b).abs() < 0.01, "{held:?} vs {back:?}");
+    }
+    assert!((held[1] - 10.0).abs() < 0.01 && (held[2] - 20.0).abs() < 0.01, "{held:?}");
+    // And a second session reads the drives where the first left them.
+    let (lines, _, _) = session("schemes/arm6.ron", &["--port", &port], "show\nquit\n");
+    let now = nums(&states(&lines)[0]["state"]["joints"]);
+    assert!((now[1] - 10.0).abs() < 0.01, "{now:?}");
+}

@@ -169,7 +169,22 @@ impl JogOutcome {
     }
 
     pub fn text(&self) -> String {
-        let unit = if self.axis.starts_with('R') || self.axis.starts_with('J') { "" } else { " mm" };
+        if self.axis.contains('[') {
+            // A go-to: `done` is the fraction of the way.
+            let base = format!("go to {}", self.axis);
+            return match &self.stopped {
+                None => format!("{base}: done in {} s", fmt_num(self.time_s)),
+                Some(why) if self.done == 0.0 => format!("{base}: REFUSED: {why}"),
+                Some(why) => format!("{base}: STOPPED {}% of the way: {why}", (self.done * 100.0).round()),
+            };
+        }
+        let unit = if self.axis.starts_with('R') {
+            " deg"
+        } else if self.axis.starts_with('J') {
+            ""
+        } else {
+            " mm"
+        };
         let base = format!("jog {} {}{unit}", self.axis, signed(self.requested));
         match &self.stopped {
             None => format!("{base}: done in {} s", fmt_num(self.time_s)),
