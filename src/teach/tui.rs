@@ -273,10 +273,10 @@ fn draw(f: &mut Frame, p: &Pendant, ui: &Ui) {
         .direction(Direction::Vertical)
         .constraints([
             Constraint::Length(1),
-            Constraint::Min(10),
-            Constraint::Length(5),
-            Constraint::Length(3),
+            Constraint::Length(p.chain.dof().max(11) as u16 + 2),
+            Constraint::Min(5),
             Constraint::Length(4),
+            Constraint::Length(3),
         ])
         .split(f.area());
     let title = Line::from(vec![
@@ -319,9 +319,29 @@ fn draw(f: &mut Frame, p: &Pendant, ui: &Ui) {
             Line::from(spans)
         }
     };
-    let file = Line::from(format!("file {}", s.positions_file.clone().unwrap_or_else(|| "-".into())));
+    let file = Line::from(format!(
+        "file {} (written after every HOLD)",
+        s.positions_file.clone().unwrap_or_else(|| "-".into())
+    ));
+    let mut text = vec![coord, file];
+    if let Some(c) = &s.coord {
+        if let Some(elems) = p.positions().arrays.get(c) {
+            for (i, e) in elems.iter().enumerate() {
+                let mark = if i == ui.entry { '>' } else { ' ' };
+                text.push(Line::from(match e {
+                    None => format!("{mark} {c}[{}]  not taught", i + 1),
+                    Some(t) => format!(
+                        "{mark} {c}[{}]  J({})  W({})",
+                        i + 1,
+                        t.joints.iter().map(|v| fmt_num(*v)).collect::<Vec<_>>().join(", "),
+                        t.world.iter().map(|v| fmt_num(*v)).collect::<Vec<_>>().join(", ")
+                    ),
+                }));
+            }
+        }
+    }
     f.render_widget(
-        Paragraph::new(vec![coord, file]).block(Block::default().borders(Borders::ALL).title(" COORD / HOLD ")),
+        Paragraph::new(text).block(Block::default().borders(Borders::ALL).title(" COORD / HOLD ")),
         rows[2],
     );
     // Message or prompt.
@@ -340,7 +360,10 @@ fn draw(f: &mut Frame, p: &Pendant, ui: &Ui) {
             Line::styled(ui.message.clone(), st)
         }
     };
-    f.render_widget(Paragraph::new(msg).block(Block::default().borders(Borders::ALL).title(" message ")), rows[3]);
+    f.render_widget(
+        Paragraph::new(msg).wrap(Wrap { trim: false }).block(Block::default().borders(Borders::ALL).title(" message ")),
+        rows[3],
+    );
     let sel = if s.mode == Mode::Joint { format!("1-{} joint", p.chain.dof()) } else { "1-6 X Y Z RX RY RZ".into() };
     let keys = vec![
         Line::from(format!(
@@ -377,7 +400,7 @@ fn draw_joints(f: &mut Frame, p: &Pendant, ui: &Ui, area: Rect) {
         }
         lines.push(Line::styled(
             format!(
-                "{} J{} {:>9}{unit:<2} {:>7} {bar} {:<7}",
+                "{} J{} {:>9}{unit:<2} {:>9} {bar} {:<9}",
                 if selected { '>' } else { ' ' },
                 k + 1,
                 fmt_num(*v),
@@ -415,9 +438,12 @@ fn draw_tool(f: &mut Frame, ui: &Ui, area: Rect) {
     if s.warnings.is_empty() {
         lines.push(Line::styled("no warnings", Style::default().fg(Color::Green)));
     }
-    let title = format!(" tool in {} axes (pose in world) ", if s.mode == Mode::Tool { "TOOL" } else { "WORLD" });
+    let title = match s.mode {
+        Mode::Joint => " tool pose (world) ".to_string(),
+        m => format!(" tool pose (world); jogging in {} axes ", m.name()),
+    };
     f.render_widget(
-        Paragraph::new(lines).wrap(Wrap { trim: true }).block(Block::default().borders(Borders::ALL).title(title)),
+        Paragraph::new(lines).wrap(Wrap { trim: false }).block(Block::default().borders(Borders::ALL).title(title)),
         area,
     );
 }
