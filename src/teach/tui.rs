@@ -243,7 +243,13 @@ fn key(p: &mut Pendant, ui: &mut Ui, code: KeyCode, repeat: bool) -> bool {
             ui.entry = (ui.entry + 1).min(len.saturating_sub(1));
         }
         KeyCode::Char('h') => {
-            ui.message = p.hold(None).unwrap_or_else(|e| e.0);
+            ui.message = p.hold(None).unwrap_or_else(|e| {
+                if p.next_index().is_none() {
+                    format!("{}: here [ ] pick the entry and o overwrites it", e.0.split(';').next().unwrap_or(""))
+                } else {
+                    e.0
+                }
+            });
             if let Some(n) = p.next_index() {
                 ui.entry = n - 1;
             }
