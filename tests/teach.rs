@@ -139,7 +139,7 @@ fn three_holds_make_a_file_check_accepts() {
     let prog = dir.path().join("cycle.prg");
     std::fs::write(&prog, PROGRAM).unwrap();
     let input =
-        format!("coord P\nmode world\njog x +10\nhold\njog y -10\nhold\nmode joint\njog j1 +5\nhold\nlist\nquit\n");
+        "coord P\nmode world\njog x +10\nhold\njog y -10\nhold\nmode joint\njog j1 +5\nhold\nlist\nquit\n".to_string();
     let out = modarm()
         .args(["teach", "schemes/arm6.ron", "-j", START, "--program", prog.to_str().unwrap(), "--format", "json"])
         .write_stdin(input)

@@ -97,11 +97,11 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         );
     }
     if let Some(port) = &a.port {
-        let interrupt = super::bus::catch_signals()?;
+        crate::teach::drives::catch_signals().map_err(Failure::Usage)?;
         let pa = super::bus::PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: 3, trace: None };
         let driver = super::bus::open(&pa)?;
         let model = crate::collision::CollisionModel::new(&pendant.catalog, &pendant.scheme, &chain);
-        let drives = BusDrives::new(driver, chain, model, interrupt, port.clone());
+        let drives = BusDrives::new(driver, chain, model, port.clone());
         if let Err(e) = pendant.attach(Box::new(drives)) {
             eprintln!("error: {e}");
             return Ok(exit::BUS);

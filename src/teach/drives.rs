@@ -3,7 +3,7 @@
 //! positions, deviation and stall watch, emergency stop), with a monitor
 //! that checks every polled pose for collisions.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::bus::driver::Driver;
 use crate::bus::executor::{Executor, Monitor, Segment, Waypoint};
@@ -13,6 +13,25 @@ use crate::collision::CollisionModel;
 use crate::kinematics::{Chain, Frames};
 
 use super::pendant::Drives;
+
+/// Set by Ctrl-C / SIGTERM while the drives move: emergency stop.
+pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
+/// True while the drives move.
+pub static MOVING: AtomicBool = AtomicBool::new(false);
+
+/// Ctrl-C / SIGTERM: during a move, an emergency stop (the session goes
+/// on, the drives stopped); otherwise the pendant ends (everything held is
+/// already in the positions file).
+pub fn catch_signals() -> Result<(), String> {
+    ctrlc::set_handler(|| {
+        if MOVING.load(Ordering::SeqCst) {
+            INTERRUPT.store(true, Ordering::SeqCst);
+        } else {
+            std::process::exit(130);
+        }
+    })
+    .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
+}
 
 /// Drives behind a TMCL driver.
 pub struct BusDrives<T: Transport> {
@@ -24,14 +43,9 @@ pub struct BusDrives<T: Transport> {
 }
 
 impl<T: Transport> BusDrives<T> {
-    pub fn new(
-        driver: Driver<T>,
-        chain: Chain,
-        model: CollisionModel,
-        interrupt: &'static AtomicBool,
-        name: String,
-    ) -> Self {
-        BusDrives { driver, chain, model, interrupt, name }
+    /// Drives on `driver`, watched with `model`; Ctrl-C as [`catch_signals`] routes it.
+    pub fn new(driver: Driver<T>, chain: Chain, model: CollisionModel, name: String) -> Self {
+        BusDrives { driver, chain, model, interrupt: &INTERRUPT, name }
     }
 }
 
@@ -68,10 +82,13 @@ impl<T: Transport> Drives for BusDrives<T> {
             speed,
             waypoints: path.iter().map(|q| Waypoint { q: q.clone(), duration: 0.0 }).collect(),
         };
+        INTERRUPT.store(false, Ordering::SeqCst);
+        MOVING.store(true, Ordering::SeqCst);
         let report = {
             let mut ex = Executor::new(&mut self.driver, &self.chain, self.interrupt);
             ex.run(std::slice::from_ref(&seg), &mut Watch { model: &mut self.model })
         };
+        MOVING.store(false, Ordering::SeqCst);
         let actual = self.read().ok().or(report.last_q.clone());
         match report.stop {
             None => actual.ok_or_else(|| ("cannot read the drives after the move".to_string(), None)),

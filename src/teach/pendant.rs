@@ -972,3 +972,70 @@ pub fn program_arrays(text: &str) -> Vec<Declared> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::default_catalog;
+    use crate::kinematics::testing::example_schemes;
+
+    fn pendant(name: &str, declared: Vec<Declared>) -> Pendant {
+        let catalog = default_catalog();
+        let scheme = example_schemes().into_iter().find(|s| s.name == name).unwrap();
+        let chain = Chain::build(&catalog, &scheme).unwrap();
+        Pendant::new(catalog, scheme, chain, declared, None).unwrap()
+    }
+
+    #[test]
+    fn parses_speeds_modes_and_axes() {
+        assert_eq!(Speed::parse("3/4").map(Speed::fraction), Some(0.75));
+        assert_eq!(Speed::parse("2"), None);
+        assert_eq!(Speed(4).next().name(), "1/4");
+        assert_eq!(Mode::parse("TOOL"), Some(Mode::Tool));
+        assert_eq!(JogAxis::parse("j3"), Some(JogAxis::Joint(2)));
+        assert_eq!(JogAxis::parse("RZ"), Some(JogAxis::Turn(2)));
+        assert_eq!(JogAxis::parse("j0"), None);
+        assert_eq!(JogAxis::parse("w"), None);
+    }
+
+    #[test]
+    fn hold_fills_the_next_element_and_stops_when_full() {
+        let mut p = pendant("arm6", vec![Declared { name: "PICK".into(), size: 2 }]);
+        assert!(p.hold(None).is_err());
+        assert!(p.select_coord("place").is_err());
+        p.select_coord("pick").unwrap();
+        assert_eq!(p.next_index(), Some(1));
+        p.hold(None).unwrap();
+        p.hold(None).unwrap();
+        assert_eq!(p.next_index(), None);
+        assert!(p.hold(None).unwrap_err().0.contains("full"));
+        assert!(p.hold(Some(3)).is_err());
+        assert!(p.hold(Some(1)).unwrap().starts_with("overwrote PICK[1]"));
+    }
+
+    #[test]
+    fn free_arrays_grow_without_a_program() {
+        let mut p = pendant("arm6", vec![]);
+        p.select_coord("A[2]").unwrap();
+        for _ in 0..3 {
+            p.hold(None).unwrap();
+        }
+        assert_eq!(p.entries("A"), vec![true, true, true]);
+        assert!(p.select_coord("9x").is_err());
+    }
+
+    #[test]
+    fn a_world_jog_keeps_the_orientation() {
+        let mut p = pendant("arm6", vec![]);
+        p.set_q(p.chain.from_user(&[20.0, 40.0, 80.0, 60.0, 50.0, 30.0])).unwrap();
+        p.set_mode(Mode::World);
+        let t0 = p.tool();
+        let o = p.jog(JogAxis::Move(1), -12.0).unwrap();
+        assert!(o.stopped.is_none(), "{o:?}");
+        let t1 = p.tool();
+        let d = t1.translation.vector - t0.translation.vector;
+        assert!((d - Vector3::new(0.0, -12.0, 0.0)).norm() < 0.2, "{d}");
+        let w = rotation_log(&(t1.rotation.matrix() * t0.rotation.matrix().transpose()));
+        assert!(w.norm() < FOLLOW_RAD);
+    }
+}
