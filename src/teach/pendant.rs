@@ -303,6 +303,8 @@ pub struct Pendant {
     path: Option<PathBuf>,
     drives: Option<Box<dyn Drives>>,
     pub warn_at: WarnAt,
+    /// Rank of the Jacobian away from singularities.
+    rank: usize,
 }
 
 impl Pendant {
@@ -340,6 +342,11 @@ impl Pendant {
             path,
             drives: None,
             warn_at: WarnAt::default(),
+            rank: 0,
+        })
+        .map(|mut p: Pendant| {
+            p.rank = Self::generic_rank(&p.chain);
+            p
         })
     }
 
@@ -439,13 +446,12 @@ impl Pendant {
         }
     }
 
-    /// Smallest singular value of the weighted Jacobian (tool point
-    /// motion in units of `length_scale` mm per rad): of its 6 largest, or
-    /// below 6 joints of all of them (then 0 means two joints do the same).
-    pub fn sigma_min(&self) -> f64 {
+    /// Singular values of the weighted Jacobian at `q` (tool point motion
+    /// in units of `length_scale` mm per rad), largest first.
+    fn singular_values(chain: &Chain, q: &[f64]) -> Vec<f64> {
         let l = StepOptions::default().length_scale;
-        let mut j = self.chain.jacobian(&self.q);
-        for (c, joint) in self.chain.joints.iter().enumerate() {
+        let mut j = chain.jacobian(q);
+        for (c, joint) in chain.joints.iter().enumerate() {
             let s = if joint.kind == JointKind::Prismatic { l } else { 1.0 };
             for r in 0..6 {
                 j[(r, c)] *= if r < 3 { s / l } else { s };
@@ -453,11 +459,36 @@ impl Pendant {
         }
         let mut v: Vec<f64> = j.singular_values().iter().copied().collect();
         v.sort_by(|a, b| b.total_cmp(a));
-        let k = self.chain.dof().min(6);
-        if k == 0 {
+        v
+    }
+
+    /// The rank the Jacobian has away from singularities (6 for a full
+    /// arm; 3 for a planar one, whatever its joint count): the largest rank
+    /// over a few spread-out poses.
+    fn generic_rank(chain: &Chain) -> usize {
+        let fracs = [0.37, 0.61, 0.23, 0.79, 0.45, 0.13, 0.87, 0.52];
+        (0..3)
+            .map(|k| {
+                let q: Vec<f64> = chain
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(i, j)| j.min + (j.max - j.min) * fracs[(i + 3 * k) % fracs.len()])
+                    .collect();
+                Self::singular_values(chain, &q).iter().filter(|s| **s > 1e-6).count()
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Smallest singular value of the weighted Jacobian among the ones a
+    /// pose away from singularities has (see `generic_rank`): 0 at a
+    /// singularity.
+    pub fn sigma_min(&self) -> f64 {
+        if self.rank == 0 {
             return 0.0;
         }
-        v.get(k - 1).copied().unwrap_or(0.0)
+        Self::singular_values(&self.chain, &self.q).get(self.rank - 1).copied().unwrap_or(0.0)
     }
 
     /// Time to move `from` -> `to` at the current speed: the slowest
