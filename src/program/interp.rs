@@ -674,6 +674,13 @@ impl<'a> Machine<'a> {
             sink.sample(self.t + profile.time_at(s), &q);
         }
         self.t += profile.duration;
+        if let Some(sigma) = self.planner.cartesian.as_mut().and_then(|c| c.singularity(&goal)) {
+            let msg = format!(
+                "the move ends close to a singularity (smallest singular value {sigma:.1e}): \
+                 straight moves from here may not be followable"
+            );
+            self.problem(sink, cmd, "singular", msg, Extra { fraction: 1.0, ..Extra::default() });
+        }
         self.q = goal;
         format!("ok {:.2} s", profile.duration)
     }
@@ -764,13 +771,19 @@ impl<'a> Machine<'a> {
                 fraction: fail.fraction,
                 time: None,
             };
-            self.problem(
-                sink,
-                cmd,
-                "line-not-followable",
-                format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message),
-                ex,
-            );
+            let msg = match fail.joint {
+                Some(j) if fail.kind == "joint-limit" => format!(
+                    "J{} (module {}) reaches its limit at {:.0}% of the straight line: {}",
+                    j + 1,
+                    chain.joints[j].module,
+                    fail.fraction * 100.0,
+                    fail.message
+                ),
+                _ => {
+                    format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message)
+                }
+            };
+            self.problem(sink, cmd, fail.kind, msg, ex);
         }
         if samples > 0 {
             self.t += peak_ramp;
