@@ -231,6 +231,22 @@ fn errors_name_the_line_and_what_is_valid() {
 }
 
 #[test]
+fn absurd_amounts_and_indices_are_refused_quickly() {
+    let (lines, code, err) = session(
+        "schemes/arm6.ron",
+        &[],
+        "jog j1 nan\nmode world\njog x 1e9\njog rz inf\ncoord Q\nhold 100000000\ncoord R[99999]\nquit\n",
+    );
+    assert_eq!(code, 1);
+    assert!(err.contains("line 1: error: `nan` is not an amount"), "{err}");
+    assert!(err.contains("line 3: error: jog x 1000000000.000: one jog moves at most 2000.000 mm"), "{err}");
+    assert!(err.contains("line 4: error: `inf` is not an amount"), "{err}");
+    assert!(err.contains("line 6: error: elements are numbered 1..10000"), "{err}");
+    assert!(err.contains("line 7: error: `R[99999]`: an array has at most 10000 elements"), "{err}");
+    assert_eq!(lines.iter().filter(|v| v["type"] == "error").count(), 5);
+}
+
+#[test]
 fn goto_returns_to_a_taught_entry() {
     let (lines, code, _) = session(
         "schemes/arm6.ron",

@@ -284,6 +284,11 @@ const STEP_DEG: f64 = 0.5;
 /// Tolerance of following the requested straight line, mm / rad.
 const FOLLOW_MM: f64 = 0.2;
 const FOLLOW_RAD: f64 = 0.2 * std::f64::consts::PI / 180.0;
+/// Most elements an array may have here.
+pub const MAX_ELEMENTS: usize = 10_000;
+/// Largest Cartesian jog of one command, mm / deg.
+const MAX_JOG_MM: f64 = 2000.0;
+const MAX_JOG_DEG: f64 = 720.0;
 /// Point motion between checked poses of the swept check, mm.
 const SWEEP_RESOLUTION: f64 = 1.0;
 
@@ -325,6 +330,9 @@ impl Pendant {
         let model = CollisionModel::new(&catalog, &scheme, &chain);
         let q = chain.home();
         let mut positions = positions;
+        if let Some(d) = declared.iter().find(|d| d.size > MAX_ELEMENTS) {
+            return err(format!("COORD {}[{}]: the pendant teaches arrays of at most {MAX_ELEMENTS}", d.name, d.size));
+        }
         for d in &declared {
             positions.declare(&d.name, d.size);
         }
@@ -614,6 +622,15 @@ impl Pendant {
 
     fn jog_cartesian(&mut self, axis: JogAxis, amount: f64) -> Result<JogOutcome, TeachError> {
         let name = axis.name();
+        let (limit, unit) = if matches!(axis, JogAxis::Turn(_)) { (MAX_JOG_DEG, "deg") } else { (MAX_JOG_MM, "mm") };
+        if amount.abs() > limit {
+            return err(format!(
+                "jog {} {}: one jog moves at most {} {unit}; jog in smaller steps",
+                name.to_ascii_lowercase(),
+                fmt_num(amount),
+                fmt_num(limit)
+            ));
+        }
         let from = self.q.clone();
         let t0 = self.chain.fk_tool(&from);
         let inc = if matches!(axis, JogAxis::Turn(_)) { STEP_DEG } else { STEP_MM };
@@ -767,6 +784,9 @@ impl Pendant {
                 return err(format!("the program declares COORD {}[{}]; write `coord {}`", d.name, d.size, d.name));
             }
         } else if let Some(s) = size {
+            if s > MAX_ELEMENTS {
+                return err(format!("`{text}`: an array has at most {MAX_ELEMENTS} elements"));
+            }
             self.positions.declare(&key, s);
         }
         self.positions.arrays.entry(key.clone()).or_default();
@@ -814,6 +834,9 @@ impl Pendant {
         let index = match index {
             Some(0) => return err("elements are numbered from 1"),
             Some(i) => {
+                if i > MAX_ELEMENTS {
+                    return err(format!("elements are numbered 1..{MAX_ELEMENTS}"));
+                }
                 if let Some(s) = size.filter(|s| i > *s) {
                     return err(format!("{name} has elements 1..{s} (COORD {name}[{s}])"));
                 }
