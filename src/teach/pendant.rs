@@ -324,7 +324,17 @@ impl Pendant {
         path: Option<PathBuf>,
     ) -> Result<Pendant, TeachError> {
         let positions = match &path {
-            Some(p) if p.exists() => Positions::load(p).map_err(TeachError)?,
+            Some(p) if p.exists() => {
+                let len = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+                if len > 64 << 20 {
+                    return err(format!(
+                        "{} is {} MB: not a positions file this pendant reads",
+                        p.display(),
+                        len >> 20
+                    ));
+                }
+                Positions::load(p).map_err(TeachError)?
+            }
             _ => Positions::for_scheme(&scheme),
         };
         let model = CollisionModel::new(&catalog, &scheme, &chain);

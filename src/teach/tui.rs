@@ -198,14 +198,17 @@ fn key(p: &mut Pendant, ui: &mut Ui, code: KeyCode, repeat: bool) -> bool {
         KeyCode::Down | KeyCode::Tab => ui.select = (ui.select + 1) % n_axes,
         KeyCode::Char(c @ ('+' | '=' | '-')) => {
             let dir = if c == '-' { -1.0 } else { 1.0 };
-            if ui.continuous {
-                if !repeat {
-                    ui.held = Some(dir);
-                }
-            } else {
+            // A press jogs one step; where the terminal reports release,
+            // holding the key then goes on continuously until let go.
+            if !(ui.continuous && repeat) {
                 let axis = ui.axis(p.mode);
                 ui.message = match p.jog(axis, dir * STEPS[ui.step]) {
-                    Ok(o) => o.text(),
+                    Ok(o) => {
+                        if ui.continuous && o.stopped.is_none() {
+                            ui.held = Some(dir);
+                        }
+                        o.text()
+                    }
                     Err(e) => e.0,
                 };
             }
