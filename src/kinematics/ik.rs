@@ -428,7 +428,7 @@ impl<'c> Solver<'c> {
                     break 'attempts;
                 }
                 // The clock is read every 8th iteration.
-                if iterations >= opts.max_iterations || (iterations % 8 == 0 && watch.spent(opts.budget)) {
+                if iterations >= opts.max_iterations || (iterations.is_multiple_of(8) && watch.spent(opts.budget)) {
                     break 'attempts;
                 }
                 if taken >= opts.attempt_iterations || stall >= 8 {
