@@ -15,6 +15,7 @@ mod progress;
 mod render;
 mod run;
 mod scheme;
+mod teach;
 
 use std::io::Write;
 
@@ -46,6 +47,7 @@ pub fn main() -> u8 {
         Command::Run(a) => run::run(&ctx, a),
         Command::Render(a) => render::run(&ctx, a),
         Command::Check(a) => check::run(&ctx, a),
+        Command::Teach(a) => teach::run(&ctx, a),
     };
     let code = match result {
         Ok(code) => code,
