@@ -84,6 +84,14 @@ pub enum Command {
     Teach(super::teach::TeachArgs),
 }
 
+impl Command {
+    /// Commands that may move drives. They keep SIGPIPE ignored so that a
+    /// closed pipe can never cut short the stopping of the drives.
+    pub fn drives_hardware(&self) -> bool {
+        matches!(self, Command::Bus(_) | Command::Run(_) | Command::Teach(_))
+    }
+}
+
 #[derive(Debug, Subcommand)]
 pub enum SchemeCommand {
     /// Check that schemes are realisable; reports every violation with its place.

@@ -35,6 +35,11 @@ pub fn main() -> u8 {
             return if e.use_stderr() { exit::USAGE } else { exit::OK };
         }
     };
+    // A closed pipe (`modarm fk ... | head`) ends a data command quietly,
+    // as for any Unix filter, instead of a panic in println!.
+    if !cli.command.drives_hardware() {
+        sigpipe::reset();
+    }
     let ctx = Context::new(&cli);
     let result = match &cli.command {
         Command::Catalog => catalog::run(&ctx),
