@@ -105,41 +105,43 @@ impl Context {
         }
     }
 
-    /// Parses joint values given by the user (deg / mm) and checks them
-    /// against the chain: count and limits. Returns internal values.
+    /// Parses `--joints` (deg / mm) and checks it against the chain: count
+    /// and limits. Returns internal values; no text means the home pose.
     pub fn joints(&self, chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-        let Some(text) = text else {
-            return Ok(chain.home());
-        };
-        let user =
-            crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("--joints: {e}")))?;
-        if user.len() != chain.dof() {
-            return Err(Failure::Wrong(format!(
-                "--joints has {} values, the scheme has {} joints ({})",
-                user.len(),
-                chain.dof(),
-                chain
-                    .joints
-                    .iter()
-                    .enumerate()
-                    .map(|(i, j)| format!("J{} {}", i + 1, j.unit()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-        let q = chain.from_user(&user);
-        if let Some((i, _)) = chain.out_of_limits(&q) {
-            let j = &chain.joints[i];
-            return Err(Failure::Wrong(format!(
-                "joint J{} = {} {} is outside its limits {}..{} {}",
-                i + 1,
-                user[i],
-                j.unit(),
-                j.to_user(j.min),
-                j.to_user(j.max),
-                j.unit()
-            )));
-        }
-        Ok(q)
+        joint_values(chain, text, "--joints")
     }
+}
+
+/// Parses joint values given with `flag` (deg / mm) and checks them against
+/// the chain: count and limits. Returns internal values; no text means the
+/// home pose.
+pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec<f64>, Failure> {
+    let Some(text) = text else {
+        return Ok(chain.home());
+    };
+    let user = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("{flag}: {e}")))?;
+    if user.len() != chain.dof() {
+        let units: Vec<String> =
+            chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect();
+        return Err(Failure::Wrong(format!(
+            "{flag} has {} values, the scheme has {} joints ({})",
+            user.len(),
+            chain.dof(),
+            units.join(", ")
+        )));
+    }
+    let q = chain.from_user(&user);
+    if let Some((i, _)) = chain.out_of_limits(&q) {
+        let j = &chain.joints[i];
+        return Err(Failure::Wrong(format!(
+            "{flag}: joint J{} = {} {} is outside its limits {}..{} {}",
+            i + 1,
+            user[i],
+            j.unit(),
+            j.to_user(j.min),
+            j.to_user(j.max),
+            j.unit()
+        )));
+    }
+    Ok(q)
 }

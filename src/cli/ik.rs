@@ -8,7 +8,7 @@ use serde_json::json;
 
 use crate::kinematics::ik::{Axes, BudgetClock, IkOptions, IkReport, Mask, Solver};
 use crate::kinematics::ik_stats::{self, IkStats};
-use crate::kinematics::pose::{fmt_num, parse_numbers, PoseJson};
+use crate::kinematics::pose::{fmt_num, PoseJson};
 use crate::kinematics::{Chain, Pose};
 
 use super::args::{IkArgs, MaskAxes};
@@ -70,32 +70,7 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
 
 /// The seed from `--seed` (deg / mm), or the home pose.
 fn seed(chain: &Chain, text: Option<&str>) -> Result<Vec<f64>, Failure> {
-    let Some(text) = text else {
-        return Ok(chain.home());
-    };
-    let user = parse_numbers(text).map_err(|e| Failure::Usage(format!("--seed: {e}")))?;
-    if user.len() != chain.dof() {
-        return Err(Failure::Wrong(format!(
-            "--seed has {} values, the scheme has {} joints ({})",
-            user.len(),
-            chain.dof(),
-            units(chain)
-        )));
-    }
-    let q = chain.from_user(&user);
-    if let Some((i, _)) = chain.out_of_limits(&q) {
-        let j = &chain.joints[i];
-        return Err(Failure::Wrong(format!(
-            "--seed: joint J{} = {} {} is outside its limits {}..{} {}",
-            i + 1,
-            user[i],
-            j.unit(),
-            j.to_user(j.min),
-            j.to_user(j.max),
-            j.unit()
-        )));
-    }
-    Ok(q)
+    super::context::joint_values(chain, text, "--seed")
 }
 
 fn batch(
