@@ -3,7 +3,6 @@
 //! lines, or JSON lines with `--format json`) and a summary.
 
 use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
@@ -20,10 +19,8 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let source = ctx.read(&a.program)?;
     let (program, mut diags) = crate::program::parse(&source.text);
 
-    let pos_path: Option<PathBuf> = a
-        .positions
-        .clone()
-        .or_else(|| program.uses.as_ref().map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f)));
+    let pos_path =
+        Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
         Some(p) => {

@@ -254,10 +254,7 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     let (catalog, scheme, chain) = ctx.scheme(&a.schemes[0])?;
     let source = ctx.read(prog)?;
     let (program, mut diags) = crate::program::parse(&source.text);
-    let pos_path: Option<PathBuf> = a
-        .positions
-        .clone()
-        .or_else(|| program.uses.as_ref().map(|(f, _)| prog.parent().unwrap_or(Path::new("")).join(f)));
+    let pos_path = Positions::path_for(a.positions.as_deref(), prog, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
         Some(p) => {

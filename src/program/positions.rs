@@ -39,6 +39,12 @@ pub struct Positions {
 }
 
 impl Positions {
+    /// Which positions file a program uses: `--positions` when given, else
+    /// the program's `USES "file"`, relative to the program's directory.
+    pub fn path_for(explicit: Option<&Path>, program: &Path, uses: Option<&str>) -> Option<std::path::PathBuf> {
+        explicit.map(Path::to_path_buf).or_else(|| uses.map(|f| program.parent().unwrap_or(Path::new("")).join(f)))
+    }
+
     /// An empty file for `scheme`.
     pub fn for_scheme(scheme: &Scheme) -> Positions {
         Positions { scheme: scheme.name.clone(), matrix: Matrix::of(scheme).rows().to_vec(), arrays: BTreeMap::new() }
