@@ -10,7 +10,7 @@ use crate::ron_tree;
 
 use super::matrix::Matrix;
 use super::validate::{self, FieldPath, Seg};
-use super::{CollisionSettings, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
+use super::{CollisionSettings, Io, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
 
 /// The file form: `modules` or `matrix` (exactly one of them).
 #[derive(Debug, Deserialize)]
@@ -33,6 +33,8 @@ struct SchemeFile {
     collision: CollisionSettings,
     #[serde(default)]
     obstacles: Vec<Obstacle>,
+    #[serde(default)]
+    io: Io,
 }
 
 /// Parses a scheme: syntax, fields and types, and the modules/matrix
@@ -87,6 +89,7 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
         home: file.home,
         collision: file.collision,
         obstacles: file.obstacles,
+        io: file.io,
     })
 }
 

@@ -7,4 +7,4 @@ pub mod urdf;
 pub mod validate;
 
 pub use load::{decode, load, located, parse, to_ron};
-pub use model::{CollisionSettings, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
+pub use model::{CollisionSettings, Grip, Io, IoPort, JointOverride, Level, ModuleRef, Obstacle, Scheme, Tool};

@@ -26,6 +26,79 @@ pub struct Scheme {
     /// The work cell: shapes in world coordinates.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<Obstacle>,
+    /// Digital I/O of the program (`OUT`, `WAIT IN`, `IF IN`, `GRIP`)
+    /// mapped onto the drives' TMCL ports; absent = no I/O on hardware.
+    #[serde(default, skip_serializing_if = "Io::is_empty")]
+    pub io: Io,
+}
+
+/// The program's numbered outputs and inputs, each wired to one port of
+/// one drive (TMCL SIO 14 bank 2 / GIO 15 bank 0), and the gripper.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Io {
+    /// `OUT n` goes to these ports.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outputs: Vec<IoPort>,
+    /// `WAIT IN n` and `IF IN n` read these ports.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<IoPort>,
+    /// `GRIP OPEN|CLOSE` drives one of the outputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grip: Option<Grip>,
+}
+
+/// Program I/O number `n` is port `port` (0..7) of the drive at bus
+/// address `drive`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IoPort {
+    pub n: u32,
+    pub drive: u8,
+    pub port: u8,
+}
+
+/// The gripper: program output `output`; `close` is the level that closes
+/// it (default On), the other level opens it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grip {
+    pub output: u32,
+    #[serde(default = "level_on")]
+    pub close: Level,
+}
+
+/// A digital level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Level {
+    On,
+    Off,
+}
+
+impl Level {
+    pub fn is_on(self) -> bool {
+        self == Level::On
+    }
+}
+
+fn level_on() -> Level {
+    Level::On
+}
+
+impl Io {
+    pub fn is_empty(&self) -> bool {
+        self.outputs.is_empty() && self.inputs.is_empty() && self.grip.is_none()
+    }
+
+    /// The port of program output `n`.
+    pub fn output(&self, n: u32) -> Option<IoPort> {
+        self.outputs.iter().find(|p| p.n == n).copied()
+    }
+
+    /// The port of program input `n`.
+    pub fn input(&self, n: u32) -> Option<IoPort> {
+        self.inputs.iter().find(|p| p.n == n).copied()
+    }
 }
 
 /// One column of the scheme matrix.
@@ -137,6 +210,7 @@ impl Scheme {
             home: Vec::new(),
             collision: CollisionSettings::default(),
             obstacles: Vec::new(),
+            io: Io::default(),
         }
     }
 }

@@ -239,6 +239,8 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         addresses.push((addr, jn, path));
     }
 
+    io_rules(scheme, &addresses, &mut out);
+
     // Home pose.
     if !scheme.home.is_empty() {
         if scheme.home.len() != dof {
@@ -351,5 +353,58 @@ fn shape_ok(s: &Shape) -> bool {
         Shape::Box { size, .. } => size.iter().all(|v| *v > 0.0),
         Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => *radius > 0.0 && from != to,
         Shape::Sphere { radius, .. } => *radius > 0.0,
+    }
+}
+
+/// The `io` section: every port on a drive of the bus, ports 0..7, each
+/// program number once, the gripper on a mapped output.
+fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec<Problem>) {
+    let io = FieldPath::field("io");
+    let bus: Vec<u8> = addresses.iter().map(|(a, _, _)| *a).collect();
+    for (field, what, ports) in [("outputs", "output", &scheme.io.outputs), ("inputs", "input", &scheme.io.inputs)] {
+        let mut seen: Vec<u32> = Vec::new();
+        for (k, p) in ports.iter().enumerate() {
+            let at = io.clone().f(field).i(k);
+            if !bus.contains(&p.drive) {
+                out.push(problem(
+                    "E0321",
+                    at.clone().f("drive"),
+                    format!("{what} {}: no drive at bus address {}", p.n, p.drive),
+                    format!("the scheme's drives are at addresses {}", list(&bus)),
+                ));
+            }
+            if p.port > 7 {
+                out.push(problem(
+                    "E0322",
+                    at.clone().f("port"),
+                    format!("{what} {}: port {} is not in 0..7", p.n, p.port),
+                    "TMCL digital ports are numbered 0..7".into(),
+                ));
+            }
+            if seen.contains(&p.n) {
+                out.push(problem(
+                    "E0323",
+                    at.clone().f("n"),
+                    format!("{what} {} is mapped twice", p.n),
+                    format!("give every {what} number one entry"),
+                ));
+            }
+            seen.push(p.n);
+        }
+    }
+    if let Some(g) = &scheme.io.grip {
+        if scheme.io.output(g.output).is_none() {
+            let mapped: Vec<String> = scheme.io.outputs.iter().map(|p| p.n.to_string()).collect();
+            out.push(problem(
+                "E0324",
+                io.clone().f("grip").f("output"),
+                format!("the gripper uses output {}, which is not in `io.outputs`", g.output),
+                if mapped.is_empty() {
+                    "add the output, e.g. `outputs: [(n: 1, drive: 1, port: 0)]`".into()
+                } else {
+                    format!("mapped outputs: {}", mapped.join(", "))
+                },
+            ));
+        }
     }
 }
