@@ -272,6 +272,11 @@ impl<T: Transport> Driver<T> {
     pub fn input(&mut self, address: u8, port: u8) -> Result<bool, BusError> {
         Ok(self.value(Command::get_io(address, port, 0))? != 0)
     }
+
+    /// Reads back digital output `port` (GIO bank 2).
+    pub fn output(&mut self, address: u8, port: u8) -> Result<bool, BusError> {
+        Ok(self.value(Command::get_io(address, port, 2))? != 0)
+    }
 }
 
 /// Trinamic version strings are 4 digits (module), `V`, 3 digits.

@@ -86,6 +86,42 @@ impl Fault {
     }
 }
 
+/// A digital input of an emulated drive set to a level: `ADDR:PORT:ON|OFF
+/// [:AFTER_S]`, from AFTER_S seconds after the drive's first frame (0 =
+/// from the start). Until then the input reads back the output of the
+/// same port.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputChange {
+    pub address: u8,
+    pub port: u8,
+    pub on: bool,
+    pub after: f64,
+}
+
+impl InputChange {
+    pub const SYNTAX: &'static str = "ADDR:PORT:ON|OFF[:AFTER_S], e.g. 2:0:ON:1.5";
+
+    pub fn parse(spec: &str) -> Result<InputChange, String> {
+        let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
+        let bad = |what: &str| format!("input `{spec}`: {what}; expected {}", InputChange::SYNTAX);
+        if !(3..=4).contains(&parts.len()) {
+            return Err(bad("wrong number of fields"));
+        }
+        let address = parts[0].parse::<u8>().ok().filter(|a| *a >= 1).ok_or_else(|| bad("bad drive address"))?;
+        let port = parts[1].parse::<u8>().ok().filter(|p| *p <= 7).ok_or_else(|| bad("the port is not 0..7"))?;
+        let on = match parts[2].to_ascii_uppercase().as_str() {
+            "ON" | "1" => true,
+            "OFF" | "0" => false,
+            _ => return Err(bad("the state is not ON or OFF")),
+        };
+        let after = match parts.get(3) {
+            None => 0.0,
+            Some(t) => t.parse::<f64>().ok().filter(|t| t.is_finite() && *t >= 0.0).ok_or_else(|| bad("bad delay"))?,
+        };
+        Ok(InputChange { address, port, on, after })
+    }
+}
+
 /// One emulated single-axis drive.
 #[derive(Debug, Clone)]
 pub struct Drive {
@@ -100,6 +136,10 @@ pub struct Drive {
     /// Offset added to the reported position by a drift fault.
     pub drift: f64,
     pub outputs: u8,
+    /// Input levels set on the command line: (port, on, after s).
+    pub inputs: Vec<(u8, bool, f64)>,
+    /// Seconds since the drive's first frame, at the frame being handled.
+    clock: f64,
     stalled: bool,
     drift_rate: f64,
     silent_after: Option<f64>,
@@ -117,6 +157,8 @@ impl Drive {
             max_accel: DEFAULT_ACCEL,
             drift: 0.0,
             outputs: 0,
+            inputs: Vec::new(),
+            clock: 0.0,
             stalled: false,
             drift_rate: 0.0,
             silent_after: None,
@@ -162,6 +204,15 @@ impl Drive {
                 self.position += step;
             }
             self.drift += self.drift_rate * h;
+        }
+    }
+
+    /// The level of input `port` now.
+    pub fn input(&self, port: u8) -> bool {
+        let set = self.inputs.iter().filter(|(p, _, after)| *p == port && *after <= self.clock);
+        match set.max_by(|a, b| a.2.total_cmp(&b.2)) {
+            Some((_, on, _)) => *on,
+            None => (self.outputs >> port) & 1 == 1,
         }
     }
 
@@ -229,9 +280,11 @@ impl Drive {
                 (0..=7, _) => (status::BAD_VALUE, 0),
                 _ => (status::BAD_TYPE, 0),
             },
-            // Inputs are wired back to the outputs of the same port.
+            // Bank 2 reads the outputs back; bank 0 reads the inputs, set
+            // on the command line or else wired back to the outputs.
             op::GIO => match (c.kind, c.motor) {
-                (0..=7, 0 | 2) => (status::OK, ((self.outputs >> c.kind) & 1) as i32),
+                (0..=7, 0) => (status::OK, self.input(c.kind) as i32),
+                (0..=7, 2) => (status::OK, ((self.outputs >> c.kind) & 1) as i32),
                 (0..=7, 1) => (status::OK, 0),
                 (0..=7, _) => (status::BAD_VALUE, 0),
                 _ => (status::BAD_TYPE, 0),
@@ -281,6 +334,17 @@ impl Bank {
         Bank { drives, faults: faults.to_vec(), replies: 0, last: None }
     }
 
+    /// Sets input levels (see [`InputChange`]); changes for addresses
+    /// not emulated are ignored.
+    pub fn with_inputs(mut self, inputs: &[InputChange]) -> Bank {
+        for i in inputs {
+            if let Some(d) = self.drives.iter_mut().find(|d| d.address == i.address) {
+                d.inputs.push((i.port, i.on, i.after));
+            }
+        }
+        self
+    }
+
     pub fn drive(&self, address: u8) -> Option<&Drive> {
         self.drives.iter().find(|d| d.address == address)
     }
@@ -305,6 +369,7 @@ impl Bank {
             return silent;
         };
         let first = *drive.first_contact.get_or_insert(now);
+        drive.clock = now.duration_since(first).as_secs_f64();
         if let Some(after) = drive.silent_after {
             if now.duration_since(first).as_secs_f64() >= after {
                 return silent;

@@ -40,6 +40,21 @@ pub struct Segment {
     pub waypoints: Vec<Waypoint>,
     /// Seconds to wait after the waypoints (DELAY), drives watched.
     pub dwell: f64,
+    /// A digital I/O step after the waypoints and the dwell.
+    pub io: Option<IoStep>,
+}
+
+/// A digital I/O step on one port of one drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IoStep {
+    /// SIO (14), bank 2: set the output (`OUT`, `GRIP`).
+    Set { drive: u8, port: u8, on: bool },
+    /// GIO (15), bank 0, polled until the input is `on`, at most
+    /// `timeout` seconds (`WAIT IN`); `input` is the program's number.
+    Wait { input: u32, drive: u8, port: u8, on: bool, timeout: Option<f64> },
+    /// GIO (15), bank 0, once: the input must be what the dry run
+    /// assumed (`IF IN`), else nothing unchecked runs.
+    Expect { input: u32, drive: u8, port: u8, on: bool },
 }
 
 /// Limits of the executor.
@@ -107,6 +122,10 @@ pub enum StopReason {
     Interrupted,
     /// Before any motion: the drives are not where the plan starts.
     NotAtStart { joint: usize, at: f64, want: f64, unit: &'static str },
+    /// `WAIT IN` saw no change within its timeout (seconds).
+    WaitTimeout { input: u32, on: bool, timeout: f64 },
+    /// `IF IN`: the input is not in the state the dry run assumed.
+    BranchDiffers { input: u32, assumed: bool },
 }
 
 impl StopReason {
@@ -143,6 +162,18 @@ impl std::fmt::Display for StopReason {
                 "J{} is at {at:.3} {unit}, the program starts at {want:.3} {unit} (move there first, e.g. `modarm bus move`)",
                 joint + 1
             ),
+            StopReason::WaitTimeout { input, on, timeout } => {
+                write!(f, "IN {input} did not turn {} within {timeout} s", if *on { "ON" } else { "OFF" })
+            }
+            StopReason::BranchDiffers { input, assumed } => {
+                let (was, is) = if *assumed { ("ON", "OFF") } else { ("OFF", "ON") };
+                write!(
+                    f,
+                    "IN {input} is {is}, the dry run assumed {was}: this branch was never checked; \
+                     re-run `modarm check --inputs SCRIPT` with IN {input} {is} at this point, \
+                     then `modarm run --inputs SCRIPT`"
+                )
+            }
         }
     }
 }
@@ -252,6 +283,9 @@ impl<'a, T: Transport> Executor<'a, T> {
                     from = to;
                 }
                 self.dwell(seg.dwell, monitor)?;
+                if let Some(step) = &seg.io {
+                    self.io_step(step, monitor)?;
+                }
                 monitor.progress(i, seg, 1.0);
             }
             Ok(())
@@ -416,6 +450,36 @@ impl<'a, T: Transport> Executor<'a, T> {
         }
     }
 
+    /// One digital I/O step. While waiting for an input the drives are
+    /// still polled and watched (nothing moves, but a drive lost, a danger
+    /// or Ctrl-C still stops everything).
+    fn io_step(&mut self, step: &IoStep, monitor: &mut dyn Monitor) -> Result<(), StopReason> {
+        match *step {
+            IoStep::Set { drive, port, on } => self.driver.set_output(drive, port, on).map_err(StopReason::Bus),
+            IoStep::Expect { input, drive, port, on } => {
+                if self.driver.input(drive, port).map_err(StopReason::Bus)? == on {
+                    Ok(())
+                } else {
+                    Err(StopReason::BranchDiffers { input, assumed: on })
+                }
+            }
+            IoStep::Wait { input, drive, port, on, timeout } => {
+                let started = Instant::now();
+                loop {
+                    if self.driver.input(drive, port).map_err(StopReason::Bus)? == on {
+                        return Ok(());
+                    }
+                    if let Some(t) = timeout {
+                        if started.elapsed().as_secs_f64() >= t {
+                            return Err(StopReason::WaitTimeout { input, on, timeout: t });
+                        }
+                    }
+                    self.dwell(self.settings.poll_period.max(Duration::from_millis(10)).as_secs_f64(), monitor)?;
+                }
+            }
+        }
+    }
+
     /// Waits `seconds`, still polling the drives and the monitor.
     fn dwell(&mut self, seconds: f64, monitor: &mut dyn Monitor) -> Result<(), StopReason> {
         if seconds.is_nan() || seconds <= 0.0 {
@@ -507,6 +571,7 @@ mod tests {
             speed: 1.0,
             waypoints: vec![Waypoint { q: deg.iter().map(|d| d.to_radians()).collect(), duration: 0.0 }],
             dwell: 0.0,
+            io: None,
         }
     }
 

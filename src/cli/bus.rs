@@ -9,7 +9,7 @@ use std::time::Duration;
 use clap::{Args, Subcommand};
 
 use crate::bus::driver::{BusError, Driver, Policy};
-use crate::bus::emulator::{self, Bank, Fault};
+use crate::bus::emulator::{self, Bank, Fault, InputChange};
 use crate::bus::executor::{Executor, Report, Segment, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
@@ -68,6 +68,11 @@ pub enum BusCommand {
         /// Inject a fault (repeatable); see above for the syntax.
         #[arg(long = "fault", value_name = "SPEC")]
         faults: Vec<String>,
+        /// Set a digital input (repeatable): ADDR:PORT:ON|OFF[:AFTER_S],
+        /// from AFTER_S seconds after the drive's first frame; unset
+        /// inputs read back the output of the same port.
+        #[arg(long = "input", value_name = "SPEC")]
+        inputs: Vec<String>,
     },
 }
 
@@ -123,7 +128,7 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
         BusCommand::Scan { port, scheme, up_to } => scan(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Status { port, scheme, up_to } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
-        BusCommand::Emulate { drives, link, faults } => emulate(*drives, link.as_ref(), faults),
+        BusCommand::Emulate { drives, link, faults, inputs } => emulate(*drives, link.as_ref(), faults, inputs),
     }
 }
 
@@ -247,6 +252,14 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
             }
         }
     }
+    // Outputs that are on, read back (GIO bank 2); ports a drive refuses
+    // are left out. JSON only, so the table stays as it was.
+    let mut outputs: Vec<Vec<u8>> = Vec::new();
+    if ctx.json() {
+        for (_, a, _) in &rows {
+            outputs.push((0..8).filter(|port| d.output(*a, *port).unwrap_or(false)).collect());
+        }
+    }
     d.flush_trace();
     let joint = |i: usize, counts: i32| -> Option<f64> {
         chain.as_ref().map(|c| {
@@ -257,9 +270,10 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
     if ctx.json() {
         let list: Vec<_> = rows
             .iter()
-            .map(|(i, a, v)| {
+            .zip(&outputs)
+            .map(|((i, a, v), on)| {
                 serde_json::json!({"address": a, "actual": v[0], "target": v[1], "speed": v[2], "reached": v[3] != 0,
-                    "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0])})
+                    "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0]), "outputs_on": on})
             })
             .collect();
         println!("{}", serde_json::to_string_pretty(&serde_json::json!({"drives": list})).expect("json"));
@@ -321,6 +335,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
         speed: a.speed,
         waypoints: vec![Waypoint { q: target.clone(), duration: 0.0 }],
         dwell: 0.0,
+        io: None,
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
     ex.settings.tolerance = a.tolerance;
@@ -395,11 +410,13 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
     }
 }
 
-fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String]) -> Result<u8, Failure> {
+fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String], inputs: &[String]) -> Result<u8, Failure> {
     let faults: Vec<Fault> =
         faults.iter().map(|s| Fault::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
+    let inputs: Vec<InputChange> =
+        inputs.iter().map(|s| InputChange::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let stop = catch_signals()?;
-    let bank = Bank::new(drives, &faults);
+    let bank = Bank::new(drives, &faults).with_inputs(&inputs);
     let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
         println!("{path}");
         let _ = std::io::stdout().flush();
@@ -409,6 +426,15 @@ fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String]) -> Result<u8, 
         );
         for f in &faults {
             eprintln!("  fault: {f:?}");
+        }
+        for i in &inputs {
+            eprintln!(
+                "  input: drive {} port {} {} after {} s",
+                i.address,
+                i.port,
+                if i.on { "ON" } else { "OFF" },
+                i.after
+            );
         }
         eprintln!("Ctrl-C to stop");
     });

@@ -8,13 +8,14 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use crate::bus::executor::{Executor, Monitor, Segment, Waypoint};
+use crate::bus::executor::{Executor, IoStep, Monitor, Segment, Waypoint};
 use crate::collision::CollisionModel;
 use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
-use crate::program::interp::{Command, Outcome, Problem, Sink};
+use crate::program::interp::{Command, IoEvent, Outcome, Problem, Sink};
 use crate::program::{inputs::Inputs, Positions};
+use crate::scheme::{Io, IoPort};
 
 use super::bus::{catch_signals, open, print_report, PortArgs};
 use super::progress::Progress;
@@ -31,6 +32,10 @@ pub struct RunArgs {
     /// Positions file; default the program's `USES "file"`.
     #[arg(long, value_name = "FILE")]
     pub positions: Option<PathBuf>,
+    /// Input script the dry run assumes, as for `modarm check --inputs`;
+    /// on the drives every `IF IN` must find the state it assumed.
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
     /// Wait for Enter before each motion; `q` stops.
     #[arg(long)]
     pub step: bool,
@@ -65,17 +70,19 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         }
     };
 
+    let inputs = match &a.inputs {
+        None => Inputs::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
+            Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))?
+        }
+    };
+
     // The dry run, recorded.
-    let mut rec = Recorder::new(&chain);
-    let summary = match crate::program::dry_run(
-        &source.text,
-        &catalog,
-        &chain,
-        &scheme,
-        &positions,
-        &Inputs::default(),
-        &mut rec,
-    ) {
+    let mut rec = Recorder::new(&chain, &scheme.io);
+    let summary = match crate::program::dry_run(&source.text, &catalog, &chain, &scheme, &positions, &inputs, &mut rec)
+    {
         Ok(s) => s,
         Err(diags) => {
             let report = Report::new(source.clone(), diags);
@@ -95,11 +102,11 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         );
         return Ok(exit::INVALID);
     }
-    if let Some((line, text)) = rec.io.first() {
-        eprintln!(
-            "not started: line {line} `{text}`: OUT, WAIT IN and GRIP are not mapped onto the drives' I/O yet; \
-             run the program without them"
-        );
+    if !rec.unmapped.is_empty() {
+        for (line, text, why) in &rec.unmapped {
+            eprintln!("error: line {line} `{text}`: {why}");
+        }
+        eprintln!("not started: the program's I/O is not mapped onto the drives (no drive was addressed)");
         return Ok(exit::INVALID);
     }
 
@@ -113,7 +120,8 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         step: a.step,
         progress: Progress::new(rec.segments.len(), a.step || ctx.json()),
     };
-    eprintln!("running {} ({} motions, planned {:.2} s)", a.program.display(), rec.segments.len(), summary.cycle_time);
+    let motions = rec.segments.iter().filter(|s| !s.waypoints.is_empty()).count();
+    eprintln!("running {} ({motions} motions, planned {:.2} s)", a.program.display(), summary.cycle_time);
     let report = ex.run(&rec.segments, &mut monitor);
     monitor.progress.finish();
     print_report(ctx, &chain, &report);
@@ -159,8 +167,10 @@ struct Recorder<'c> {
     chain: &'c Chain,
     segments: Vec<Segment>,
     problems: Vec<Problem>,
-    /// I/O commands met: (line, text).
-    io: Vec<(usize, String)>,
+    /// The scheme's I/O mapping.
+    ports: &'c Io,
+    /// I/O commands without a mapping: (line, text, what is missing).
+    unmapped: Vec<(usize, String, String)>,
     /// Where the dry run starts (internal units).
     start: Option<Vec<f64>>,
     /// Last set-point and its time.
@@ -169,16 +179,57 @@ struct Recorder<'c> {
 }
 
 impl<'c> Recorder<'c> {
-    fn new(chain: &'c Chain) -> Recorder<'c> {
+    fn new(chain: &'c Chain, ports: &'c Io) -> Recorder<'c> {
         Recorder {
             chain,
             segments: Vec::new(),
             problems: Vec::new(),
-            io: Vec::new(),
+            ports,
+            unmapped: Vec::new(),
             start: None,
             at: (0.0, chain.home()),
             samples: Vec::new(),
         }
+    }
+
+    /// An I/O event of the dry run as a step on a drive port.
+    fn io_step(&self, e: &IoEvent) -> Result<IoStep, String> {
+        let output = |n: Option<u32>| -> Result<IoPort, String> {
+            let n = n.ok_or("the output number is not a whole number >= 1")?;
+            self.ports.output(n).ok_or(format!(
+                "output {n} is not mapped: add e.g. `(n: {n}, drive: 1, port: 0)` to `io: (outputs: [...])` in the scheme"
+            ))
+        };
+        let input = |n: Option<u32>| -> Result<(u32, IoPort), String> {
+            let n = n.ok_or("the input number is not a whole number >= 1")?;
+            let p = self.ports.input(n).ok_or(format!(
+                "input {n} is not mapped: add e.g. `(n: {n}, drive: 1, port: 0)` to `io: (inputs: [...])` in the scheme"
+            ))?;
+            Ok((n, p))
+        };
+        Ok(match *e {
+            IoEvent::Out { n, on } => {
+                let p = output(n)?;
+                IoStep::Set { drive: p.drive, port: p.port, on }
+            }
+            IoEvent::Grip { close } => {
+                let g = self
+                    .ports
+                    .grip
+                    .ok_or("the scheme has no gripper: add e.g. `grip: Some((output: 1, close: On))` to `io`")?;
+                let p = output(Some(g.output))?;
+                IoStep::Set { drive: p.drive, port: p.port, on: close == g.close.is_on() }
+            }
+            IoEvent::WaitIn { n, on, timeout } => {
+                let (input, p) = input(n)?;
+                let timeout = timeout.filter(|t| t.is_finite()).map(|t| t.max(0.0));
+                IoStep::Wait { input, drive: p.drive, port: p.port, on, timeout }
+            }
+            IoEvent::IfIn { n, state } => {
+                let (input, p) = input(n)?;
+                IoStep::Expect { input, drive: p.drive, port: p.port, on: state }
+            }
+        })
     }
 
     /// The samples of one command as set-points: a sample is kept when the
@@ -249,9 +300,6 @@ impl Sink for Recorder<'_> {
 
     fn done(&mut self, cmd: &Command, o: &Outcome) {
         let keyword = cmd.text.split_whitespace().next().unwrap_or("").to_ascii_uppercase();
-        if matches!(keyword.as_str(), "OUT" | "WAIT" | "GRIP") {
-            self.io.push((cmd.line, cmd.text.to_string()));
-        }
         if !self.samples.is_empty() {
             let waypoints = self.waypoints();
             self.segments.push(Segment {
@@ -260,6 +308,7 @@ impl Sink for Recorder<'_> {
                 speed: 1.0,
                 waypoints,
                 dwell: 0.0,
+                io: None,
             });
         } else if keyword == "DELAY" && o.duration > 0.0 {
             self.segments.push(Segment {
@@ -268,7 +317,22 @@ impl Sink for Recorder<'_> {
                 speed: 1.0,
                 waypoints: Vec::new(),
                 dwell: o.duration,
+                io: None,
             });
+        }
+    }
+
+    fn io(&mut self, cmd: &Command, event: &IoEvent) {
+        match self.io_step(event) {
+            Ok(step) => self.segments.push(Segment {
+                line: cmd.line,
+                text: cmd.text.to_string(),
+                speed: 1.0,
+                waypoints: Vec::new(),
+                dwell: 0.0,
+                io: Some(step),
+            }),
+            Err(why) => self.unmapped.push((cmd.line, cmd.text.to_string(), why)),
         }
     }
 }

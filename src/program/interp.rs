@@ -74,6 +74,27 @@ pub trait Sink {
     fn problem(&mut self, p: &Problem);
     /// A trajectory sample: time and joint values (internal units).
     fn sample(&mut self, _t: f64, _q: &[f64]) {}
+    /// A digital I/O step, in program order between the samples of the
+    /// motions around it (`modarm run` executes them on the drives).
+    fn io(&mut self, _cmd: &Command, _event: &IoEvent) {}
+}
+
+/// A digital I/O step as the dry run met it. Numbers are the program's
+/// I/O numbers; None when the expression is not a whole number >= 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IoEvent {
+    /// `OUT n ON|OFF`.
+    Out { n: Option<u32>, on: bool },
+    /// `WAIT IN n ON|OFF [TIMEOUT s]`.
+    WaitIn { n: Option<u32>, on: bool, timeout: Option<f64> },
+    /// `GRIP CLOSE` (true) or `GRIP OPEN`.
+    Grip { close: bool },
+    /// `IF IN n ...`: the state the dry run assumed for input n.
+    IfIn { n: Option<u32>, state: bool },
+}
+
+fn io_number(n: f64) -> Option<u32> {
+    (n.fract() == 0.0 && (1.0..=f64::from(u32::MAX)).contains(&n)).then_some(n as u32)
 }
 
 /// Totals of a run.
@@ -339,12 +360,14 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Out { output, on } => {
                 let n = self.eval(output);
+                sink.io(&cmd, &IoEvent::Out { n: io_number(n), on: *on });
                 format!("OUT {n} {}", on_off(*on))
             }
             StmtKind::WaitIn { input, on, timeout } => {
                 let n = self.eval(input);
                 let n = if n.fract() == 0.0 && (1.0..=64.0).contains(&n) { n as u32 } else { 0 };
                 let timeout = timeout.as_ref().map(|e| self.eval(e));
+                sink.io(&cmd, &IoEvent::WaitIn { n: (n > 0).then_some(n), on: *on, timeout });
                 match (self.inputs.wait(n, *on, self.t), timeout) {
                     (Some(w), Some(to)) if w > to => {
                         self.t += to;
@@ -388,7 +411,10 @@ impl<'a> Machine<'a> {
                     }
                 }
             }
-            StmtKind::Grip { close } => if *close { "GRIP CLOSE" } else { "GRIP OPEN" }.into(),
+            StmtKind::Grip { close } => {
+                sink.io(&cmd, &IoEvent::Grip { close: *close });
+                if *close { "GRIP CLOSE" } else { "GRIP OPEN" }.into()
+            }
             StmtKind::Print(s) => format!("PRINT {s}"),
             StmtKind::Pause(s) => format!("PAUSE {s} (dry run continues)"),
             StmtKind::Stop => {
@@ -399,6 +425,7 @@ impl<'a> Machine<'a> {
                 let n = self.eval(input);
                 let state = n.fract() == 0.0 && n >= 1.0 && self.inputs.state(n as u32, self.t);
                 let taken = state == *on;
+                sink.io(&cmd, &IoEvent::IfIn { n: io_number(n), state });
                 sink.done(
                     &cmd,
                     &Outcome {

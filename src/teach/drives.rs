@@ -82,6 +82,7 @@ impl<T: Transport> Drives for BusDrives<T> {
             speed,
             waypoints: path.iter().map(|q| Waypoint { q: q.clone(), duration: 0.0 }).collect(),
             dwell: 0.0,
+            io: None,
         };
         INTERRUPT.store(false, Ordering::SeqCst);
         MOVING.store(true, Ordering::SeqCst);
