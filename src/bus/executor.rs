@@ -665,6 +665,28 @@ mod tests {
         assert_eq!(driver.link().handler.drive(1).unwrap().target, 0);
     }
 
+    fn io(step: IoStep) -> Segment {
+        Segment { line: 9, text: "IO".into(), speed: 1.0, waypoints: Vec::new(), dwell: 0.0, io: Some(step) }
+    }
+
+    #[test]
+    fn io_steps_set_outputs_wait_and_check_inputs() {
+        let set = io(IoStep::Set { drive: 2, port: 3, on: true });
+        // Unset emulator inputs read back the output of the same port.
+        let wait = io(IoStep::Wait { input: 1, drive: 2, port: 3, on: true, timeout: Some(0.2) });
+        let (r, bank) = run(Bank::new(2, &[]), &[set.clone(), wait], false);
+        assert_eq!(r.stop, None, "{r:?}");
+        assert_eq!(bank.drive(2).unwrap().outputs, 1 << 3);
+        let wait = io(IoStep::Wait { input: 4, drive: 1, port: 0, on: true, timeout: Some(0.05) });
+        let (r, _) = run(Bank::new(2, &[]), &[wait], false);
+        assert_eq!(r.stop, Some(StopReason::WaitTimeout { input: 4, on: true, timeout: 0.05 }));
+        assert_eq!(r.exit_code(), exit::SAFETY);
+        assert_eq!(r.segment, Some((0, 9)));
+        let expect = io(IoStep::Expect { input: 2, drive: 1, port: 5, on: true });
+        let (r, _) = run(Bank::new(2, &[]), &[expect], false);
+        assert_eq!(r.stop, Some(StopReason::BranchDiffers { input: 2, assumed: true }));
+    }
+
     #[test]
     fn an_interrupt_stops_before_the_next_segment() {
         let (r, bank) = run(Bank::new(2, &[]), &[segment([1.0, 1.0])], true);
