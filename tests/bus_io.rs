@@ -167,3 +167,24 @@ fn a_bad_input_spec_is_a_usage_error_with_the_syntax() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("ADDR:PORT:ON|OFF"), "{}", text(&out.stderr));
 }
+
+#[test]
+fn sigint_during_a_wait_stops_every_drive_and_names_the_line() {
+    let emu = Emulator::start(&[]);
+    let child = Std::new(assert_cmd::cargo::cargo_bin("modarm"))
+        .args(["run", SCHEME, "tests/data/programs/bus_io_wait.prg", "--port", emu.port()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The first move takes well under a second; then it waits for IN 2.
+    std::thread::sleep(Duration::from_millis(2000));
+    Std::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.contains("interrupted") && err.contains("while running line 4"), "{err}");
+    assert!(err.contains("stopped drives: [1, 2, 3]"), "{err}");
+    let d = status(emu.port());
+    assert_eq!(d[0]["target"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
+}
