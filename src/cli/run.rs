@@ -4,7 +4,7 @@
 //! are watched live (collisions, path deviation, stalls, bus, Ctrl-C).
 
 use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 
@@ -57,10 +57,8 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     }
     let source = ctx.read(&a.program)?;
     let (program, _) = crate::program::parse(&source.text);
-    let pos_path = a
-        .positions
-        .clone()
-        .or_else(|| program.uses.as_ref().map(|(f, _)| a.program.parent().unwrap_or(Path::new("")).join(f)));
+    let pos_path =
+        Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
         Some(p) => {
