@@ -118,6 +118,7 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
         let doc = json!({
             "name": scheme.name, "dof": chain.dof(), "modules": modules,
             "matrix": Matrix::of(&scheme).rows(),
+            "io": scheme.io,
         });
         println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
         return Ok(exit::OK);
@@ -161,5 +162,14 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
         "tool: place {} offset ({} {} {}) mm",
         scheme.tool.place, scheme.tool.offset[0], scheme.tool.offset[1], scheme.tool.offset[2]
     );
+    let ports = |v: &[crate::scheme::IoPort], what: &str| -> String {
+        v.iter().map(|p| format!("{what} {} = drive {} port {}", p.n, p.drive, p.port)).collect::<Vec<_>>().join(", ")
+    };
+    if !scheme.io.outputs.is_empty() || !scheme.io.inputs.is_empty() {
+        println!("io: {}", [ports(&scheme.io.outputs, "OUT"), ports(&scheme.io.inputs, "IN")].join("; "));
+    }
+    if let Some(g) = &scheme.io.grip {
+        println!("grip: OUT {} ({:?} closes)", g.output, g.close);
+    }
     Ok(exit::OK)
 }
