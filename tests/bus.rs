@@ -1,58 +1,18 @@
 //! End to end over a real pseudo-terminal: the `modarm bus emulate` binary
 //! runs in the background, the other `modarm bus` commands talk to it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command as Std, Stdio};
-use std::time::{Duration, Instant};
+use std::path::Path;
+use std::process::{Command as Std, Stdio};
+use std::time::Duration;
 
 use assert_cmd::Command;
 use serde_json::Value;
 
 const SCHEME: &str = "tests/data/bus3.ron";
 
-struct Emulator {
-    child: Child,
-    link: PathBuf,
-    _dir: tempfile::TempDir,
-}
+mod common;
 
-impl Emulator {
-    fn start(drives: u8, faults: &[&str]) -> Emulator {
-        let dir = tempfile::tempdir().unwrap();
-        let link = dir.path().join("bus");
-        let mut cmd = Std::new(assert_cmd::cargo::cargo_bin("modarm"));
-        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"]).arg(&link);
-        for f in faults {
-            cmd.args(["--fault", f]);
-        }
-        let child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
-        let t0 = Instant::now();
-        while !link.exists() {
-            assert!(t0.elapsed() < Duration::from_secs(10), "emulator did not come up");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        Emulator { child, link, _dir: dir }
-    }
-
-    fn port(&self) -> &str {
-        self.link.to_str().unwrap()
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        let _ = Std::new("kill").args(["-INT", &self.child.id().to_string()]).status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) {
-            if let Ok(Some(_)) = self.child.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use common::emulator::Emulator;
 
 fn modarm() -> Command {
     Command::cargo_bin("modarm").unwrap()
@@ -87,7 +47,7 @@ fn text(b: &[u8]) -> String {
 
 #[test]
 fn scan_lists_every_drive_with_its_firmware() {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let out = modarm().args(["bus", "scan", "--port", emu.port()]).output().unwrap();
     assert!(out.status.success());
     let stdout = text(&out.stdout);
@@ -103,7 +63,7 @@ fn scan_lists_every_drive_with_its_firmware() {
 
 #[test]
 fn scan_against_a_scheme_names_the_missing_drive_and_exits_3() {
-    let emu = Emulator::start(2, &[]);
+    let emu = Emulator::start(2, "--fault", &[]);
     let out = modarm()
         .args(["bus", "scan", "--port", emu.port(), "--scheme", SCHEME, "--timeout", "50", "--retries", "1"])
         .output()
@@ -115,7 +75,7 @@ fn scan_against_a_scheme_names_the_missing_drive_and_exits_3() {
 
 #[test]
 fn a_move_ends_with_every_drive_at_its_target() {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let out = mv(emu.port(), "1.5 -1 0.5", &[]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let printed: Vec<f64> = text(&out.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
@@ -129,7 +89,7 @@ fn a_move_ends_with_every_drive_at_its_target() {
 
 #[test]
 fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
-    let emu = Emulator::start(3, &["drop:7", "corrupt:11", "delay:150:13"]);
+    let emu = Emulator::start(3, "--fault", &["drop:7", "corrupt:11", "delay:150:13"]);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = mv(emu.port(), "5 -5 5", &["--trace", trace.to_str().unwrap()]);
@@ -144,7 +104,7 @@ fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
 
 #[test]
 fn a_drive_that_stops_answering_is_lost_exit_3_and_the_others_are_stopped() {
-    let emu = Emulator::start(3, &["silent:2:0.3"]);
+    let emu = Emulator::start(3, "--fault", &["silent:2:0.3"]);
     let out = mv(emu.port(), "15 15 15", &["--timeout", "60", "--retries", "2"]);
     assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
     let err = text(&out.stderr);
@@ -158,7 +118,7 @@ fn a_drive_that_stops_answering_is_lost_exit_3_and_the_others_are_stopped() {
 
 #[test]
 fn a_stalled_drive_is_an_emergency_stop_exit_4() {
-    let emu = Emulator::start(3, &["stall:1"]);
+    let emu = Emulator::start(3, "--fault", &["stall:1"]);
     let out = mv(emu.port(), "1 0 0", &[]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("stall"), "{}", text(&out.stderr));
@@ -167,7 +127,7 @@ fn a_stalled_drive_is_an_emergency_stop_exit_4() {
 
 #[test]
 fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
-    let emu = Emulator::start(3, &["drift:2:30000"]);
+    let emu = Emulator::start(3, "--fault", &["drift:2:30000"]);
     let out = mv(emu.port(), "4 4 4", &["--format", "json"]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -178,7 +138,7 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
 }
 
 fn signal_during_motion_stops_every_drive(signal: &str) {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let child = Std::new(assert_cmd::cargo::cargo_bin("modarm"))
         .args(["bus", "move", SCHEME, "--port", emu.port(), "-j", "40 -40 40"])
         .stdout(Stdio::piped())
@@ -210,7 +170,7 @@ fn sigterm_during_motion_stops_every_drive() {
 
 #[test]
 fn missing_drives_stop_the_move_before_any_motion() {
-    let emu = Emulator::start(2, &[]);
+    let emu = Emulator::start(2, "--fault", &[]);
     let out = mv(emu.port(), "5 5 5", &["--timeout", "60", "--retries", "1"]);
     assert_eq!(out.status.code(), Some(3));
     let err = text(&out.stderr);
@@ -237,7 +197,7 @@ fn an_unopenable_port_is_a_usage_error() {
 
 #[test]
 fn run_executes_a_program_and_the_drives_end_at_its_last_point() {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let out = modarm().args(["run", SCHEME, "tests/data/programs/bus_run.prg", "--port", emu.port()]).output().unwrap();
     assert!(out.status.success(), "{}", text(&out.stderr));
     let err = text(&out.stderr);
@@ -257,7 +217,7 @@ fn run_executes_a_program_and_the_drives_end_at_its_last_point() {
 
 #[test]
 fn a_program_whose_dry_run_fails_never_reaches_the_bus() {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = modarm()
@@ -278,7 +238,7 @@ fn a_program_whose_dry_run_fails_never_reaches_the_bus() {
 fn a_drift_into_collision_triggers_the_emergency_stop() {
     // The dry run is clean (J1 to 5 deg passes the wall); drive 1 drifts on
     // towards it and the live collision check stops everything.
-    let emu = Emulator::start(3, &["drift:1:60000"]);
+    let emu = Emulator::start(3, "--fault", &["drift:1:60000"]);
     let out = modarm()
         .args(["run", "tests/data/bus3_wall.ron", "tests/data/programs/bus_wall.prg", "--port", emu.port()])
         .args(["--tolerance", "10"])
@@ -294,7 +254,7 @@ fn a_drift_into_collision_triggers_the_emergency_stop() {
 
 #[test]
 fn a_move_into_an_obstacle_is_refused_before_anything_moves() {
-    let emu = Emulator::start(3, &[]);
+    let emu = Emulator::start(3, "--fault", &[]);
     let out = modarm()
         .args(["bus", "move", "tests/data/bus3_wall.ron", "--port", emu.port(), "-j", "12 0 0"])
         .output()

@@ -1,8 +1,7 @@
 //! Digital I/O of `modarm run` end to end over a real pseudo-terminal:
 //! `OUT`, `GRIP`, `WAIT IN` and `IF IN` on the emulator's drive ports.
 
-use std::path::PathBuf;
-use std::process::{Child, Command as Std, Stdio};
+use std::process::{Command as Std, Stdio};
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
@@ -10,49 +9,9 @@ use serde_json::Value;
 
 const SCHEME: &str = "tests/data/bus3_io.ron";
 
-struct Emulator {
-    child: Child,
-    link: PathBuf,
-    _dir: tempfile::TempDir,
-}
+mod common;
 
-impl Emulator {
-    fn start(inputs: &[&str]) -> Emulator {
-        let dir = tempfile::tempdir().unwrap();
-        let link = dir.path().join("bus");
-        let mut cmd = Std::new(assert_cmd::cargo::cargo_bin("modarm"));
-        cmd.args(["bus", "emulate", "--drives", "3", "--link"]).arg(&link);
-        for i in inputs {
-            cmd.args(["--input", i]);
-        }
-        let child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
-        let t0 = Instant::now();
-        while !link.exists() {
-            assert!(t0.elapsed() < Duration::from_secs(10), "emulator did not come up");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        Emulator { child, link, _dir: dir }
-    }
-
-    fn port(&self) -> &str {
-        self.link.to_str().unwrap()
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        let _ = Std::new("kill").args(["-INT", &self.child.id().to_string()]).status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(3) {
-            if let Ok(Some(_)) = self.child.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use common::emulator::Emulator;
 
 fn modarm() -> Command {
     Command::cargo_bin("modarm").unwrap()
@@ -81,7 +40,7 @@ fn run(emu: &Emulator, program: &str, extra: &[&str]) -> std::process::Output {
 #[test]
 fn out_grip_and_wait_in_run_to_the_end_with_the_outputs_set() {
     // IN 1 is drive 2 port 0: raised 0.8 s after the drive's first frame.
-    let emu = Emulator::start(&["2:0:ON:0.8"]);
+    let emu = Emulator::start(3, "--input", &["2:0:ON:0.8"]);
     let t0 = Instant::now();
     let out = run(&emu, "tests/data/programs/bus_io.prg", &[]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -98,7 +57,7 @@ fn out_grip_and_wait_in_run_to_the_end_with_the_outputs_set() {
 
 #[test]
 fn a_wait_that_never_comes_times_out_exit_4_with_every_drive_stopped() {
-    let emu = Emulator::start(&[]);
+    let emu = Emulator::start(3, "--input", &[]);
     let out = run(&emu, "tests/data/programs/bus_io_timeout.prg", &[]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let err = text(&out.stderr);
@@ -118,7 +77,7 @@ fn a_wait_that_never_comes_times_out_exit_4_with_every_drive_stopped() {
 
 #[test]
 fn io_without_a_mapping_is_refused_before_any_frame() {
-    let emu = Emulator::start(&[]);
+    let emu = Emulator::start(3, "--input", &[]);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = run(&emu, "tests/data/programs/bus_io_unmapped.prg", &["--trace", trace.to_str().unwrap()]);
@@ -144,7 +103,7 @@ fn io_without_a_mapping_is_refused_before_any_frame() {
 #[test]
 fn an_input_that_differs_from_the_dry_run_stops_before_the_unchecked_branch() {
     // IN 2 (drive 2 port 3) is ON; the dry run read it OFF and took ELSE.
-    let emu = Emulator::start(&["2:3:ON"]);
+    let emu = Emulator::start(3, "--input", &["2:3:ON"]);
     let out = run(&emu, "tests/data/programs/bus_io_if.prg", &[]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let err = text(&out.stderr);
@@ -170,7 +129,7 @@ fn a_bad_input_spec_is_a_usage_error_with_the_syntax() {
 
 #[test]
 fn sigint_during_a_wait_stops_every_drive_and_names_the_line() {
-    let emu = Emulator::start(&[]);
+    let emu = Emulator::start(3, "--input", &[]);
     let child = Std::new(assert_cmd::cargo::cargo_bin("modarm"))
         .args(["run", SCHEME, "tests/data/programs/bus_io_wait.prg", "--port", emu.port()])
         .stdout(Stdio::piped())

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod emulator;
+
 use std::path::PathBuf;
 
 use modarm::catalog::{default_catalog, Catalog};

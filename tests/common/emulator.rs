@@ -1,0 +1,52 @@
+//! The drive emulator (`modarm bus emulate`) in the background for the
+//! end-to-end bus tests, stopped with SIGINT when dropped.
+
+use std::path::PathBuf;
+use std::process::{Child, Command as Std, Stdio};
+use std::time::{Duration, Instant};
+
+pub struct Emulator {
+    child: Child,
+    link: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+impl Emulator {
+    /// `bus emulate --drives N --link TMP` with `flag VALUE` for each value
+    /// (e.g. `--fault drop:7` or `--input 2:0:ON`).
+    pub fn start(drives: u8, flag: &str, values: &[&str]) -> Emulator {
+        let dir = tempfile::tempdir().unwrap();
+        let link = dir.path().join("bus");
+        let mut cmd = Std::new(assert_cmd::cargo::cargo_bin("modarm"));
+        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"]).arg(&link);
+        for v in values {
+            cmd.args([flag, v]);
+        }
+        let child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        let t0 = Instant::now();
+        while !link.exists() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "emulator did not come up");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        Emulator { child, link, _dir: dir }
+    }
+
+    pub fn port(&self) -> &str {
+        self.link.to_str().unwrap()
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = Std::new("kill").args(["-INT", &self.child.id().to_string()]).status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(3) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
