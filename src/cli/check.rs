@@ -9,7 +9,7 @@ use serde_json::json;
 use crate::diag::{Diagnostic, Report, Severity};
 use crate::exit;
 use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
-use crate::program::{codes, inputs::Inputs, CheckEnv, Positions};
+use crate::program::{codes, CheckEnv, Positions};
 
 use super::args::CheckArgs;
 use super::{Context, Failure};
@@ -23,24 +23,20 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
-            match Positions::parse(&text) {
-                Ok(pos) => pos,
-                Err(e) => {
-                    let mut d = Diagnostic::error(codes::POSITIONS_FILE, format!("positions file {}:{e}", p.display()))
+        Some(p) => match super::context::read_positions(p)? {
+            Ok(pos) => pos,
+            Err(e) => {
+                let mut d = Diagnostic::error(codes::POSITIONS_FILE, format!("positions file {}:{e}", p.display()))
                         .help("a positions file is RON: (scheme: \"..\", matrix: [[..],[..],[..]], arrays: {\"NAME\": [Some((joints: [..], world: (x, y, z, rx, ry, rz))), None]})");
-                    if let Some((_, span)) = &program.uses {
-                        d = d.at(span.clone()).label("named here");
-                    } else {
-                        d = d.place("--positions");
-                    }
-                    diags.push(d);
-                    Positions::for_scheme(&scheme)
+                if let Some((_, span)) = &program.uses {
+                    d = d.at(span.clone()).label("named here");
+                } else {
+                    d = d.place("--positions");
                 }
+                diags.push(d);
+                Positions::for_scheme(&scheme)
             }
-        }
+        },
     };
     let same_scheme = positions.matches(&scheme);
     if !same_scheme {
@@ -59,14 +55,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         };
         diags.push(d);
     }
-    let inputs = match &a.inputs {
-        None => Inputs::default(),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
-            Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))?
-        }
-    };
+    let inputs = super::context::read_inputs(a.inputs.as_deref())?;
     diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
     diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
 

@@ -145,3 +145,19 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
     }
     Ok(q)
 }
+
+/// Reads the positions file at `path`: unreadable is a usage error; the
+/// parse result is left to the caller, which reports it in its own way.
+pub fn read_positions(path: &Path) -> Result<Result<crate::program::Positions, String>, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", path.display())))?;
+    Ok(crate::program::Positions::parse(&text))
+}
+
+/// Reads `--inputs`; without it every awaited input arrives at once.
+pub fn read_inputs(path: Option<&Path>) -> Result<crate::program::inputs::Inputs, Failure> {
+    let Some(p) = path else { return Ok(crate::program::inputs::Inputs::default()) };
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
+    crate::program::inputs::Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))
+}

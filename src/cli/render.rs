@@ -257,11 +257,8 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     let pos_path = Positions::path_for(a.positions.as_deref(), prog, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
-            Positions::parse(&text).map_err(|e| Failure::Wrong(format!("positions file {}:{e}", p.display())))?
-        }
+        Some(p) => super::context::read_positions(p)?
+            .map_err(|e| Failure::Wrong(format!("positions file {}:{e}", p.display())))?,
     };
     let same_scheme = positions.matches(&scheme);
     let inputs = Inputs::default();

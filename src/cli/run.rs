@@ -14,7 +14,7 @@ use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
 use crate::program::interp::{Command, IoEvent, Outcome, Problem, Sink};
-use crate::program::{inputs::Inputs, Positions};
+use crate::program::Positions;
 use crate::scheme::{Io, IoPort};
 
 use super::bus::{catch_signals, open, print_report, PortArgs};
@@ -61,21 +61,11 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
     let positions = match &pos_path {
         None => Positions::for_scheme(&scheme),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", p.display())))?;
-            Positions::parse(&text).map_err(|e| Failure::Usage(format!("positions file {}: {e}", p.display())))?
-        }
+        Some(p) => super::context::read_positions(p)?
+            .map_err(|e| Failure::Usage(format!("positions file {}: {e}", p.display())))?,
     };
 
-    let inputs = match &a.inputs {
-        None => Inputs::default(),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
-            Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))?
-        }
-    };
+    let inputs = super::context::read_inputs(a.inputs.as_deref())?;
 
     // The dry run, recorded.
     let mut rec = Recorder::new(&chain, &scheme.io);
