@@ -2,25 +2,13 @@
 
 mod common;
 
-use common::load_text;
+use common::{load_text, problems};
 
 const MODULES: &str =
     "(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)";
 
 fn scheme(io: &str) -> String {
     format!("Scheme(\n  name: \"t\",\n  modules: [{MODULES}],\n  io: {io},\n)\n")
-}
-
-fn problems(text: &str) -> Vec<(&'static str, usize, usize)> {
-    let report = load_text(text).expect_err("the scheme must be invalid");
-    report
-        .items
-        .iter()
-        .map(|d| {
-            let (l, c) = report.source.line_col(d.span.clone().expect("located").start);
-            (d.code, l, c)
-        })
-        .collect()
 }
 
 #[test]

@@ -3,20 +3,7 @@
 
 mod common;
 
-use common::load_text;
-
-/// Loads `text`, expects failure, returns (code, line, col) of every problem.
-fn problems(text: &str) -> Vec<(&'static str, usize, usize)> {
-    let report = load_text(text).expect_err("the scheme must be invalid");
-    report
-        .items
-        .iter()
-        .map(|d| {
-            let (l, c) = report.source.line_col(d.span.clone().expect("located").start);
-            (d.code, l, c)
-        })
-        .collect()
-}
+use common::{load_text, problems};
 
 fn codes(text: &str) -> Vec<&'static str> {
     problems(text).into_iter().map(|p| p.0).collect()

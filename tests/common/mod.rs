@@ -43,3 +43,17 @@ pub fn modarm() -> assert_cmd::Command {
     c.current_dir(root()).env("NO_COLOR", "1");
     c
 }
+
+/// Loads `text`, expects it to be invalid, returns (code, line, col) of
+/// every problem.
+pub fn problems(text: &str) -> Vec<(&'static str, usize, usize)> {
+    let report = load_text(text).expect_err("the scheme must be invalid");
+    report
+        .items
+        .iter()
+        .map(|d| {
+            let (l, c) = report.source.line_col(d.span.clone().expect("located").start);
+            (d.code, l, c)
+        })
+        .collect()
+}
