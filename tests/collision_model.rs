@@ -253,3 +253,60 @@ fn distances_agree_with_bodies_posed_by_the_chains_fk() {
         assert!((p.x - c.points[0][0]).abs() + (p.y - c.points[0][1]).abs() + (p.z - c.points[0][2]).abs() < 1e-9);
     }
 }
+
+#[test]
+fn the_centre_check_agrees_with_brute_force_at_random_poses() {
+    // Independently of the engine's layout and single-precision screen:
+    // every centre from the chain's own FK, every pair the rules check.
+    use modarm::collision::checked_pair;
+    use modarm::kinematics::Frames;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
+    for file in ["arm6.ron", "arm8.ron", "arm5.ron", "planar3.ron", "scara4.ron", "folding.ron"] {
+        // The shipped minimum, and ones that make contacts common or rare.
+        for min in [None, Some(150.0), Some(5.0)] {
+            let mut s = scheme(&scheme_text(file));
+            if let Some(min) = min {
+                s.collision.min_centre_distance = min;
+            }
+            let mut m = model_of(&s);
+            let mut frames = Frames::new(&m.chain);
+            let (mut with, mut without) = (0, 0);
+            for _ in 0..1500 {
+                let q: Vec<f64> = m.chain.joints.iter().map(|j| rng.gen_range(j.min..=j.max)).collect();
+                m.chain.fk_all(&q, &mut frames);
+                let centres = &m.chain.centres;
+                let at: Vec<_> = centres.iter().map(|c| frames.part(c.module, c.part) * c.at).collect();
+                let mut expect = Vec::new();
+                for i in 0..at.len() {
+                    for j in i + 1..at.len() {
+                        let d = (at[j] - at[i]).norm();
+                        if checked_pair(centres[i].module, centres[j].module, &s.collision.allowed)
+                            && d < m.min_centre_distance
+                        {
+                            expect.push((i, j, d));
+                        }
+                    }
+                }
+                let got = m.centre_check(&q).to_vec();
+                assert_eq!(got.len(), expect.len(), "{file} min {min:?} at {q:?}: {got:?} vs {expect:?}");
+                for (c, (i, j, d)) in got.iter().zip(&expect) {
+                    let Other::Module(b) = c.b else { panic!("a centre pair") };
+                    assert_eq!((c.a.item, b.item), (*i, *j), "{file}");
+                    assert!((c.distance - d).abs() < 1e-9, "{file}: {} vs {d}", c.distance);
+                }
+                assert_eq!(m.centres_clear(), expect.is_empty(), "{file} min {min:?}");
+                if expect.is_empty() {
+                    without += 1;
+                } else {
+                    with += 1;
+                }
+            }
+            // The poses tried both sides of the check.
+            match min {
+                None | Some(5.0) => assert!(without > 0, "{file} min {min:?}: no clean pose"),
+                _ => assert!(with > 0, "{file}: no contact at 150 mm"),
+            }
+        }
+    }
+}

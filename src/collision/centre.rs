@@ -4,11 +4,25 @@
 //!
 //! Centres are kept in module order as three coordinate arrays, so that
 //! the distances from one centre to every later non-adjacent one form a
-//! contiguous, branch-free (vectorisable) loop; the rare pair below the
-//! minimum is then looked at one by one.
+//! contiguous loop. The check at a pose (most poses are clear) first
+//! screens every pair at once in single precision, four centres to a
+//! SIMD lane group, with the minimum widened far beyond the rounding
+//! error; only a screen that finds something goes on to the exact pairs.
+
+use nalgebra::Point3;
 
 use super::model::CollisionModel;
 use super::report::{Check, Contact, Member, Other};
+
+/// Centres per screening block.
+const LANES: usize = 4;
+
+/// How far the screen widens the minimum, per mm of the largest
+/// coordinate involved: single-precision coordinates are off by at most a
+/// few units in the last place (6e-8 relative each) after the frame
+/// product, so this is more than ten times what rounding can do, and a
+/// pair the exact check finds below the minimum always trips the screen.
+const SCREEN_SLACK: f64 = 1e-5;
 
 /// World coordinates of the centres, structure-of-arrays.
 #[derive(Debug, Clone, Default)]
@@ -20,12 +34,55 @@ pub(crate) struct Centres {
     pub start: Vec<usize>,
     /// Extra pairs (i < j) the scheme allows.
     pub allowed: Vec<(usize, usize)>,
+    /// The screen: single-precision coordinates in blocks of four
+    /// centres, and per centre i the blocks it is checked against, with
+    /// +inf on the lanes not checked (see `Screen`).
+    blocks: Vec<Block>,
+    screen: Vec<Screen>,
+    /// `screen[row_start[i]..row_start[i + 1]]` is centre i's row.
+    row_start: Vec<usize>,
+    /// Centre k's carrying joint frame and position in it, in single
+    /// precision, and those frames as columns (x, y, z axes, origin).
+    local32: Vec<(usize, [f32; 3])>,
+    frames32: Vec<[[f32; 4]; 4]>,
+    /// The largest coordinate of a local position or a world-fixed centre,
+    /// and (after a screen) of any centre: bounds the rounding.
+    fixed_mag: f64,
+    mag: f64,
+    /// Centres carried by a joint: the ones a pose moves.
+    moving: Vec<usize>,
+}
+
+/// One centre's pairs with one block.
+#[derive(Debug, Clone, Copy)]
+struct Screen {
+    block: usize,
+    /// Added to the squared distance: 0 where the pair is checked.
+    mask: [f32; LANES],
+}
+
+/// Four centres in single precision.
+#[derive(Debug, Clone, Copy)]
+struct Block {
+    x: [f32; LANES],
+    y: [f32; LANES],
+    z: [f32; LANES],
 }
 
 impl Centres {
-    pub(crate) fn new(modules: &[usize], allowed_modules: &[(usize, usize)]) -> Centres {
+    /// `modules[k]`: centre k's module; `local[k]`: its carrying joint
+    /// frame (0 the world) and position in it; `allowed_modules`: module
+    /// pairs the scheme allows to meet; `min`: the minimum distance (pairs
+    /// on one rigid part that are clear are not screened).
+    pub(crate) fn new(
+        modules: &[usize],
+        local: &[(usize, Point3<f64>)],
+        allowed_modules: &[(usize, usize)],
+        min: f64,
+    ) -> Centres {
         let n = modules.len();
-        let start = (0..n).map(|i| (i + 1..n).find(|&j| modules[j] > modules[i] + 1).unwrap_or(n)).collect();
+        let start: Vec<usize> =
+            (0..n).map(|i| (i + 1..n).find(|&j| modules[j] > modules[i] + 1).unwrap_or(n)).collect();
         let mut allowed = Vec::new();
         for i in 0..n {
             for j in i + 1..n {
@@ -35,7 +92,75 @@ impl Centres {
                 }
             }
         }
-        Centres { x: vec![0.0; n], y: vec![0.0; n], z: vec![0.0; n], start, allowed }
+        let blocks = n.div_ceil(LANES);
+        let (mut screen, mut row_start) = (Vec::new(), vec![0]);
+        for i in 0..n {
+            for block in 0..blocks {
+                let mut mask = [f32::INFINITY; LANES];
+                for (l, m) in mask.iter_mut().enumerate() {
+                    let j = block * LANES + l;
+                    let rigid_clear = j < n && local[i].0 == local[j].0 && (local[j].1 - local[i].1).norm() >= min;
+                    if j < n && j >= start[i] && !allowed.contains(&(i, j)) && !rigid_clear {
+                        *m = 0.0;
+                    }
+                }
+                if mask.contains(&0.0) {
+                    screen.push(Screen { block, mask });
+                }
+            }
+            row_start.push(screen.len());
+        }
+        let far = [f32::INFINITY; LANES];
+        let mut c = Centres {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+            start,
+            allowed,
+            blocks: vec![Block { x: far, y: far, z: far }; blocks],
+            screen,
+            row_start,
+            moving: (0..n).filter(|&k| local[k].0 != 0).collect(),
+            local32: local.iter().map(|(a, p)| (*a, [p.x as f32, p.y as f32, p.z as f32])).collect(),
+            frames32: vec![[[0.0; 4]; 4]; local.iter().map(|l| l.0 + 1).max().unwrap_or(0)],
+            fixed_mag: local.iter().map(|(_, p)| p.coords.amax()).fold(0.0, f64::max),
+            mag: 0.0,
+        };
+        // Centres fixed to the world are screened where they are.
+        for (k, (anchor, at)) in local.iter().enumerate() {
+            if *anchor == 0 {
+                c.screen_at(k, at);
+            }
+        }
+        c
+    }
+
+    /// Sets centre `k`'s position for the screen.
+    #[inline]
+    fn screen_at(&mut self, k: usize, p: &Point3<f64>) {
+        let (b, l) = (&mut self.blocks[k / LANES], k % LANES);
+        (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
+    }
+
+    /// The screen: whether some checked pair may be closer than
+    /// `sqrt(min2)` (never false when one is).
+    #[inline]
+    fn may_be_below(&self, min2: f64) -> bool {
+        let widened = min2.sqrt() + SCREEN_SLACK * self.mag;
+        let lim = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
+        let mut hits = [0u32; LANES];
+        for i in 0..self.x.len() {
+            let own = &self.blocks[i / LANES];
+            let (px, py, pz) = (own.x[i % LANES], own.y[i % LANES], own.z[i % LANES]);
+            for s in &self.screen[self.row_start[i]..self.row_start[i + 1]] {
+                let b = &self.blocks[s.block];
+                for (l, hit) in hits.iter_mut().enumerate() {
+                    let (dx, dy, dz) = (b.x[l] - px, b.y[l] - py, b.z[l] - pz);
+                    *hit += u32::from(dx * dx + dy * dy + dz * dz + s.mask[l] < lim);
+                }
+            }
+        }
+        hits.iter().any(|h| *h > 0)
     }
 
     /// How many checked pairs with centre `i` are closer than `sqrt(min2)`.
@@ -68,8 +193,11 @@ impl CollisionModel {
     /// Whether the centre check passes for the frames of the last FK
     /// (cheapest possible test; no contacts recorded).
     pub fn centres_clear(&mut self) -> bool {
-        self.pose_centres();
         let min2 = self.min_centre_distance * self.min_centre_distance;
+        if !self.screen(min2) {
+            return true;
+        }
+        self.pose_centres();
         let c = &self.centres;
         (0..c.x.len()).all(|i| c.count_below(i, min2) == 0 || self.only_allowed_below(i, min2))
     }
@@ -88,11 +216,48 @@ impl CollisionModel {
 
     /// World positions of the centres for the current frames.
     pub(crate) fn pose_centres(&mut self) {
+        let c = &mut self.centres;
         for (k, (anchor, at)) in self.centre_local.iter().enumerate() {
             let p = self.joint[*anchor] * at;
-            self.centres.x[k] = p.x;
-            self.centres.y[k] = p.y;
-            self.centres.z[k] = p.z;
+            (c.x[k], c.y[k], c.z[k]) = (p.x, p.y, p.z);
+        }
+    }
+
+    /// The screen at the current frames: whether some checked pair may
+    /// be closer than `sqrt(min2)` (never false when one is).
+    #[inline]
+    fn screen(&mut self, min2: f64) -> bool {
+        self.screen_centres();
+        self.centres.may_be_below(min2)
+    }
+
+    /// The moving centres' positions for the screen, for the current
+    /// frames, in single precision throughout (the exact positions are
+    /// posed only if the screen finds something).
+    #[inline]
+    fn screen_centres(&mut self) {
+        let c = &mut self.centres;
+        // A centre's coordinates are at most its local ones plus its
+        // frame's origin's (the rotation keeps lengths).
+        let mut origin = 0.0f64;
+        for (a, f) in c.frames32.iter_mut().enumerate().skip(1) {
+            let (m, t) = (self.joint[a].rotation.matrix(), &self.joint[a].translation.vector);
+            for col in 0..3 {
+                f[col] = [m[(0, col)] as f32, m[(1, col)] as f32, m[(2, col)] as f32, 0.0];
+            }
+            f[3] = [t.x as f32, t.y as f32, t.z as f32, 0.0];
+            origin = origin.max(t.amax());
+        }
+        c.mag = 2.0 * c.fixed_mag + origin;
+        for &k in &c.moving {
+            let (a, p) = c.local32[k];
+            let f = &c.frames32[a];
+            let mut w = f[3];
+            for r in 0..4 {
+                w[r] += f[0][r] * p[0] + f[1][r] * p[1] + f[2][r] * p[2];
+            }
+            let (b, l) = (&mut c.blocks[k / LANES], k % LANES);
+            (b.x[l], b.y[l], b.z[l]) = (w[0], w[1], w[2]);
         }
     }
 
@@ -103,8 +268,11 @@ impl CollisionModel {
 
     /// Appends the centre contacts for the current frames.
     pub(crate) fn centre_contacts(&mut self) {
-        self.pose_centres();
         let min2 = self.min_centre_distance * self.min_centre_distance;
+        if !self.screen(min2) {
+            return;
+        }
+        self.pose_centres();
         for i in 0..self.centres.x.len() {
             if self.centres.count_below(i, min2) == 0 {
                 continue;
@@ -140,5 +308,34 @@ impl CollisionModel {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_screen_never_misses_a_pair_just_below_the_minimum() {
+        // Far from the origin single precision is coarse; the widened
+        // minimum still catches a pair a hair inside.
+        for far in [0.0, 500.0, 5000.0, 50000.0] {
+            for min in [1.0, 70.0, 300.0] {
+                let a = Point3::new(far, far, -far);
+                let b = Point3::new(far + min * (1.0 - 1e-9), far, -far);
+                let mut c = Centres::new(&[0, 2], &[(0, a), (0, b)], &[], min);
+                c.mag = 2.0 * c.fixed_mag;
+                assert!(c.may_be_below(min * min), "far {far}, min {min}");
+            }
+        }
+    }
+
+    #[test]
+    fn rigid_pairs_that_are_clear_are_not_screened() {
+        let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0));
+        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 70.0);
+        assert!(c.screen.is_empty());
+        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 150.0);
+        assert_eq!(c.screen.len(), 1);
     }
 }

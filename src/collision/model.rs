@@ -83,9 +83,13 @@ pub struct CollisionModel {
     // Per-check buffers: the joint frames ([0] the world).
     pub(crate) joint: Vec<Iso>,
     pub(crate) group_c: Vec<Point3<f64>>,
+    /// Per body: carrying joint frame, bounding centre in it, radius
+    /// (compact, for the sphere tests).
+    pub(crate) body_at: Vec<(usize, Point3<f64>, f64)>,
     pub(crate) body_c: Vec<Point3<f64>>,
     pub(crate) posed: Vec<Posed>,
-    /// Generation in which `body_c`/`posed` were last computed.
+    /// Generation in which `body_c` and `posed` were last computed.
+    pub(crate) body_c_gen: Vec<u32>,
     pub(crate) posed_gen: Vec<u32>,
     pub(crate) generation: u32,
     pub(crate) contacts: Vec<Contact>,
@@ -127,7 +131,7 @@ impl CollisionModel {
                 .map_or(0, |j| j + 1);
             (k, joint0[k].inverse() * frames0.part(module, part))
         };
-        let centre_local = chain
+        let centre_local: Vec<(usize, Point3<f64>)> = chain
             .centres
             .iter()
             .map(|c| {
@@ -184,7 +188,8 @@ impl CollisionModel {
             }
         }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
-        let centres = super::centre::Centres::new(&centre_modules, allowed);
+        let centres =
+            super::centre::Centres::new(&centre_modules, &centre_local, allowed, scheme.collision.min_centre_distance);
         let floor_groups = (0..groups.len()).filter(|g| groups[*g].module != 0).collect();
         let id = Iso::identity();
         let obstacles = scheme
@@ -211,7 +216,9 @@ impl CollisionModel {
             clearance: scheme.collision.clearance,
             min_centre_distance: scheme.collision.min_centre_distance,
             group_c: vec![Point3::origin(); groups.len()],
+            body_at: bodies.iter().map(|b| (b.anchor, b.c, b.bound.1)).collect(),
             body_c: vec![Point3::origin(); n],
+            body_c_gen: vec![0; n],
             posed: vec![dummy; n],
             posed_gen: vec![0; n],
             generation: 0,
@@ -266,6 +273,7 @@ impl CollisionModel {
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
             self.posed_gen.fill(0);
+            self.body_c_gen.fill(0);
             self.generation = 1;
         }
         for (g, grp) in self.groups.iter().enumerate() {
@@ -273,14 +281,40 @@ impl CollisionModel {
         }
     }
 
-    /// Poses body `b` for the current frames once per pose.
+    /// Poses the bounding-sphere centres of bodies `range` (a group's)
+    /// for the current frames, once per pose: sphere tests come first and
+    /// need no more.
+    #[inline]
+    pub(crate) fn pose_body_centres(&mut self, range: std::ops::Range<usize>) {
+        for b in range {
+            self.body_centre(b);
+        }
+    }
+
+    /// World centre of body `b`'s bounding sphere for the current frames.
+    #[inline]
+    pub(crate) fn body_centre(&mut self, b: usize) -> Point3<f64> {
+        if self.body_c_gen[b] != self.generation {
+            let (anchor, c, _) = self.body_at[b];
+            self.body_c[b] = self.joint[anchor] * c;
+            self.body_c_gen[b] = self.generation;
+        }
+        self.body_c[b]
+    }
+
+    /// The gap between the bounding spheres of bodies `a` and `b`, whose
+    /// centres are posed.
+    #[inline]
+    pub(crate) fn posed_body_gap(&self, a: usize, b: usize) -> f64 {
+        (self.body_c[b] - self.body_c[a]).norm() - self.body_at[a].2 - self.body_at[b].2
+    }
+
+    /// Poses body `b`'s shape for the current frames once per pose.
     #[inline]
     pub(crate) fn pose_body(&mut self, b: usize) {
         if self.posed_gen[b] != self.generation {
             let body = &self.bodies[b];
-            let frame = &self.joint[body.anchor];
-            self.body_c[b] = frame * body.c;
-            self.posed[b] = body.local.transformed(frame);
+            self.posed[b] = body.local.transformed(&self.joint[body.anchor]);
             self.posed_gen[b] = self.generation;
         }
     }
@@ -301,8 +335,11 @@ impl CollisionModel {
             if gap >= clearance {
                 continue;
             }
-            for ba in self.groups[ga].bodies.clone() {
-                for bb in self.groups[gb].bodies.clone() {
+            let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
+            self.pose_body_centres(ra.clone());
+            self.pose_body_centres(rb.clone());
+            for ba in ra {
+                for bb in rb.clone() {
                     self.body_pair(ba, bb, clearance);
                 }
             }
@@ -331,12 +368,11 @@ impl CollisionModel {
     }
 
     fn body_pair(&mut self, ba: usize, bb: usize, clearance: f64) {
-        self.pose_body(ba);
-        self.pose_body(bb);
-        let gap = (self.body_c[bb] - self.body_c[ba]).norm() - self.bodies[ba].bound.1 - self.bodies[bb].bound.1;
-        if gap >= clearance {
+        if self.posed_body_gap(ba, bb) >= clearance {
             return;
         }
+        self.pose_body(ba);
+        self.pose_body(bb);
         let s = distance_within(&self.posed[ba], &self.posed[bb], clearance);
         if s.distance < clearance {
             let c = Contact {
@@ -366,11 +402,11 @@ impl CollisionModel {
     }
 
     fn obstacle_body(&mut self, b: usize, o: usize, clearance: f64) {
-        self.pose_body(b);
         let (oc, or) = self.obstacles[o].bound;
-        if (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 >= clearance {
+        if (self.body_centre(b) - oc).norm() - or - self.body_at[b].2 >= clearance {
             return;
         }
+        self.pose_body(b);
         let s = distance_within(&self.posed[b], &self.obstacles[o].posed, clearance);
         if s.distance < clearance {
             let c = Contact {

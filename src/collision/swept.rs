@@ -197,8 +197,13 @@ impl CollisionModel {
         let mut clean = 0.0f64;
         let mut s = 0.0f64;
         // The frames of the start pose are in place (the check above).
+        let mut last = 0.0f64;
         let hit = loop {
-            let step = match self.advance(&mv, 1.0 - s) {
+            // Asking for at most twice the last step keeps every cutoff
+            // tight (few square roots, refinements and distances); a step
+            // that reaches the cap doubles the next one.
+            let cap = if last > 0.0 { (2.0 * last).max(min_step) } else { 1.0 };
+            let step = match self.advance(&mv, (1.0 - s).min(cap)) {
                 None => break Some(s),
                 Some(step) => step,
             };
@@ -207,6 +212,7 @@ impl CollisionModel {
             }
             clean = s;
             s = (s + step.max(min_step)).min(1.0);
+            last = s - clean;
             lerp(q0, q1, s, &mut q);
             self.fk(&q);
             samples += 1;
@@ -347,17 +353,16 @@ impl CollisionModel {
         let clearance = self.clearance;
         match what {
             What::Pair(ga, gb, r) => {
-                for ba in self.groups[ga].bodies.clone() {
-                    for bb in self.groups[gb].bodies.clone() {
-                        self.pose_body(ba);
-                        self.pose_body(bb);
-                        let gap = (self.body_c[bb] - self.body_c[ba]).norm()
-                            - self.bodies[ba].bound.1
-                            - self.bodies[bb].bound.1
-                            - clearance;
-                        if gap >= r * best {
+                let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
+                self.pose_body_centres(ra.clone());
+                self.pose_body_centres(rb.clone());
+                for ba in ra {
+                    for bb in rb.clone() {
+                        if self.posed_body_gap(ba, bb) - clearance >= r * best {
                             continue;
                         }
+                        self.pose_body(ba);
+                        self.pose_body(bb);
                         let d = self.bound_or_contact(&self.posed[ba], &self.posed[bb], clearance + r * best)?;
                         if d < r * best {
                             best = d / r;
@@ -381,11 +386,11 @@ impl CollisionModel {
                 let (oc, or) = self.obstacles[o].bound;
                 let obstacle: Posed = self.obstacles[o].posed;
                 for b in self.groups[g].bodies.clone() {
-                    self.pose_body(b);
-                    let gap = (self.body_c[b] - oc).norm() - or - self.bodies[b].bound.1 - clearance;
+                    let gap = (self.body_centre(b) - oc).norm() - or - self.body_at[b].2 - clearance;
                     if gap >= r * best {
                         continue;
                     }
+                    self.pose_body(b);
                     let d = self.bound_or_contact(&self.posed[b], &obstacle, clearance + r * best)?;
                     if d < r * best {
                         best = d / r;
