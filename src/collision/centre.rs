@@ -18,10 +18,11 @@ use super::report::{Check, Contact, Member, Other};
 const LANES: usize = 4;
 
 /// How far the screen widens the minimum, per mm of the largest
-/// coordinate involved: single-precision coordinates are off by at most a
-/// few units in the last place (6e-8 relative each) after the frame
-/// product, so this is more than ten times what rounding can do, and a
-/// pair the exact check finds below the minimum always trips the screen.
+/// coordinate possible: a coordinate rounded to single precision is off
+/// by at most 6e-8 of it, and the distance arithmetic adds a few more
+/// units in the last place, so this is far more than rounding can do,
+/// and a pair the exact check finds below the minimum always trips the
+/// screen.
 const SCREEN_SLACK: f64 = 1e-5;
 
 /// World coordinates of the centres, structure-of-arrays.
@@ -41,14 +42,9 @@ pub(crate) struct Centres {
     screen: Vec<Screen>,
     /// `screen[row_start[i]..row_start[i + 1]]` is centre i's row.
     row_start: Vec<usize>,
-    /// Centre k's carrying joint frame and position in it, in single
-    /// precision, and those frames as columns (x, y, z axes, origin).
-    local32: Vec<(usize, [f32; 3])>,
-    frames32: Vec<[[f32; 4]; 4]>,
-    /// The largest coordinate of a local position or a world-fixed centre,
-    /// and (after a screen) of any centre: bounds the rounding.
-    fixed_mag: f64,
-    mag: f64,
+    /// A bound on every centre coordinate over all configurations (mm):
+    /// bounds the rounding of the screen.
+    pub mag: f64,
     /// Centres carried by a joint: the ones a pose moves.
     moving: Vec<usize>,
 }
@@ -121,10 +117,7 @@ impl Centres {
             screen,
             row_start,
             moving: (0..n).filter(|&k| local[k].0 != 0).collect(),
-            local32: local.iter().map(|(a, p)| (*a, [p.x as f32, p.y as f32, p.z as f32])).collect(),
-            frames32: vec![[[0.0; 4]; 4]; local.iter().map(|l| l.0 + 1).max().unwrap_or(0)],
-            fixed_mag: local.iter().map(|(_, p)| p.coords.amax()).fold(0.0, f64::max),
-            mag: 0.0,
+            mag: f64::INFINITY,
         };
         // Centres fixed to the world are screened where they are.
         for (k, (anchor, at)) in local.iter().enumerate() {
@@ -232,32 +225,16 @@ impl CollisionModel {
     }
 
     /// The moving centres' positions for the screen, for the current
-    /// frames, in single precision throughout (the exact positions are
-    /// posed only if the screen finds something).
+    /// frames (the exact positions are kept only if the screen finds
+    /// something).
     #[inline]
     fn screen_centres(&mut self) {
         let c = &mut self.centres;
-        // A centre's coordinates are at most its local ones plus its
-        // frame's origin's (the rotation keeps lengths).
-        let mut origin = 0.0f64;
-        for (a, f) in c.frames32.iter_mut().enumerate().skip(1) {
-            let (m, t) = (self.joint[a].rotation.matrix(), &self.joint[a].translation.vector);
-            for col in 0..3 {
-                f[col] = [m[(0, col)] as f32, m[(1, col)] as f32, m[(2, col)] as f32, 0.0];
-            }
-            f[3] = [t.x as f32, t.y as f32, t.z as f32, 0.0];
-            origin = origin.max(t.amax());
-        }
-        c.mag = 2.0 * c.fixed_mag + origin;
         for &k in &c.moving {
-            let (a, p) = c.local32[k];
-            let f = &c.frames32[a];
-            let mut w = f[3];
-            for r in 0..4 {
-                w[r] += f[0][r] * p[0] + f[1][r] * p[1] + f[2][r] * p[2];
-            }
+            let (anchor, at) = &self.centre_local[k];
+            let p = self.joint[*anchor] * at;
             let (b, l) = (&mut c.blocks[k / LANES], k % LANES);
-            (b.x[l], b.y[l], b.z[l]) = (w[0], w[1], w[2]);
+            (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
         }
     }
 
@@ -314,6 +291,11 @@ impl CollisionModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::catalog::default_catalog;
+    use crate::collision::CollisionModel;
+    use crate::kinematics::testing::{example_schemes, random_q};
+    use crate::kinematics::Frames;
+    use rand::SeedableRng;
 
     #[test]
     fn the_screen_never_misses_a_pair_just_below_the_minimum() {
@@ -324,7 +306,7 @@ mod tests {
                 let a = Point3::new(far, far, -far);
                 let b = Point3::new(far + min * (1.0 - 1e-9), far, -far);
                 let mut c = Centres::new(&[0, 2], &[(0, a), (0, b)], &[], min);
-                c.mag = 2.0 * c.fixed_mag;
+                c.mag = 2.0 * far + min;
                 assert!(c.may_be_below(min * min), "far {far}, min {min}");
             }
         }
@@ -337,5 +319,21 @@ mod tests {
         assert!(c.screen.is_empty());
         let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 150.0);
         assert_eq!(c.screen.len(), 1);
+    }
+
+    #[test]
+    fn no_centre_ever_lies_beyond_the_screens_bound() {
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(3);
+        for scheme in example_schemes() {
+            let m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let mut frames = Frames::new(&m.chain);
+            for _ in 0..2000 {
+                m.chain.fk_all(&random_q(&m.chain, &mut rng), &mut frames);
+                for c in &m.chain.centres {
+                    let far = (frames.part(c.module, c.part) * c.at).coords.amax();
+                    assert!(far <= m.centres.mag, "{}: {far} beyond {}", scheme.name, m.centres.mag);
+                }
+            }
+        }
     }
 }

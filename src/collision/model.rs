@@ -188,7 +188,7 @@ impl CollisionModel {
             }
         }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
-        let centres =
+        let mut centres =
             super::centre::Centres::new(&centre_modules, &centre_local, allowed, scheme.collision.min_centre_distance);
         let floor_groups = (0..groups.len()).filter(|g| groups[*g].module != 0).collect();
         let id = Iso::identity();
@@ -204,6 +204,7 @@ impl CollisionModel {
         let n = bodies.len();
         let dummy = Posed::Sphere { c: Point3::origin(), r: 0.0 };
         let reach = super::swept::Reach::new(chain, &groups);
+        centres.mag = reach.centre_bound(chain, groups.len());
         CollisionModel {
             reach,
             sweep_pref: Vec::new(),

@@ -115,6 +115,24 @@ impl Reach {
         Reach { n, last: items.iter().map(|i| i.2).collect(), arm }
     }
 
+    /// A bound on the distance of every centre from the world origin over
+    /// all configurations (mm): where it is at home plus how far moving
+    /// each joint over its whole range can take it. Items are `groups`
+    /// groups, then the centres.
+    pub(crate) fn centre_bound(&self, chain: &Chain, groups: usize) -> f64 {
+        let home = chain.home();
+        let mut frames = Frames::new(chain);
+        chain.fk_all(&home, &mut frames);
+        let range: Vec<f64> = chain.joints.iter().map(|j| (j.max - j.home).abs().max((j.home - j.min).abs())).collect();
+        let mut bound = 0.0f64;
+        for (k, c) in chain.centres.iter().enumerate() {
+            let item = groups + k;
+            let travel: f64 = (0..self.n).map(|j| self.arm[item * self.n + j] * range[j]).sum();
+            bound = bound.max((frames.part(c.module, c.part) * c.at).coords.norm() + travel);
+        }
+        bound
+    }
+
     /// `pref[item * n + j]`: the motion of the item per unit fraction of
     /// the motion `dq` due to joints 0..=j.
     fn prefix(&self, dq: &[f64], pref: &mut Vec<f64>) {
