@@ -61,6 +61,10 @@ pub(crate) struct Reach {
     /// its distance from a revolute axis over every configuration, 1 for a
     /// prismatic joint.
     pub arm: Vec<f64>,
+    /// Per joint: whether it never changes the height of anything (a turn
+    /// about an axis that stays vertical, a slide along one that stays
+    /// horizontal).
+    pub level: Vec<bool>,
 }
 
 impl Reach {
@@ -112,7 +116,39 @@ impl Reach {
                 };
             }
         }
-        Reach { n, last: items.iter().map(|i| i.2).collect(), arm }
+        // Joints that never change a height: a joint's axis keeps its world
+        // direction if every joint before it slides, or turns about a
+        // parallel axis that keeps its own; such an axis, if vertical for
+        // a turn or horizontal for a slide, moves nothing up or down.
+        let dir = |j: usize| {
+            let m = chain.joints[j].module;
+            (frames.fixed[m] * chain.modules[m].axis).rotation * nalgebra::Vector3::x()
+        };
+        let mut fixed_dir = vec![false; n];
+        for j in 0..n {
+            fixed_dir[j] = (0..j).all(|i| {
+                chain.joints[i].kind == JointKind::Prismatic || (fixed_dir[i] && dir(i).cross(&dir(j)).norm() < 1e-9)
+            });
+        }
+        let level = (0..n)
+            .map(|j| {
+                let z = dir(j).z.abs();
+                fixed_dir[j]
+                    && match chain.joints[j].kind {
+                        JointKind::Revolute => (z - 1.0).abs() < 1e-9,
+                        JointKind::Prismatic => z < 1e-9,
+                    }
+            })
+            .collect();
+        Reach { n, last: items.iter().map(|i| i.2).collect(), arm, level }
+    }
+
+    /// How fast item `i` can move up or down per unit fraction of the
+    /// motion `dq`: as [`Rates::abs`], without the joints that change no
+    /// height.
+    fn vertical(&self, i: usize, dq: &[f64]) -> f64 {
+        let Some(k) = self.last[i] else { return 0.0 };
+        (0..=k).filter(|&j| !self.level[j]).map(|j| self.arm[i * self.n + j] * dq[j].abs()).sum()
     }
 
     /// A bound on the distance of every centre from the world origin over
@@ -204,7 +240,7 @@ impl CollisionModel {
         let mut pref = std::mem::take(&mut self.sweep_pref);
         self.reach.prefix(&dq, &mut pref);
         let mut mv = std::mem::take(&mut self.moving);
-        let total = self.moving_items(&pref, &mut mv);
+        let total = self.moving_items(&dq, &pref, &mut mv);
         self.sweep_pref = pref;
         if total <= 0.0 {
             self.moving = mv;
@@ -258,7 +294,7 @@ impl CollisionModel {
 
     /// The items whose distances change along the motion, with how fast
     /// (mm per unit fraction); returns the fastest point motion.
-    fn moving_items(&self, pref: &[f64], mv: &mut Moving) -> f64 {
+    fn moving_items(&self, dq: &[f64], pref: &[f64], mv: &mut Moving) -> f64 {
         let rates = Rates { reach: &self.reach, pref, groups: self.groups.len() };
         mv.clear();
         let c = &self.centres;
@@ -277,7 +313,8 @@ impl CollisionModel {
             }
         }
         for &g in &self.floor_groups {
-            let r = rates.abs(g);
+            // Only height matters for the floor.
+            let r = self.reach.vertical(g, dq);
             if r > 0.0 {
                 mv.floor.push((g, r));
             }
