@@ -238,8 +238,9 @@ impl CollisionModel {
         }
     }
 
-    /// World position of centre `k` (after a check).
-    pub fn centre_point(&self, k: usize) -> [f64; 3] {
+    /// World position of centre `k`, exact once `pose_centres` ran: for
+    /// a contact just found, or in listings (a clean screen poses none).
+    pub(crate) fn centre_point(&self, k: usize) -> [f64; 3] {
         [self.centres.x[k], self.centres.y[k], self.centres.z[k]]
     }
 
