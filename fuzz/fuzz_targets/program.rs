@@ -1,6 +1,7 @@
 //! Feeds arbitrary bytes to the program lexer, parser and static checks:
 //! they must never panic and every span must lie inside the text.
-//! Run: `cargo +nightly fuzz run program` from the repository root.
+//! Run: `cargo +nightly fuzz run program` from the repository root (or,
+//! with a stable toolchain, `RUSTC_BOOTSTRAP=1 cargo fuzz run program`).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
