@@ -42,8 +42,11 @@ pub(crate) struct Centres {
     screen: Vec<Screen>,
     /// `screen[row_start[i]..row_start[i + 1]]` is centre i's row.
     row_start: Vec<usize>,
-    /// A bound on every centre coordinate over all configurations (mm):
-    /// bounds the rounding of the screen.
+    /// A bound on every centre coordinate over all configurations within
+    /// the joint limits (mm): bounds the rounding of the screen. The
+    /// screen's slack is over ten times the rounding at this bound, so
+    /// frames somewhat beyond it (a drive overshooting a limit) are still
+    /// screened safely; the CLI refuses joints outside the limits.
     pub mag: f64,
     /// Centres carried by a joint: the ones a pose moves.
     moving: Vec<usize>,
