@@ -310,3 +310,42 @@ fn the_centre_check_agrees_with_brute_force_at_random_poses() {
         }
     }
 }
+
+#[test]
+fn swept_checks_never_miss_what_dense_sampling_finds() {
+    // Random motions of the arms with a linear base or level joints (the
+    // floor's rate leaves those out): the swept check finds every contact
+    // a fine pose-by-pose scan finds, no later than the scan (within the
+    // resolution), and what it reports is a real contact.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(11);
+    let (mut hits, mut clear) = (0, 0);
+    for file in ["arm8.ron", "scara4.ron", "arm6.ron"] {
+        let mut m = model(file);
+        for _ in 0..16 {
+            let mut pose = || -> Vec<f64> { m.chain.joints.iter().map(|j| rng.gen_range(j.min..=j.max)).collect() };
+            let (qa, qb) = (pose(), pose());
+            if m.collides(&qa) {
+                continue;
+            }
+            let sweep = m.sweep(&qa, &qb, 2.0);
+            let steps = 1000;
+            let dense = (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
+                let qs: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + (y - x) * s).collect();
+                m.collides(&qs)
+            });
+            if let Some(d) = dense {
+                let f = sweep.first.as_ref().map(|f| f.fraction);
+                assert!(f.is_some_and(|f| f <= d + 0.02), "{file} {qa:?}->{qb:?}: swept {f:?}, dense {d}");
+            }
+            match &sweep.first {
+                Some(first) => {
+                    hits += 1;
+                    assert!(m.collides(&first.joints), "{file}: the reported pose is a contact");
+                }
+                None => clear += 1,
+            }
+        }
+    }
+    assert!(hits > 0 && clear > 0, "{hits} motions with contacts, {clear} clear");
+}
