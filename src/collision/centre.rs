@@ -47,7 +47,7 @@ pub(crate) struct Centres {
     /// screen's slack is over ten times the rounding at this bound, so
     /// frames somewhat beyond it (a drive overshooting a limit) are still
     /// screened safely; the CLI refuses joints outside the limits.
-    pub mag: f64,
+    mag: f64,
     /// Centres carried by a joint: the ones a pose moves.
     moving: Vec<usize>,
 }
@@ -68,16 +68,25 @@ struct Block {
     z: [f32; LANES],
 }
 
+/// Sets centre `k`'s position for the screen.
+#[inline]
+fn screen_at(blocks: &mut [Block], k: usize, p: &Point3<f64>) {
+    let (b, l) = (&mut blocks[k / LANES], k % LANES);
+    (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
+}
+
 impl Centres {
     /// `modules[k]`: centre k's module; `local[k]`: its carrying joint
     /// frame (0 the world) and position in it; `allowed_modules`: module
     /// pairs the scheme allows to meet; `min`: the minimum distance (pairs
-    /// on one rigid part that are clear are not screened).
+    /// on one rigid part that are clear are not screened); `mag`: a bound
+    /// on every centre coordinate (see the field).
     pub(crate) fn new(
         modules: &[usize],
         local: &[(usize, Point3<f64>)],
         allowed_modules: &[(usize, usize)],
         min: f64,
+        mag: f64,
     ) -> Centres {
         let n = modules.len();
         let start: Vec<usize> =
@@ -120,22 +129,15 @@ impl Centres {
             screen,
             row_start,
             moving: (0..n).filter(|&k| local[k].0 != 0).collect(),
-            mag: f64::INFINITY,
+            mag,
         };
         // Centres fixed to the world are screened where they are.
         for (k, (anchor, at)) in local.iter().enumerate() {
             if *anchor == 0 {
-                c.screen_at(k, at);
+                screen_at(&mut c.blocks, k, at);
             }
         }
         c
-    }
-
-    /// Sets centre `k`'s position for the screen.
-    #[inline]
-    fn screen_at(&mut self, k: usize, p: &Point3<f64>) {
-        let (b, l) = (&mut self.blocks[k / LANES], k % LANES);
-        (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
     }
 
     /// The screen: whether some checked pair may be closer than
@@ -235,9 +237,7 @@ impl CollisionModel {
         let c = &mut self.centres;
         for &k in &c.moving {
             let (anchor, at) = &self.centre_local[k];
-            let p = self.joint[*anchor] * at;
-            let (b, l) = (&mut c.blocks[k / LANES], k % LANES);
-            (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
+            screen_at(&mut c.blocks, k, &(self.joint[*anchor] * at));
         }
     }
 
@@ -309,8 +309,7 @@ mod tests {
             for min in [1.0, 70.0, 300.0] {
                 let a = Point3::new(far, far, -far);
                 let b = Point3::new(far + min * (1.0 - 1e-9), far, -far);
-                let mut c = Centres::new(&[0, 2], &[(0, a), (0, b)], &[], min);
-                c.mag = 2.0 * far + min;
+                let c = Centres::new(&[0, 2], &[(0, a), (0, b)], &[], min, 2.0 * far + min);
                 assert!(c.may_be_below(min * min), "far {far}, min {min}");
             }
         }
@@ -319,9 +318,9 @@ mod tests {
     #[test]
     fn rigid_pairs_that_are_clear_are_not_screened() {
         let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0));
-        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 70.0);
+        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 70.0, 100.0);
         assert!(c.screen.is_empty());
-        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 150.0);
+        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 150.0, 100.0);
         assert_eq!(c.screen.len(), 1);
     }
 

@@ -188,8 +188,14 @@ impl CollisionModel {
             }
         }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
-        let mut centres =
-            super::centre::Centres::new(&centre_modules, &centre_local, allowed, scheme.collision.min_centre_distance);
+        let reach = super::swept::Reach::new(chain, &groups);
+        let centres = super::centre::Centres::new(
+            &centre_modules,
+            &centre_local,
+            allowed,
+            scheme.collision.min_centre_distance,
+            reach.centre_bound,
+        );
         let floor_groups = (0..groups.len()).filter(|g| groups[*g].module != 0).collect();
         let id = Iso::identity();
         let obstacles = scheme
@@ -203,8 +209,6 @@ impl CollisionModel {
             .collect();
         let n = bodies.len();
         let dummy = Posed::Sphere { c: Point3::origin(), r: 0.0 };
-        let reach = super::swept::Reach::new(chain, &groups);
-        centres.mag = reach.centre_bound(chain, groups.len());
         CollisionModel {
             reach,
             sweep_pref: Vec::new(),

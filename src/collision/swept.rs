@@ -65,6 +65,9 @@ pub(crate) struct Reach {
     /// about an axis that stays vertical, a slide along one that stays
     /// horizontal).
     pub level: Vec<bool>,
+    /// A bound on the distance of every centre from the world origin over
+    /// all configurations within the joint limits (mm).
+    pub centre_bound: f64,
 }
 
 impl Reach {
@@ -83,13 +86,15 @@ impl Reach {
             let m = chain.joints[j].module;
             (frames.fixed[m] * chain.modules[m].axis).translation.vector
         };
-        // How far a prismatic joint can move its side from the home pose.
-        let slack = |j: usize| {
+        // How far joint j can move from home (rad or mm), and so how far a
+        // prismatic joint can move its side from the home pose.
+        let range = |j: usize| {
             let info = &chain.joints[j];
-            match info.kind {
-                JointKind::Prismatic => (info.max - info.home).abs().max((info.home - info.min).abs()),
-                JointKind::Revolute => 0.0,
-            }
+            (info.max - info.home).abs().max((info.home - info.min).abs())
+        };
+        let slack = |j: usize| match chain.joints[j].kind {
+            JointKind::Prismatic => range(j),
+            JointKind::Revolute => 0.0,
         };
         // Items: (world point at home, radius, part frame's last joint).
         let mut items: Vec<(nalgebra::Point3<f64>, f64, Option<usize>)> = groups
@@ -140,7 +145,12 @@ impl Reach {
                     }
             })
             .collect();
-        Reach { n, last: items.iter().map(|i| i.2).collect(), arm, level }
+        // Every centre lies within its home distance from the origin plus
+        // how far moving each joint over its whole range can take it.
+        let centre_bound = (groups.len()..items.len())
+            .map(|i| items[i].0.coords.norm() + (0..n).map(|j| arm[i * n + j] * range(j)).sum::<f64>())
+            .fold(0.0, f64::max);
+        Reach { n, last: items.iter().map(|i| i.2).collect(), arm, level, centre_bound }
     }
 
     /// How fast item `i` can move up or down per unit fraction of the
@@ -149,24 +159,6 @@ impl Reach {
     fn vertical(&self, i: usize, dq: &[f64]) -> f64 {
         let Some(k) = self.last[i] else { return 0.0 };
         (0..=k).filter(|&j| !self.level[j]).map(|j| self.arm[i * self.n + j] * dq[j].abs()).sum()
-    }
-
-    /// A bound on the distance of every centre from the world origin over
-    /// all configurations (mm): where it is at home plus how far moving
-    /// each joint over its whole range can take it. Items are `groups`
-    /// groups, then the centres.
-    pub(crate) fn centre_bound(&self, chain: &Chain, groups: usize) -> f64 {
-        let home = chain.home();
-        let mut frames = Frames::new(chain);
-        chain.fk_all(&home, &mut frames);
-        let range: Vec<f64> = chain.joints.iter().map(|j| (j.max - j.home).abs().max((j.home - j.min).abs())).collect();
-        let mut bound = 0.0f64;
-        for (k, c) in chain.centres.iter().enumerate() {
-            let item = groups + k;
-            let travel: f64 = (0..self.n).map(|j| self.arm[item * self.n + j] * range[j]).sum();
-            bound = bound.max((frames.part(c.module, c.part) * c.at).coords.norm() + travel);
-        }
-        bound
     }
 
     /// `pref[item * n + j]`: the motion of the item per unit fraction of
