@@ -6,6 +6,8 @@
 //! part) has a bounding sphere, each body too; exact distances are only
 //! computed for body pairs whose spheres come closer than the clearance.
 
+use std::ops::Range;
+
 use nalgebra::Point3;
 
 use crate::catalog::{Catalog, JointKind, Part, Shape};
@@ -44,7 +46,7 @@ pub struct BodyDef {
 pub(crate) struct Group {
     pub module: usize,
     pub part: Part,
-    pub bodies: std::ops::Range<usize>,
+    pub bodies: Range<usize>,
     /// Bounding sphere in the part's frame.
     pub bound: (Point3<f64>, f64),
     /// As for bodies: carrying joint frame and bounding centre in it.
@@ -83,9 +85,6 @@ pub struct CollisionModel {
     // Per-check buffers: the joint frames ([0] the world).
     pub(crate) joint: Vec<Iso>,
     pub(crate) group_c: Vec<Point3<f64>>,
-    /// Per body: carrying joint frame, bounding centre in it, radius
-    /// (compact, for the sphere tests).
-    pub(crate) body_at: Vec<(usize, Point3<f64>, f64)>,
     pub(crate) body_c: Vec<Point3<f64>>,
     pub(crate) posed: Vec<Posed>,
     /// Generation in which `body_c` and `posed` were last computed.
@@ -221,7 +220,6 @@ impl CollisionModel {
             clearance: scheme.collision.clearance,
             min_centre_distance: scheme.collision.min_centre_distance,
             group_c: vec![Point3::origin(); groups.len()],
-            body_at: bodies.iter().map(|b| (b.anchor, b.c, b.bound.1)).collect(),
             body_c: vec![Point3::origin(); n],
             body_c_gen: vec![0; n],
             posed: vec![dummy; n],
@@ -286,22 +284,27 @@ impl CollisionModel {
         }
     }
 
-    /// Poses the bounding-sphere centres of bodies `range` (a group's)
-    /// for the current frames, once per pose: sphere tests come first and
-    /// need no more.
+    /// The bodies of groups `ga` and `gb`, with their bounding-sphere
+    /// centres posed for the current frames (once per pose): sphere tests
+    /// come first and need no more.
     #[inline]
-    pub(crate) fn pose_body_centres(&mut self, range: std::ops::Range<usize>) {
-        for b in range {
+    pub(crate) fn pose_pair_centres(&mut self, ga: usize, gb: usize) -> (Range<usize>, Range<usize>) {
+        let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
+        for b in ra.clone() {
             self.body_centre(b);
         }
+        for b in rb.clone() {
+            self.body_centre(b);
+        }
+        (ra, rb)
     }
 
     /// World centre of body `b`'s bounding sphere for the current frames.
     #[inline]
     pub(crate) fn body_centre(&mut self, b: usize) -> Point3<f64> {
         if self.body_c_gen[b] != self.generation {
-            let (anchor, c, _) = self.body_at[b];
-            self.body_c[b] = self.joint[anchor] * c;
+            let body = &self.bodies[b];
+            self.body_c[b] = self.joint[body.anchor] * body.c;
             self.body_c_gen[b] = self.generation;
         }
         self.body_c[b]
@@ -311,7 +314,7 @@ impl CollisionModel {
     /// centres are posed.
     #[inline]
     pub(crate) fn posed_body_gap(&self, a: usize, b: usize) -> f64 {
-        (self.body_c[b] - self.body_c[a]).norm() - self.body_at[a].2 - self.body_at[b].2
+        (self.body_c[b] - self.body_c[a]).norm() - self.bodies[a].bound.1 - self.bodies[b].bound.1
     }
 
     /// Poses body `b`'s shape for the current frames once per pose.
@@ -340,9 +343,7 @@ impl CollisionModel {
             if gap >= clearance {
                 continue;
             }
-            let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
-            self.pose_body_centres(ra.clone());
-            self.pose_body_centres(rb.clone());
+            let (ra, rb) = self.pose_pair_centres(ga, gb);
             for ba in ra {
                 for bb in rb.clone() {
                     self.body_pair(ba, bb, clearance);
@@ -408,7 +409,7 @@ impl CollisionModel {
 
     fn obstacle_body(&mut self, b: usize, o: usize, clearance: f64) {
         let (oc, or) = self.obstacles[o].bound;
-        if (self.body_centre(b) - oc).norm() - or - self.body_at[b].2 >= clearance {
+        if (self.body_centre(b) - oc).norm() - or - self.bodies[b].bound.1 >= clearance {
             return;
         }
         self.pose_body(b);

@@ -400,9 +400,7 @@ impl CollisionModel {
         let clearance = self.clearance;
         match what {
             What::Pair(ga, gb, r) => {
-                let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
-                self.pose_body_centres(ra.clone());
-                self.pose_body_centres(rb.clone());
+                let (ra, rb) = self.pose_pair_centres(ga, gb);
                 for ba in ra {
                     for bb in rb.clone() {
                         if self.posed_body_gap(ba, bb) - clearance >= r * best {
@@ -433,7 +431,7 @@ impl CollisionModel {
                 let (oc, or) = self.obstacles[o].bound;
                 let obstacle: Posed = self.obstacles[o].posed;
                 for b in self.groups[g].bodies.clone() {
-                    let gap = (self.body_centre(b) - oc).norm() - or - self.body_at[b].2 - clearance;
+                    let gap = (self.body_centre(b) - oc).norm() - or - self.bodies[b].bound.1 - clearance;
                     if gap >= r * best {
                         continue;
                     }
