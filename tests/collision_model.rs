@@ -28,6 +28,15 @@ fn q(m: &CollisionModel, user: &[f64]) -> Vec<f64> {
     m.chain.from_user(user)
 }
 
+/// The first colliding fraction of the motion `qa` -> `qb` in a plain
+/// pose-by-pose scan of `steps` steps.
+fn first_dense_contact(m: &mut CollisionModel, qa: &[f64], qb: &[f64], steps: usize) -> Option<f64> {
+    (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
+        let qs: Vec<f64> = qa.iter().zip(qb).map(|(x, y)| x + (y - x) * s).collect();
+        m.collides(&qs)
+    })
+}
+
 #[test]
 fn folding_is_clean_at_home_and_collides_folded() {
     let mut m = model("folding.ron");
@@ -135,11 +144,7 @@ fn swept_checks_agree_with_dense_sampling() {
     for (a, b) in motions {
         let (qa, qb) = (q(&m, &a), q(&m, &b));
         let sweep = m.sweep(&qa, &qb, 2.0);
-        let steps = 4000;
-        let dense = (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
-            let qs: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + (y - x) * s).collect();
-            m.collides(&qs)
-        });
+        let dense = first_dense_contact(&mut m, &qa, &qb, 4000);
         match (sweep.first.as_ref().map(|f| f.fraction), dense) {
             (None, None) => {}
             (Some(f), Some(d)) => {
@@ -329,11 +334,7 @@ fn swept_checks_never_miss_what_dense_sampling_finds() {
                 continue;
             }
             let sweep = m.sweep(&qa, &qb, 2.0);
-            let steps = 1000;
-            let dense = (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
-                let qs: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + (y - x) * s).collect();
-                m.collides(&qs)
-            });
+            let dense = first_dense_contact(&mut m, &qa, &qb, 1000);
             if let Some(d) = dense {
                 let f = sweep.first.as_ref().map(|f| f.fraction);
                 assert!(f.is_some_and(|f| f <= d + 0.02), "{file} {qa:?}->{qb:?}: swept {f:?}, dense {d}");
