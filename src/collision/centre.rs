@@ -8,8 +8,13 @@
 //! screens every pair at once in single precision, four centres to a
 //! SIMD lane group, with the minimum widened far beyond the rounding
 //! error; only a screen that finds something goes on to the exact pairs.
+//! Pairs proved never to come below the minimum (see `apart`) are not
+//! screened at all.
 
 use nalgebra::Point3;
+
+use crate::kinematics::Iso;
+use wide::{f32x4, CmpLt};
 
 use super::model::CollisionModel;
 use super::report::{Check, Contact, Member, Other};
@@ -17,12 +22,12 @@ use super::report::{Check, Contact, Member, Other};
 /// Centres per screening block.
 const LANES: usize = 4;
 
-/// How far the screen widens the minimum, per mm of the largest
-/// coordinate possible: a coordinate rounded to single precision is off
-/// by at most 6e-8 of it, and the distance arithmetic adds a few more
-/// units in the last place, so this is far more than rounding can do,
-/// and a pair the exact check finds below the minimum always trips the
-/// screen.
+/// How far the screen widens the minimum, per mm of the rounding scale
+/// (see `Centres::new`): a centre posed in single precision is off by
+/// less than 1.5e-6 of the scale in distance (a few roundings of each
+/// term), and the squared distance adds a few units in the last place,
+/// so this is several times what rounding can do, and a pair the exact
+/// check finds below the minimum always trips the screen.
 const SCREEN_SLACK: f64 = 1e-5;
 
 /// World coordinates of the centres, structure-of-arrays.
@@ -35,56 +40,77 @@ pub(crate) struct Centres {
     pub start: Vec<usize>,
     /// Extra pairs (i < j) the scheme allows.
     pub allowed: Vec<(usize, usize)>,
+    /// The pairs (i < j) that may come below the minimum: checked, and
+    /// not proved apart.
+    pub pairs: Vec<(usize, usize)>,
     /// The screen: single-precision coordinates in blocks of four
-    /// centres, and per centre i the blocks it is checked against, with
-    /// +inf on the lanes not checked (see `Screen`).
+    /// centres, and of each centre alone; per centre with pairs to
+    /// screen, a row of consecutive blocks, with the squared limit on
+    /// each lane (0 where not checked).
     blocks: Vec<Block>,
-    screen: Vec<Screen>,
-    /// `screen[row_start[i]..row_start[i + 1]]` is centre i's row.
-    row_start: Vec<usize>,
-    /// A bound on every centre coordinate over all configurations within
-    /// the joint limits (mm): bounds the rounding of the screen. The
-    /// screen's slack is over ten times the rounding at this bound, so
-    /// frames somewhat beyond it (a drive overshooting a limit) are still
-    /// screened safely; the CLI refuses joints outside the limits.
-    mag: f64,
-    /// Centres carried by a joint: the ones a pose moves.
-    moving: Vec<usize>,
+    points: Vec<f32x4>,
+    rows: Vec<Row>,
+    limits: Vec<f32x4>,
+    /// The centres a pose moves, by carrying joint frame.
+    carriers: Vec<Carrier>,
+    carried: Vec<Carried>,
 }
 
-/// One centre's pairs with one block.
+/// One centre's row of the screen.
 #[derive(Debug, Clone, Copy)]
-struct Screen {
-    block: usize,
-    /// Added to the squared distance: 0 where the pair is checked.
-    mask: [f32; LANES],
+struct Row {
+    centre: usize,
+    /// `blocks[first..first + len]`, with `limits[limit..limit + len]`.
+    first: usize,
+    len: usize,
+    limit: usize,
 }
 
-/// Four centres in single precision.
+/// Four centres in single precision, aligned for SIMD loads.
 #[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
 struct Block {
     x: [f32; LANES],
     y: [f32; LANES],
     z: [f32; LANES],
 }
 
+/// The centres carried by one joint frame: `carried[centres]`.
+#[derive(Debug, Clone)]
+struct Carrier {
+    frame: usize,
+    centres: std::ops::Range<usize>,
+}
+
+/// A centre a pose moves, and its position in its frame, each coordinate
+/// on every lane.
+#[derive(Debug, Clone, Copy)]
+struct Carried {
+    centre: usize,
+    at: [f32x4; 3],
+}
+
 /// Sets centre `k`'s position for the screen.
 #[inline]
-fn screen_at(blocks: &mut [Block], k: usize, p: &Point3<f64>) {
+fn screen_at(blocks: &mut [Block], points: &mut [f32x4], k: usize, p: f32x4) {
+    points[k] = p;
+    let p = p.to_array();
     let (b, l) = (&mut blocks[k / LANES], k % LANES);
-    (b.x[l], b.y[l], b.z[l]) = (p.x as f32, p.y as f32, p.z as f32);
+    (b.x[l], b.y[l], b.z[l]) = (p[0], p[1], p[2]);
 }
 
 impl Centres {
     /// `modules[k]`: centre k's module; `local[k]`: its carrying joint
     /// frame (0 the world) and position in it; `allowed_modules`: module
-    /// pairs the scheme allows to meet; `min`: the minimum distance (pairs
-    /// on one rigid part that are clear are not screened); `mag`: a bound
-    /// on every centre coordinate (see the field).
+    /// pairs the scheme allows to meet; `apart(i, j)`: whether centres i
+    /// and j are proved never to come below the minimum `min` (they are
+    /// not screened); `mag`: a bound on every centre coordinate over all
+    /// configurations within the joint limits.
     pub(crate) fn new(
         modules: &[usize],
         local: &[(usize, Point3<f64>)],
         allowed_modules: &[(usize, usize)],
+        apart: &dyn Fn(usize, usize) -> bool,
         min: f64,
         mag: f64,
     ) -> Centres {
@@ -100,65 +126,108 @@ impl Centres {
                 }
             }
         }
-        let blocks = n.div_ceil(LANES);
-        let (mut screen, mut row_start) = (Vec::new(), vec![0]);
+        let pairs: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (start[i]..n).map(move |j| (i, j)))
+            .filter(|p| !allowed.contains(p) && !apart(p.0, p.1))
+            .collect();
+        let (mut carriers, mut carried) = (Vec::<Carrier>::new(), Vec::new());
+        for (k, &(frame, at)) in local.iter().enumerate().filter(|(_, l)| l.0 != 0) {
+            match carriers.last_mut() {
+                Some(c) if c.frame == frame => c.centres.end += 1,
+                _ => carriers.push(Carrier { frame, centres: carried.len()..carried.len() + 1 }),
+            }
+            let splat = |v: f64| f32x4::splat(v as f32);
+            carried.push(Carried { centre: k, at: [splat(at.x), splat(at.y), splat(at.z)] });
+        }
+        let reach = local.iter().filter(|l| l.0 != 0).map(|l| l.1.coords.abs().sum()).fold(0.0, f64::max);
+        // What rounding is relative to (mm): the bound on every centre
+        // coordinate, plus twice the largest 1-norm of a carried centre in
+        // its frame, bounds the terms of a single-precision pose (the
+        // rotated point, and the frame's origin, which is no farther out
+        // than a centre it carries plus that centre's norm). Frames somewhat beyond the joint limits (a
+        // drive overshooting one) are still screened safely, as the slack
+        // is several times the rounding; the CLI refuses joints outside
+        // the limits.
+        let scale = mag + 2.0 * reach;
+        let widened = min + SCREEN_SLACK * scale;
+        let limit = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
+        let (mut rows, mut limits) = (Vec::new(), Vec::new());
         for i in 0..n {
-            for block in 0..blocks {
-                let mut mask = [f32::INFINITY; LANES];
-                for (l, m) in mask.iter_mut().enumerate() {
-                    let j = block * LANES + l;
-                    let rigid_clear = j < n && local[i].0 == local[j].0 && (local[j].1 - local[i].1).norm() >= min;
-                    if j < n && j >= start[i] && !allowed.contains(&(i, j)) && !rigid_clear {
-                        *m = 0.0;
+            let mine = || pairs.iter().filter(move |p| p.0 == i).map(|p| p.1 / LANES);
+            let (Some(first), Some(last)) = (mine().min(), mine().max()) else { continue };
+            rows.push(Row { centre: i, first, len: last + 1 - first, limit: limits.len() });
+            for block in first..=last {
+                let mut lanes = [0.0; LANES];
+                for (l, lim) in lanes.iter_mut().enumerate() {
+                    if pairs.contains(&(i, block * LANES + l)) {
+                        *lim = limit;
                     }
                 }
-                if mask.contains(&0.0) {
-                    screen.push(Screen { block, mask });
-                }
+                limits.push(lanes.into());
             }
-            row_start.push(screen.len());
         }
         let far = [f32::INFINITY; LANES];
-        let mut c = Centres {
+        let mut blocks = vec![Block { x: far, y: far, z: far }; n.div_ceil(LANES)];
+        let mut points = vec![f32x4::splat(f32::INFINITY); n];
+        // Centres fixed to the world are screened where they are.
+        for (k, (f, at)) in local.iter().enumerate() {
+            if *f == 0 {
+                screen_at(&mut blocks, &mut points, k, [at.x as f32, at.y as f32, at.z as f32, 0.0].into());
+            }
+        }
+        Centres {
             x: vec![0.0; n],
             y: vec![0.0; n],
             z: vec![0.0; n],
             start,
             allowed,
-            blocks: vec![Block { x: far, y: far, z: far }; blocks],
-            screen,
-            row_start,
-            moving: (0..n).filter(|&k| local[k].0 != 0).collect(),
-            mag,
-        };
-        // Centres fixed to the world are screened where they are.
-        for (k, (anchor, at)) in local.iter().enumerate() {
-            if *anchor == 0 {
-                screen_at(&mut c.blocks, k, at);
-            }
+            pairs,
+            blocks,
+            points,
+            rows,
+            limits,
+            carriers,
+            carried,
         }
-        c
     }
 
-    /// The screen: whether some checked pair may be closer than
-    /// `sqrt(min2)` (never false when one is).
+    /// Poses the carried centres for the screen, for joint frames
+    /// `joint`.
     #[inline]
-    fn may_be_below(&self, min2: f64) -> bool {
-        let widened = min2.sqrt() + SCREEN_SLACK * self.mag;
-        let lim = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
-        let mut hits = [0u32; LANES];
-        for i in 0..self.x.len() {
-            let own = &self.blocks[i / LANES];
-            let (px, py, pz) = (own.x[i % LANES], own.y[i % LANES], own.z[i % LANES]);
-            for s in &self.screen[self.row_start[i]..self.row_start[i + 1]] {
-                let b = &self.blocks[s.block];
-                for (l, hit) in hits.iter_mut().enumerate() {
-                    let (dx, dy, dz) = (b.x[l] - px, b.y[l] - py, b.z[l] - pz);
-                    *hit += u32::from(dx * dx + dy * dy + dz * dz + s.mask[l] < lim);
-                }
+    fn screen_centres(&mut self, joint: &[Iso]) {
+        for g in &self.carriers {
+            // Columns of the rotation (stored column after column), then
+            // the translation; the fourth lane is whatever comes next, as
+            // that converts without shuffles, and is never read.
+            let (r, t) = (joint[g.frame].rotation.matrix().as_slice(), joint[g.frame].translation.vector.as_slice());
+            let lanes = |a: f64, b: f64, c: f64, d: f64| f32x4::new([a as f32, b as f32, c as f32, d as f32]);
+            let c0 = lanes(r[0], r[1], r[2], r[3]);
+            let c1 = lanes(r[3], r[4], r[5], r[6]);
+            let c2 = lanes(r[6], r[7], r[8], t[0]);
+            let c3 = lanes(t[0], t[1], t[2], t[2]);
+            for c in &self.carried[g.centres.clone()] {
+                let p = c0 * c.at[0] + c1 * c.at[1] + c2 * c.at[2] + c3;
+                screen_at(&mut self.blocks, &mut self.points, c.centre, p);
             }
         }
-        hits.iter().any(|h| *h > 0)
+    }
+
+    /// The screen at the posed centres: whether some checked pair may be
+    /// closer than the minimum (never false when one is).
+    #[inline]
+    fn may_be_below(&self) -> bool {
+        let mut hits = f32x4::ZERO;
+        for row in &self.rows {
+            let p = self.points[row.centre].to_array();
+            let (px, py, pz) = (f32x4::splat(p[0]), f32x4::splat(p[1]), f32x4::splat(p[2]));
+            let blocks = &self.blocks[row.first..row.first + row.len];
+            let limits = &self.limits[row.limit..row.limit + row.len];
+            for (b, lim) in blocks.iter().zip(limits) {
+                let (dx, dy, dz) = (f32x4::new(b.x) - px, f32x4::new(b.y) - py, f32x4::new(b.z) - pz);
+                hits |= (dx * dx + dy * dy + dz * dz).cmp_lt(*lim);
+            }
+        }
+        hits.any()
     }
 
     /// How many checked pairs with centre `i` are closer than `sqrt(min2)`.
@@ -192,7 +261,7 @@ impl CollisionModel {
     /// (cheapest possible test; no contacts recorded).
     pub fn centres_clear(&mut self) -> bool {
         let min2 = self.min_centre_distance * self.min_centre_distance;
-        if !self.screen(min2) {
+        if !self.screen() {
             return true;
         }
         self.pose_centres();
@@ -222,23 +291,11 @@ impl CollisionModel {
     }
 
     /// The screen at the current frames: whether some checked pair may
-    /// be closer than `sqrt(min2)` (never false when one is).
+    /// be closer than the minimum (never false when one is).
     #[inline]
-    fn screen(&mut self, min2: f64) -> bool {
-        self.screen_centres();
-        self.centres.may_be_below(min2)
-    }
-
-    /// The moving centres' positions for the screen, for the current
-    /// frames (the exact positions are kept only if the screen finds
-    /// something).
-    #[inline]
-    fn screen_centres(&mut self) {
-        let c = &mut self.centres;
-        for &k in &c.moving {
-            let (anchor, at) = &self.centre_local[k];
-            screen_at(&mut c.blocks, k, &(self.joint[*anchor] * at));
-        }
+    fn screen(&mut self) -> bool {
+        self.centres.screen_centres(&self.joint);
+        self.centres.may_be_below()
     }
 
     /// World position of centre `k`, exact once `pose_centres` ran: for
@@ -250,7 +307,7 @@ impl CollisionModel {
     /// Appends the centre contacts for the current frames.
     pub(crate) fn centre_contacts(&mut self) {
         let min2 = self.min_centre_distance * self.min_centre_distance;
-        if !self.screen(min2) {
+        if !self.screen() {
             return;
         }
         self.pose_centres();
@@ -298,30 +355,47 @@ mod tests {
     use crate::catalog::default_catalog;
     use crate::collision::CollisionModel;
     use crate::kinematics::testing::{example_schemes, random_q};
-    use crate::kinematics::Frames;
+    use crate::kinematics::{Frames, Iso};
     use rand::SeedableRng;
+
+    /// Two centres carried by turned frames far from the origin, `gap`
+    /// apart, screened against `min`.
+    fn screened(far: f64, min: f64, gap: f64) -> bool {
+        use nalgebra::{Rotation3, Translation3, Vector3};
+        let turn = |r: f64, p: f64, y: f64| Rotation3::from_euler_angles(r, p, y);
+        let f1 = Iso::from_parts(Translation3::new(far, far, -far), turn(0.3, 0.5, 0.7));
+        let f2 = f1 * Iso::from_parts(Translation3::new(120.0, -40.0, 75.0), turn(-1.1, 0.2, 2.9));
+        let a = Point3::new(100.0, -50.0, 30.0);
+        let b = f1 * a + Vector3::new(0.36, -0.48, 0.8) * gap;
+        let local = [(1, a), (2, f2.inverse() * b)];
+        let mut c = Centres::new(&[0, 2], &local, &[], &|_, _| false, min, far + 500.0);
+        c.screen_centres(&[Iso::identity(), f1, f2]);
+        c.may_be_below()
+    }
 
     #[test]
     fn the_screen_never_misses_a_pair_just_below_the_minimum() {
         // Far from the origin single precision is coarse; the widened
-        // minimum still catches a pair a hair inside.
+        // minimum still catches a pair a hair inside, and passes one
+        // well clear.
         for far in [0.0, 500.0, 5000.0, 50000.0] {
             for min in [1.0, 70.0, 300.0] {
-                let a = Point3::new(far, far, -far);
-                let b = Point3::new(far + min * (1.0 - 1e-9), far, -far);
-                let c = Centres::new(&[0, 2], &[(0, a), (0, b)], &[], min, 2.0 * far + min);
-                assert!(c.may_be_below(min * min), "far {far}, min {min}");
+                assert!(screened(far, min, min * (1.0 - 1e-9)), "far {far}, min {min}");
+                assert!(!screened(far, min, 2.0 * min + 1.0), "far {far}, min {min}");
             }
         }
     }
 
     #[test]
-    fn rigid_pairs_that_are_clear_are_not_screened() {
-        let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0));
-        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 70.0, 100.0);
-        assert!(c.screen.is_empty());
-        let c = Centres::new(&[0, 2], &[(3, a), (3, b)], &[], 150.0, 100.0);
-        assert_eq!(c.screen.len(), 1);
+    fn pairs_proved_apart_are_not_screened() {
+        let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(10.0, 0.0, 0.0));
+        let local = [(0, a), (0, b)];
+        let c = Centres::new(&[0, 2], &local, &[], &|_, _| true, 70.0, 100.0);
+        assert!(c.rows.is_empty() && c.pairs.is_empty());
+        assert!(!c.may_be_below());
+        let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, 70.0, 100.0);
+        assert_eq!((c.rows.len(), c.pairs.as_slice()), (1, &[(0, 1)][..]));
+        assert!(c.may_be_below());
     }
 
     #[test]
@@ -334,7 +408,8 @@ mod tests {
                 m.chain.fk_all(&random_q(&m.chain, &mut rng), &mut frames);
                 for c in &m.chain.centres {
                     let far = (frames.part(c.module, c.part) * c.at).coords.amax();
-                    assert!(far <= m.centres.mag, "{}: {far} beyond {}", scheme.name, m.centres.mag);
+                    let mag = m.reach.centre_bound;
+                    assert!(far <= mag, "{}: {far} beyond {mag}", scheme.name);
                 }
             }
         }

@@ -2,6 +2,7 @@
 //! distances between module bodies, to the floor and to the work cell's
 //! obstacles, and swept checks along motion.
 
+mod apart;
 mod centre;
 pub mod distance;
 pub mod home;

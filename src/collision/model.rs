@@ -15,6 +15,7 @@ use crate::kinematics::pose::{post_rotate_x, post_translate_x};
 use crate::kinematics::{Chain, Frames, Iso};
 use crate::scheme::Scheme;
 
+use super::apart::always_apart;
 use super::distance::{distance, distance_within, floor_distance};
 use super::report::{Check, Contact, ContactRecord, Member, Other, PoseReport, Side};
 use super::shapes::{enclosing_sphere, local_bound, Posed};
@@ -73,8 +74,12 @@ pub struct CollisionModel {
     /// Centres closer than this (mm) collide.
     pub min_centre_distance: f64,
     pub(crate) groups: Vec<Group>,
-    /// Group pairs (a nearer the base) of modules allowed to meet.
+    /// Group pairs (a nearer the base) of the modules checked against
+    /// each other (not neighbours, not allowed to meet).
     pub(crate) group_pairs: Vec<(usize, usize)>,
+    /// The group pairs that may come closer than the clearance: the rest
+    /// are proved apart over every configuration (see `apart`).
+    pub(crate) near_pairs: Vec<(usize, usize)>,
     /// The paper's check: centre positions and which pairs count.
     pub(crate) centres: super::centre::Centres,
     /// Groups checked against the floor (the base stands on it).
@@ -186,15 +191,21 @@ impl CollisionModel {
                 }
             }
         }
+        let clearance = scheme.collision.clearance;
+        let near_pairs = group_pairs
+            .iter()
+            .copied()
+            .filter(|&(i, j)| {
+                let (a, b) = (&groups[i], &groups[j]);
+                !always_apart(chain, (a.anchor, a.c), (b.anchor, b.c), a.bound.1 + b.bound.1 + clearance)
+            })
+            .collect();
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let reach = super::swept::Reach::new(chain, &groups);
-        let centres = super::centre::Centres::new(
-            &centre_modules,
-            &centre_local,
-            allowed,
-            scheme.collision.min_centre_distance,
-            reach.centre_bound,
-        );
+        let min = scheme.collision.min_centre_distance;
+        let apart = |i: usize, j: usize| always_apart(chain, centre_local[i], centre_local[j], min);
+        let centres =
+            super::centre::Centres::new(&centre_modules, &centre_local, allowed, &apart, min, reach.centre_bound);
         let floor_groups = (0..groups.len()).filter(|g| groups[*g].module != 0).collect();
         let id = Iso::identity();
         let obstacles = scheme
@@ -229,6 +240,7 @@ impl CollisionModel {
             bodies,
             groups,
             group_pairs,
+            near_pairs,
             centres,
             floor_groups,
             type_names,
@@ -337,8 +349,8 @@ impl CollisionModel {
         self.begin();
         self.centre_contacts();
         let clearance = self.clearance;
-        for p in 0..self.group_pairs.len() {
-            let (ga, gb) = self.group_pairs[p];
+        for p in 0..self.near_pairs.len() {
+            let (ga, gb) = self.near_pairs[p];
             let gap = (self.group_c[gb] - self.group_c[ga]).norm() - self.groups[ga].bound.1 - self.groups[gb].bound.1;
             if gap >= clearance {
                 continue;

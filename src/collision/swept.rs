@@ -290,15 +290,13 @@ impl CollisionModel {
         let rates = Rates { reach: &self.reach, pref, groups: self.groups.len() };
         mv.clear();
         let c = &self.centres;
-        for i in 0..c.x.len() {
-            for j in c.start[i]..c.x.len() {
-                let r = rates.rel(rates.centre(i), rates.centre(j));
-                if r > 0.0 && !c.allowed.contains(&(i, j)) {
-                    mv.centres.push((i, j, r));
-                }
+        for &(i, j) in &c.pairs {
+            let r = rates.rel(rates.centre(i), rates.centre(j));
+            if r > 0.0 {
+                mv.centres.push((i, j, r));
             }
         }
-        for &(ga, gb) in &self.group_pairs {
+        for &(ga, gb) in &self.near_pairs {
             let r = rates.rel(ga, gb);
             if r > 0.0 {
                 mv.pairs.push((ga, gb, r));
