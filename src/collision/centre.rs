@@ -44,26 +44,23 @@ pub(crate) struct Centres {
     /// not proved apart.
     pub pairs: Vec<(usize, usize)>,
     /// The screen: single-precision coordinates in blocks of four
-    /// centres, and of each centre alone; per centre with pairs to
-    /// screen, a row of consecutive blocks, with the squared limit on
-    /// each lane (0 where not checked).
+    /// centres, and the block pairs with pairs to screen (see `Tile`).
     blocks: Vec<Block>,
-    points: Vec<f32x4>,
-    rows: Vec<Row>,
-    limits: Vec<f32x4>,
+    tiles: Vec<Tile>,
     /// The centres a pose moves, by carrying joint frame.
     carriers: Vec<Carrier>,
     carried: Vec<Carried>,
 }
 
-/// One centre's row of the screen.
+/// Two blocks `a <= b` screened against each other: the 16 pairs are
+/// four turns of b's lanes against a's, lane l of turn r pairing centre
+/// `4a + l` with `4b + (l + r) % 4`. `limits[r]`: the squared limits of
+/// turn r's lanes, 0 where the pair is not checked.
 #[derive(Debug, Clone, Copy)]
-struct Row {
-    centre: usize,
-    /// `blocks[first..first + len]`, with `limits[limit..limit + len]`.
-    first: usize,
-    len: usize,
-    limit: usize,
+struct Tile {
+    a: usize,
+    b: usize,
+    limits: [f32x4; LANES],
 }
 
 /// Four centres in single precision, aligned for SIMD loads.
@@ -92,11 +89,28 @@ struct Carried {
 
 /// Sets centre `k`'s position for the screen.
 #[inline]
-fn screen_at(blocks: &mut [Block], points: &mut [f32x4], k: usize, p: f32x4) {
-    points[k] = p;
+fn screen_at(blocks: &mut [Block], k: usize, p: f32x4) {
     let p = p.to_array();
     let (b, l) = (&mut blocks[k / LANES], k % LANES);
     (b.x[l], b.y[l], b.z[l]) = (p[0], p[1], p[2]);
+}
+
+/// The centres lane `l` of turn `r` of tile (a, b) pairs.
+fn tile_pair(a: usize, b: usize, r: usize, l: usize) -> (usize, usize) {
+    (a * LANES + l, b * LANES + (l + r) % LANES)
+}
+
+/// Whether lane `l` of turn `r` is where a tile screens its pair: within
+/// one block, turn 0 pairs each centre with itself, and turns 3 and the
+/// second half of turn 2 repeat pairs of turns 1 and 2.
+fn first_in_tile(diagonal: bool, r: usize, l: usize) -> bool {
+    !diagonal || r == 1 || (r == 2 && l < 2)
+}
+
+/// Lanes moved down by one, the first to the end.
+#[inline]
+fn turn(v: [f32; LANES]) -> [f32; LANES] {
+    [v[1], v[2], v[3], v[0]]
 }
 
 impl Centres {
@@ -144,35 +158,37 @@ impl Centres {
         // coordinate, plus twice the largest 1-norm of a carried centre in
         // its frame, bounds the terms of a single-precision pose (the
         // rotated point, and the frame's origin, which is no farther out
-        // than a centre it carries plus that centre's norm). Frames somewhat beyond the joint limits (a
-        // drive overshooting one) are still screened safely, as the slack
-        // is several times the rounding; the CLI refuses joints outside
-        // the limits.
+        // than a centre it carries plus that centre's norm). Frames
+        // somewhat beyond the joint limits (a drive overshooting one) are
+        // still screened safely, as the slack is several times the
+        // rounding; the CLI refuses joints outside the limits.
         let scale = mag + 2.0 * reach;
         let widened = min + SCREEN_SLACK * scale;
         let limit = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
-        let (mut rows, mut limits) = (Vec::new(), Vec::new());
-        for i in 0..n {
-            let mine = || pairs.iter().filter(move |p| p.0 == i).map(|p| p.1 / LANES);
-            let (Some(first), Some(last)) = (mine().min(), mine().max()) else { continue };
-            rows.push(Row { centre: i, first, len: last + 1 - first, limit: limits.len() });
-            for block in first..=last {
-                let mut lanes = [0.0; LANES];
-                for (l, lim) in lanes.iter_mut().enumerate() {
-                    if pairs.contains(&(i, block * LANES + l)) {
-                        *lim = limit;
+        let nb = n.div_ceil(LANES);
+        let mut tiles = Vec::new();
+        for a in 0..nb {
+            for b in a..nb {
+                let mut limits = [[0.0; LANES]; LANES];
+                for (r, lanes) in limits.iter_mut().enumerate() {
+                    for (l, lim) in lanes.iter_mut().enumerate() {
+                        let (i, j) = tile_pair(a, b, r, l);
+                        if pairs.contains(&(i.min(j), i.max(j))) && first_in_tile(a == b, r, l) {
+                            *lim = limit;
+                        }
                     }
                 }
-                limits.push(lanes.into());
+                if limits.iter().flatten().any(|&v| v > 0.0) {
+                    tiles.push(Tile { a, b, limits: limits.map(f32x4::new) });
+                }
             }
         }
         let far = [f32::INFINITY; LANES];
-        let mut blocks = vec![Block { x: far, y: far, z: far }; n.div_ceil(LANES)];
-        let mut points = vec![f32x4::splat(f32::INFINITY); n];
+        let mut blocks = vec![Block { x: far, y: far, z: far }; nb];
         // Centres fixed to the world are screened where they are.
         for (k, (f, at)) in local.iter().enumerate() {
             if *f == 0 {
-                screen_at(&mut blocks, &mut points, k, [at.x as f32, at.y as f32, at.z as f32, 0.0].into());
+                screen_at(&mut blocks, k, [at.x as f32, at.y as f32, at.z as f32, 0.0].into());
             }
         }
         Centres {
@@ -183,9 +199,7 @@ impl Centres {
             allowed,
             pairs,
             blocks,
-            points,
-            rows,
-            limits,
+            tiles,
             carriers,
             carried,
         }
@@ -207,7 +221,7 @@ impl Centres {
             let c3 = lanes(t[0], t[1], t[2], t[2]);
             for c in &self.carried[g.centres.clone()] {
                 let p = c0 * c.at[0] + c1 * c.at[1] + c2 * c.at[2] + c3;
-                screen_at(&mut self.blocks, &mut self.points, c.centre, p);
+                screen_at(&mut self.blocks, c.centre, p);
             }
         }
     }
@@ -217,14 +231,14 @@ impl Centres {
     #[inline]
     fn may_be_below(&self) -> bool {
         let mut hits = f32x4::ZERO;
-        for row in &self.rows {
-            let p = self.points[row.centre].to_array();
-            let (px, py, pz) = (f32x4::splat(p[0]), f32x4::splat(p[1]), f32x4::splat(p[2]));
-            let blocks = &self.blocks[row.first..row.first + row.len];
-            let limits = &self.limits[row.limit..row.limit + row.len];
-            for (b, lim) in blocks.iter().zip(limits) {
-                let (dx, dy, dz) = (f32x4::new(b.x) - px, f32x4::new(b.y) - py, f32x4::new(b.z) - pz);
+        for t in &self.tiles {
+            let (a, b) = (&self.blocks[t.a], &self.blocks[t.b]);
+            let (ax, ay, az) = (f32x4::new(a.x), f32x4::new(a.y), f32x4::new(a.z));
+            let (mut bx, mut by, mut bz) = (b.x, b.y, b.z);
+            for lim in &t.limits {
+                let (dx, dy, dz) = (f32x4::new(bx) - ax, f32x4::new(by) - ay, f32x4::new(bz) - az);
                 hits |= (dx * dx + dy * dy + dz * dz).cmp_lt(*lim);
+                (bx, by, bz) = (turn(bx), turn(by), turn(bz));
             }
         }
         hits.any()
@@ -387,14 +401,41 @@ mod tests {
     }
 
     #[test]
+    fn the_tiles_screen_every_pair_once_and_nothing_else() {
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(5);
+        let mut total = 0;
+        for n in [2, 3, 4, 5, 8, 11, 19] {
+            let local: Vec<_> = (0..n).map(|k| (k % 3, Point3::new(k as f64, 0.0, 0.0))).collect();
+            let modules: Vec<usize> = (0..n).map(|k| 2 * k).collect();
+            let keep: Vec<bool> = (0..n * n).map(|_| rand::Rng::gen_bool(&mut rng, 0.6)).collect();
+            let c = Centres::new(&modules, &local, &[], &|i, j| !keep[i * n + j], 70.0, 1000.0);
+            let mut seen = Vec::new();
+            for t in &c.tiles {
+                for r in 0..LANES {
+                    for (l, lim) in t.limits[r].to_array().iter().enumerate() {
+                        if *lim > 0.0 {
+                            let (i, j) = tile_pair(t.a, t.b, r, l);
+                            seen.push((i.min(j), i.max(j)));
+                        }
+                    }
+                }
+            }
+            seen.sort();
+            assert_eq!(seen, c.pairs, "{n} centres");
+            total += seen.len();
+        }
+        assert!(total > 100, "{total} pairs");
+    }
+
+    #[test]
     fn pairs_proved_apart_are_not_screened() {
         let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(10.0, 0.0, 0.0));
         let local = [(0, a), (0, b)];
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| true, 70.0, 100.0);
-        assert!(c.rows.is_empty() && c.pairs.is_empty());
+        assert!(c.tiles.is_empty() && c.pairs.is_empty());
         assert!(!c.may_be_below());
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, 70.0, 100.0);
-        assert_eq!((c.rows.len(), c.pairs.as_slice()), (1, &[(0, 1)][..]));
+        assert_eq!((c.tiles.len(), c.pairs.as_slice()), (1, &[(0, 1)][..]));
         assert!(c.may_be_below());
     }
 
