@@ -8,7 +8,7 @@
 
 use std::ops::Range;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 use crate::catalog::{Catalog, JointKind, Part, Shape};
 use crate::kinematics::pose::{post_rotate_x, post_translate_x};
@@ -102,6 +102,14 @@ pub struct CollisionModel {
     pub(crate) reach: super::swept::Reach,
     pub(crate) sweep_pref: Vec<f64>,
     pub(crate) sweep_items: Vec<super::swept::Item>,
+    /// Per pose of a sweep: each revolute joint's axis (origin and
+    /// direction; None for a slide), and per item the prefix sums by joint
+    /// of its pose-local rate and of the revolute |dq|, valid in
+    /// generation `near_gen[item]`.
+    pub(crate) axes: Vec<Option<(Vector3<f64>, Vector3<f64>)>>,
+    pub(crate) near: Vec<f64>,
+    pub(crate) near_turns: Vec<f64>,
+    pub(crate) near_gen: Vec<u32>,
     pub(crate) moving: super::swept::Moving,
 }
 
@@ -202,6 +210,7 @@ impl CollisionModel {
             .collect();
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let reach = super::swept::Reach::new(chain, &groups);
+        let (near, items) = (reach.arm.len(), reach.last.len());
         let min = scheme.collision.min_centre_distance;
         let apart = |i: usize, j: usize| always_apart(chain, centre_local[i], centre_local[j], min);
         let centres =
@@ -223,6 +232,10 @@ impl CollisionModel {
             reach,
             sweep_pref: Vec::new(),
             sweep_items: Vec::new(),
+            axes: vec![None; chain.dof()],
+            near: vec![0.0; near],
+            near_turns: vec![0.0; near],
+            near_gen: vec![0; items],
             moving: Default::default(),
             joint: vec![Iso::identity(); n + 1],
             centre_local,
@@ -289,6 +302,7 @@ impl CollisionModel {
         if self.generation == 0 {
             self.posed_gen.fill(0);
             self.body_c_gen.fill(0);
+            self.near_gen.fill(0);
             self.generation = 1;
         }
         for (g, grp) in self.groups.iter().enumerate() {

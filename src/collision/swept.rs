@@ -13,14 +13,32 @@
 //! the next pose free (conservative advancement): that is what keeps long
 //! motions in free space cheap. Bounding spheres bound distances first;
 //! exact distances are computed only for pairs that might close soon.
+//!
+//! The items that might limit a step get a pose-local rate instead: each
+//! joint's |dq| times the item's distance from that joint's axis at the
+//! current pose (plus its radius). It bounds the motion over the whole
+//! rest of the motion, not just its start: moving all joints by a fraction
+//! h turns the arm about each joint's axis as it is now, one after the
+//! other (FK at q + h dq is a product of those turns, each conjugated by
+//! the frame at q), and a point's displacement is at most the sum of what
+//! each turn alone does to it, a chord no longer than the arc. The same
+//! holds for the height (level joints, whose turns keep heights, come
+//! only after joints that keep their direction) and, over the joints
+//! between, for the distance of two items.
 
 use crate::catalog::{JointKind, Part};
 use crate::kinematics::{Chain, Frames};
+use nalgebra::Point3;
 
 use super::distance::{distance_lower_bound, distance_within};
 use super::model::{CollisionModel, Group, FLOOR_TOLERANCE};
 use super::report::Contact;
 use super::shapes::Posed;
+
+/// How much longer than the last step a swept pose asks for, unless the
+/// last one reached its cap: 1.1 costs the fewest instructions on arm8's
+/// 90-degree motion (609k; 635k at 1.15, 689k at 1.25, 775k at 1.5).
+const STEP_GROWTH: f64 = 1.1;
 
 /// The default largest motion of any point between two checked poses, mm.
 pub const DEFAULT_RESOLUTION: f64 = 2.0;
@@ -243,16 +261,20 @@ impl CollisionModel {
         let mut clean = 0.0f64;
         let mut s = 0.0f64;
         // The frames of the start pose are in place (the check above).
-        let mut last = 0.0f64;
+        let (mut last, mut capped) = (0.0f64, false);
         let hit = loop {
-            // Asking for at most twice the last step keeps every cutoff
-            // tight (few square roots, refinements and distances); a step
-            // that reaches the cap doubles the next one.
-            let cap = if last > 0.0 { (2.0 * last).max(min_step) } else { 1.0 };
-            let step = match self.advance(&mv, (1.0 - s).min(cap)) {
+            // Asking for little more than the last step keeps every cutoff
+            // tight (few items to bound, square roots and distances): steps
+            // limited by an item change slowly. A step that reaches the cap
+            // doubles the next one, so that free stretches are crossed fast.
+            let grow = if capped { 2.0 } else { STEP_GROWTH };
+            let cap = if last > 0.0 { (grow * last).max(min_step) } else { 1.0 };
+            let ask = (1.0 - s).min(cap);
+            let step = match self.advance(&mv, ask) {
                 None => break Some(s),
                 Some(step) => step,
             };
+            capped = step >= ask;
             if s >= 1.0 {
                 break None;
             }
@@ -289,6 +311,7 @@ impl CollisionModel {
     fn moving_items(&self, dq: &[f64], pref: &[f64], mv: &mut Moving) -> f64 {
         let rates = Rates { reach: &self.reach, pref, groups: self.groups.len() };
         mv.clear();
+        mv.dq.extend(dq.iter().map(|v| v.abs()));
         let c = &self.centres;
         for &(i, j) in &c.pairs {
             let r = rates.rel(rates.centre(i), rates.centre(j));
@@ -329,11 +352,12 @@ impl CollisionModel {
     /// distances are computed.
     fn advance(&mut self, mv: &Moving, horizon: f64) -> Option<f64> {
         self.begin();
+        self.pose_axes();
         let mut best = horizon;
         self.pose_centres();
         let min = self.min_centre_distance;
-        let c = &self.centres;
         for &(i, j, r) in &mv.centres {
+            let c = &self.centres;
             let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
             let d2 = dx * dx + dy * dy + dz * dz;
             let reach = min + r * best;
@@ -342,7 +366,10 @@ impl CollisionModel {
                 if d < min {
                     return None;
                 }
-                best = (d - min) / r;
+                let (gi, gj) = (self.groups.len() + i, self.groups.len() + j);
+                let (pi, pj) = (Point3::new(c.x[i], c.y[i], c.z[i]), Point3::new(c.x[j], c.y[j], c.z[j]));
+                let rate = r.min(self.relative_rate(mv, (gi, pi, 0.0), (gj, pj, 0.0)));
+                best = best.min((d - min) / rate);
             }
         }
         let clearance = self.clearance;
@@ -355,20 +382,31 @@ impl CollisionModel {
             let limit = reach + r * best;
             if d2 < limit * limit {
                 let gap = d2.sqrt() - reach;
-                items.push(Item { step: gap / r, what: What::Pair(ga, gb, r) });
+                let (a, b) = (&self.groups[ga], &self.groups[gb]);
+                let rate =
+                    r.min(self.relative_rate(mv, (ga, self.group_c[ga], a.bound.1), (gb, self.group_c[gb], b.bound.1)));
+                if gap < rate * best {
+                    items.push(Item { step: gap / rate, what: What::Pair(ga, gb, rate) });
+                }
             }
         }
         for &(g, r) in &mv.floor {
             let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
             if low < r * best {
-                items.push(Item { step: low / r, what: What::Floor(g, r) });
+                let rate = r.min(self.floor_rate(mv, (g, self.group_c[g], self.groups[g].bound.1)));
+                if low < rate * best {
+                    items.push(Item { step: low / rate, what: What::Floor(g, rate) });
+                }
             }
         }
         for &(o, g, r) in &mv.obstacles {
             let (oc, or) = self.obstacles[o].bound;
             let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
             if gap < r * best {
-                items.push(Item { step: gap / r, what: What::Obstacle(o, g, r) });
+                let rate = r.min(self.rate(mv, (g, self.group_c[g], self.groups[g].bound.1), None));
+                if gap < rate * best {
+                    items.push(Item { step: gap / rate, what: What::Obstacle(o, g, rate) });
+                }
             }
         }
         // The most limiting item first, then every item that still limits.
@@ -407,9 +445,7 @@ impl CollisionModel {
                         self.pose_body(ba);
                         self.pose_body(bb);
                         let d = self.bound_or_contact(&self.posed[ba], &self.posed[bb], clearance + r * best)?;
-                        if d < r * best {
-                            best = d / r;
-                        }
+                        best = best.min(d / r);
                     }
                 }
             }
@@ -420,9 +456,7 @@ impl CollisionModel {
                     if low < 0.0 {
                         return None;
                     }
-                    if low < r * best {
-                        best = low / r;
-                    }
+                    best = best.min(low / r);
                 }
             }
             What::Obstacle(o, g, r) => {
@@ -435,13 +469,74 @@ impl CollisionModel {
                     }
                     self.pose_body(b);
                     let d = self.bound_or_contact(&self.posed[b], &obstacle, clearance + r * best)?;
-                    if d < r * best {
-                        best = d / r;
-                    }
+                    best = best.min(d / r);
                 }
             }
         }
         Some(best)
+    }
+
+    /// Each revolute joint's axis at the frames of the last FK (origin,
+    /// direction): the x axis of the frame after it.
+    fn pose_axes(&mut self) {
+        for j in 0..self.reach.n {
+            let f = &self.joint[j + 1];
+            self.axes[j] = (self.chain.kinds[j] == JointKind::Revolute)
+                .then(|| (f.translation.vector, f.rotation.matrix().column(0).into_owned()));
+        }
+    }
+
+    /// The pose-local rate of item `a` or `b` (item, world centre now,
+    /// radius) relative to the other: the one farther out, moved by the
+    /// joints between (see [`Rates::rel`] and the module notes).
+    fn relative_rate(&mut self, mv: &Moving, a: (usize, Point3<f64>, f64), b: (usize, Point3<f64>, f64)) -> f64 {
+        let (ka, kb) = (self.reach.last[a.0], self.reach.last[b.0]);
+        if ka <= kb {
+            self.rate(mv, b, ka)
+        } else {
+            self.rate(mv, a, kb)
+        }
+    }
+
+    /// The pose-local rate of `item` (index, world centre now, radius) by
+    /// the joints after `after` (all when None) up to its last, at the
+    /// frames of the last FK: each joint's |dq| times the item's distance
+    /// from its axis now (1 for a slide). A difference of prefix sums over
+    /// the joints, computed once per item and pose, so that a pair costs
+    /// the same whatever the joints between.
+    fn rate(&mut self, mv: &Moving, (item, p, radius): (usize, Point3<f64>, f64), after: Option<usize>) -> f64 {
+        let Some(k) = self.reach.last[item] else { return 0.0 };
+        let base = item * self.reach.n;
+        if self.near_gen[item] != self.generation {
+            self.near_gen[item] = self.generation;
+            let (mut acc, mut turns) = (0.0, 0.0);
+            for j in 0..=k {
+                match self.axes[j] {
+                    Some((o, x)) => {
+                        acc += mv.dq[j] * (p.coords - o).cross(&x).norm();
+                        turns += mv.dq[j];
+                    }
+                    None => acc += mv.dq[j],
+                }
+                (self.near[base + j], self.near_turns[base + j]) = (acc, turns);
+            }
+        }
+        let below = |v: &[f64]| after.map_or(0.0, |f| v[base + f]);
+        // Every point of the item is within `radius` of its centre.
+        self.near[base + k] - below(&self.near) + radius * (self.near_turns[base + k] - below(&self.near_turns))
+    }
+
+    /// As [`CollisionModel::rate`] for the height of `item` over every
+    /// joint: the joints that change no height are left out.
+    fn floor_rate(&self, mv: &Moving, (item, p, radius): (usize, Point3<f64>, f64)) -> f64 {
+        let Some(k) = self.reach.last[item] else { return 0.0 };
+        (0..=k)
+            .filter(|&j| !self.reach.level[j])
+            .map(|j| match self.axes[j] {
+                Some((o, x)) => mv.dq[j] * ((p.coords - o).cross(&x).norm() + radius),
+                None => mv.dq[j],
+            })
+            .sum()
     }
 
     /// The gap beyond the clearance between two shapes as a lower bound
@@ -461,6 +556,8 @@ impl CollisionModel {
 /// What changes along one motion: (items, rate in mm per unit fraction).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Moving {
+    /// |dq| per joint (for pose-local rates).
+    dq: Vec<f64>,
     centres: Vec<(usize, usize, f64)>,
     pairs: Vec<(usize, usize, f64)>,
     floor: Vec<(usize, f64)>,
@@ -469,6 +566,7 @@ pub(crate) struct Moving {
 
 impl Moving {
     fn clear(&mut self) {
+        self.dq.clear();
         self.centres.clear();
         self.pairs.clear();
         self.floor.clear();
@@ -496,5 +594,126 @@ enum What {
 fn lerp(q0: &[f64], q1: &[f64], s: f64, out: &mut [f64]) {
     for j in 0..q0.len() {
         out[j] = q0[j] + (q1[j] - q0[j]) * s;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::default_catalog;
+    use crate::kinematics::testing::{example_schemes, random_q};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn local_bounds_hold_along_random_motions() {
+        // From a random point of a random motion, no centre pair's distance
+        // and no centre's height changes by more than the pose-local rate
+        // allows, over any stretch after it, however long.
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
+        let mut checked = 0;
+        for scheme in example_schemes() {
+            let mut m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let g = m.groups.len();
+            for _ in 0..20 {
+                let (q0, q1) = (random_q(&m.chain, &mut rng), random_q(&m.chain, &mut rng));
+                let dq: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| b - a).collect();
+                let (mut pref, mut mv) = (Vec::new(), Moving::default());
+                m.reach.prefix(&dq, &mut pref);
+                m.moving_items(&dq, &pref, &mut mv);
+                let s = rng.gen_range(0.0..0.9);
+                let mut q = q0.clone();
+                let at = |m: &mut CollisionModel, t: f64, q: &mut Vec<f64>| {
+                    lerp(&q0, &q1, t, q);
+                    m.fk(q);
+                    m.begin();
+                    m.pose_centres();
+                    let c = &m.centres;
+                    (0..c.x.len()).map(|k| Point3::new(c.x[k], c.y[k], c.z[k])).collect::<Vec<_>>()
+                };
+                let p0 = at(&mut m, s, &mut q);
+                m.pose_axes();
+                let pairs = m.centres.pairs.clone();
+                let rates: Vec<f64> = pairs
+                    .iter()
+                    .map(|&(i, j)| m.relative_rate(&mv, (g + i, p0[i], 0.0), (g + j, p0[j], 0.0)))
+                    .collect();
+                let floors: Vec<f64> = (0..p0.len()).map(|k| m.floor_rate(&mv, (g + k, p0[k], 0.0))).collect();
+                for step in 1..=40 {
+                    let h = (1.0 - s) * f64::from(step) / 40.0;
+                    let p = at(&mut m, s + h, &mut q);
+                    for (&(i, j), rate) in pairs.iter().zip(&rates) {
+                        let change = ((p[i] - p[j]).norm() - (p0[i] - p0[j]).norm()).abs();
+                        assert!(change <= rate * h + 1e-9, "{}: pair {i}-{j} over {h}", scheme.name);
+                        checked += 1;
+                    }
+                    for (k, rate) in floors.iter().enumerate() {
+                        assert!((p[k].z - p0[k].z).abs() <= rate * h + 1e-9, "{}: height {k}", scheme.name);
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked} checks");
+    }
+
+    #[test]
+    fn the_rate_holds_for_points_that_start_near_an_axis() {
+        // A centre that starts near a joint's axis gets almost no speed from
+        // that joint at first, and more as the joint after it moves it off
+        // the axis: over the whole motion it still moves no farther than
+        // the rate at the start allows.
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(9);
+        let (mut checked, mut tight) = (0, 0);
+        for scheme in example_schemes() {
+            let mut m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let g = m.groups.len();
+            let n = m.chain.dof();
+            for k in 0..m.centres.x.len() {
+                let Some(last) = m.reach.last[g + k] else { continue };
+                let turning: Vec<usize> = (0..last).filter(|&j| m.chain.kinds[j] == JointKind::Revolute).collect();
+                for j in turning {
+                    // The start pose nearest to putting centre k on axis j.
+                    let mut frames = vec![crate::kinematics::Iso::identity(); n + 1];
+                    let from_axis = |q: &[f64], frames: &mut Vec<crate::kinematics::Iso>| {
+                        super::super::model::joint_frames(&m.chain, q, frames);
+                        let (anchor, at) = m.centre_local[k];
+                        let (p, f) = (frames[anchor] * at, &frames[j + 1]);
+                        (p.coords - f.translation.vector).cross(&f.rotation.matrix().column(0)).norm()
+                    };
+                    let q0 = (0..300)
+                        .map(|_| random_q(&m.chain, &mut rng))
+                        .min_by(|a, b| from_axis(a, &mut frames).total_cmp(&from_axis(b, &mut frames)))
+                        .expect("poses");
+                    // Only joint j and the next move.
+                    let mut q1 = q0.clone();
+                    let other = random_q(&m.chain, &mut rng);
+                    q1[j] = other[j];
+                    q1[j + 1] = other[j + 1];
+                    let dq: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| b - a).collect();
+                    let (mut pref, mut mv) = (Vec::new(), Moving::default());
+                    m.reach.prefix(&dq, &mut pref);
+                    m.moving_items(&dq, &pref, &mut mv);
+                    let mut q = q0.clone();
+                    let at = |m: &mut CollisionModel, t: f64, q: &mut Vec<f64>| {
+                        lerp(&q0, &q1, t, q);
+                        m.fk(q);
+                        m.begin();
+                        m.pose_centres();
+                        Point3::new(m.centres.x[k], m.centres.y[k], m.centres.z[k])
+                    };
+                    let p0 = at(&mut m, 0.0, &mut q);
+                    m.pose_axes();
+                    let rate = m.rate(&mv, (g + k, p0, 0.0), None);
+                    for step in 1..=50 {
+                        let h = f64::from(step) / 50.0;
+                        let moved = (at(&mut m, h, &mut q) - p0).norm();
+                        assert!(moved <= rate * h + 1e-9, "{}: centre {k}, joint {j}, {h}", scheme.name);
+                        tight += usize::from(moved > 0.9 * rate * h);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        // The rate is close to the motion, not just above it.
+        assert!(tight > checked / 20, "{tight} of {checked} within 10 %");
     }
 }
