@@ -80,6 +80,9 @@ pub struct CollisionModel {
     /// The group pairs that may come closer than the clearance: the rest
     /// are proved apart over every configuration (see `apart`).
     pub(crate) near_pairs: Vec<(usize, usize)>,
+    /// Per near pair: the distance between the group centres below which
+    /// the bounding spheres come within the clearance.
+    pub(crate) near_reach: Vec<f64>,
     /// The paper's check: centre positions and which pairs count.
     pub(crate) centres: super::centre::Centres,
     /// Groups checked against the floor (the base stands on it).
@@ -200,7 +203,7 @@ impl CollisionModel {
             }
         }
         let clearance = scheme.collision.clearance;
-        let near_pairs = group_pairs
+        let near_pairs: Vec<(usize, usize)> = group_pairs
             .iter()
             .copied()
             .filter(|&(i, j)| {
@@ -208,6 +211,7 @@ impl CollisionModel {
                 !always_apart(chain, (a.anchor, a.c), (b.anchor, b.c), a.bound.1 + b.bound.1 + clearance)
             })
             .collect();
+        let near_reach = near_pairs.iter().map(|&(a, b)| groups[a].bound.1 + groups[b].bound.1 + clearance).collect();
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let reach = super::swept::Reach::new(chain, &groups);
         let (near, items) = (reach.arm.len(), reach.last.len());
@@ -253,6 +257,7 @@ impl CollisionModel {
             bodies,
             groups,
             group_pairs,
+            near_reach,
             near_pairs,
             centres,
             floor_groups,
@@ -364,9 +369,9 @@ impl CollisionModel {
         self.centre_contacts();
         let clearance = self.clearance;
         for p in 0..self.near_pairs.len() {
-            let (ga, gb) = self.near_pairs[p];
-            let gap = (self.group_c[gb] - self.group_c[ga]).norm() - self.groups[ga].bound.1 - self.groups[gb].bound.1;
-            if gap >= clearance {
+            let ((ga, gb), reach) = (self.near_pairs[p], self.near_reach[p]);
+            // Squared: most pairs are clear and need no square root.
+            if (self.group_c[gb] - self.group_c[ga]).norm_squared() >= reach * reach {
                 continue;
             }
             let (ra, rb) = self.pose_pair_centres(ga, gb);
