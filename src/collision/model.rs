@@ -393,7 +393,8 @@ impl CollisionModel {
         for o in 0..self.obstacles.len() {
             let (oc, or) = self.obstacles[o].bound;
             for g in 0..self.groups.len() {
-                if (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 >= clearance {
+                let reach = or + self.groups[g].bound.1 + clearance;
+                if (self.group_c[g] - oc).norm_squared() >= reach * reach {
                     continue;
                 }
                 for b in self.groups[g].bodies.clone() {
