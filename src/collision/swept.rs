@@ -604,6 +604,27 @@ mod tests {
     use crate::kinematics::testing::{example_schemes, random_q};
     use rand::{Rng, SeedableRng};
 
+    /// What changes along the motion `q0` -> `q1`, as a sweep sets it up.
+    fn motion(m: &CollisionModel, q0: &[f64], q1: &[f64]) -> Moving {
+        let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
+        let (mut pref, mut mv) = (Vec::new(), Moving::default());
+        m.reach.prefix(&dq, &mut pref);
+        m.moving_items(&dq, &pref, &mut mv);
+        mv
+    }
+
+    /// Every centre at fraction `t` of the motion `q0` -> `q1`, with the
+    /// model's frames left there.
+    fn centres_at(m: &mut CollisionModel, q0: &[f64], q1: &[f64], t: f64) -> Vec<Point3<f64>> {
+        let mut q = q0.to_vec();
+        lerp(q0, q1, t, &mut q);
+        m.fk(&q);
+        m.begin();
+        m.pose_centres();
+        let c = &m.centres;
+        (0..c.x.len()).map(|k| Point3::new(c.x[k], c.y[k], c.z[k])).collect()
+    }
+
     #[test]
     fn local_bounds_hold_along_random_motions() {
         // From a random point of a random motion, no centre pair's distance
@@ -616,21 +637,9 @@ mod tests {
             let g = m.groups.len();
             for _ in 0..20 {
                 let (q0, q1) = (random_q(&m.chain, &mut rng), random_q(&m.chain, &mut rng));
-                let dq: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| b - a).collect();
-                let (mut pref, mut mv) = (Vec::new(), Moving::default());
-                m.reach.prefix(&dq, &mut pref);
-                m.moving_items(&dq, &pref, &mut mv);
+                let mv = motion(&m, &q0, &q1);
                 let s = rng.gen_range(0.0..0.9);
-                let mut q = q0.clone();
-                let at = |m: &mut CollisionModel, t: f64, q: &mut Vec<f64>| {
-                    lerp(&q0, &q1, t, q);
-                    m.fk(q);
-                    m.begin();
-                    m.pose_centres();
-                    let c = &m.centres;
-                    (0..c.x.len()).map(|k| Point3::new(c.x[k], c.y[k], c.z[k])).collect::<Vec<_>>()
-                };
-                let p0 = at(&mut m, s, &mut q);
+                let p0 = centres_at(&mut m, &q0, &q1, s);
                 m.pose_axes();
                 let pairs = m.centres.pairs.clone();
                 let rates: Vec<f64> = pairs
@@ -640,7 +649,7 @@ mod tests {
                 let floors: Vec<f64> = (0..p0.len()).map(|k| m.floor_rate(&mv, (g + k, p0[k], 0.0))).collect();
                 for step in 1..=40 {
                     let h = (1.0 - s) * f64::from(step) / 40.0;
-                    let p = at(&mut m, s + h, &mut q);
+                    let p = centres_at(&mut m, &q0, &q1, s + h);
                     for (&(i, j), rate) in pairs.iter().zip(&rates) {
                         let change = ((p[i] - p[j]).norm() - (p0[i] - p0[j]).norm()).abs();
                         assert!(change <= rate * h + 1e-9, "{}: pair {i}-{j} over {h}", scheme.name);
@@ -688,24 +697,13 @@ mod tests {
                     let other = random_q(&m.chain, &mut rng);
                     q1[j] = other[j];
                     q1[j + 1] = other[j + 1];
-                    let dq: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| b - a).collect();
-                    let (mut pref, mut mv) = (Vec::new(), Moving::default());
-                    m.reach.prefix(&dq, &mut pref);
-                    m.moving_items(&dq, &pref, &mut mv);
-                    let mut q = q0.clone();
-                    let at = |m: &mut CollisionModel, t: f64, q: &mut Vec<f64>| {
-                        lerp(&q0, &q1, t, q);
-                        m.fk(q);
-                        m.begin();
-                        m.pose_centres();
-                        Point3::new(m.centres.x[k], m.centres.y[k], m.centres.z[k])
-                    };
-                    let p0 = at(&mut m, 0.0, &mut q);
+                    let mv = motion(&m, &q0, &q1);
+                    let p0 = centres_at(&mut m, &q0, &q1, 0.0)[k];
                     m.pose_axes();
                     let rate = m.rate(&mv, (g + k, p0, 0.0), None);
                     for step in 1..=50 {
                         let h = f64::from(step) / 50.0;
-                        let moved = (at(&mut m, h, &mut q) - p0).norm();
+                        let moved = (centres_at(&mut m, &q0, &q1, h)[k] - p0).norm();
                         assert!(moved <= rate * h + 1e-9, "{}: centre {k}, joint {j}, {h}", scheme.name);
                         tight += usize::from(moved > 0.9 * rate * h);
                         checked += 1;
