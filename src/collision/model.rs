@@ -241,7 +241,7 @@ impl CollisionModel {
             near_turns: vec![0.0; near],
             near_gen: vec![0; items],
             moving: Default::default(),
-            joint: vec![Iso::identity(); n + 1],
+            joint: vec![Iso::identity(); chain.dof() + 1],
             centre_local,
             chain: chain.clone(),
             obstacles,
@@ -271,9 +271,10 @@ impl CollisionModel {
         Ok(CollisionModel::new(catalog, scheme, &chain))
     }
 
-    /// Number of module body pairs the shape check covers.
+    /// Number of module body pairs the shape check covers (those not
+    /// proved apart at build time).
     pub fn pair_count(&self) -> usize {
-        self.group_pairs.iter().map(|&(a, b)| self.groups[a].bodies.len() * self.groups[b].bodies.len()).sum()
+        self.near_pairs.iter().map(|&(a, b)| self.groups[a].bodies.len() * self.groups[b].bodies.len()).sum()
     }
 
     /// Module type name of module `m`.
@@ -607,5 +608,29 @@ fn round6(x: f64) -> f64 {
         0.0
     } else {
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::default_catalog;
+    use crate::kinematics::testing::example_schemes;
+
+    #[test]
+    fn a_catalogue_with_fewer_bodies_than_joints_still_checks() {
+        // The joint frames are sized by the joints, not by the bodies.
+        let mut catalog = default_catalog();
+        catalog.base.bodies.clear();
+        for m in &mut catalog.modules {
+            m.bodies.clear();
+        }
+        for scheme in example_schemes() {
+            let mut m = CollisionModel::build(&catalog, &scheme).expect("compiles");
+            let home = m.chain.home();
+            assert!(m.bodies.is_empty());
+            let _ = m.check(&home);
+            let _ = m.sweep(&home, &m.chain.mid(), 2.0);
+        }
     }
 }
