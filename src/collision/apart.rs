@@ -10,7 +10,9 @@
 //! the point within the box (its distance from each axis bounds its speed
 //! per radian), bounds the distance over the whole box. Revolute joints
 //! range over the full turn, so the proof does not rely on their limits;
-//! prismatic joints over their travel, as the swept check's bounds do.
+//! prismatic joints over their travel widened by `SLIDE_OVERSHOOT` at each
+//! end, so that a carriage measured somewhat past a limit (the hardware
+//! run's monitor checks measured poses) is still covered.
 
 use std::f64::consts::PI;
 
@@ -27,6 +29,14 @@ const MAX_JOINTS: usize = 2;
 /// Boxes examined per pair before giving up (a pair whose floor is just
 /// above the limit would need ever finer boxes).
 const BUDGET: usize = 1000;
+
+/// How far past each end of its travel (mm) a slide is taken to go.
+const SLIDE_OVERSHOOT: f64 = 100.0;
+
+/// A slide's travel, widened by the overshoot (mm).
+fn travel(chain: &Chain, j: usize) -> (f64, f64) {
+    (chain.joints[j].min - SLIDE_OVERSHOOT, chain.joints[j].max + SLIDE_OVERSHOOT)
+}
 
 /// Margin (mm) the floor must clear the limit by, far beyond the rounding
 /// of the checks' own arithmetic.
@@ -67,7 +77,7 @@ pub(crate) fn always_apart(chain: &Chain, (a, pa): Anchored, (b, pb): Anchored, 
         if m < inner {
             let k = m - a;
             (speed[k], root[k]) = match chain.kinds[m] {
-                JointKind::Prismatic => (1.0, (chain.joints[m].min, chain.joints[m].max)),
+                JointKind::Prismatic => (1.0, travel(chain, m)),
                 JointKind::Revolute => (c.y.hypot(c.z) + r, (-PI, PI)),
             };
         }
@@ -75,7 +85,7 @@ pub(crate) fn always_apart(chain: &Chain, (a, pa): Anchored, (b, pb): Anchored, 
         (c, r) = match chain.kinds[m] {
             JointKind::Revolute => (Point3::new(c.x, 0.0, 0.0), r + c.y.hypot(c.z)),
             JointKind::Prismatic => {
-                let (lo, hi) = (chain.joints[m].min, chain.joints[m].max);
+                let (lo, hi) = travel(chain, m);
                 (Point3::new(c.x + 0.5 * (lo + hi), c.y, c.z), r + 0.5 * (hi - lo))
             }
         };
@@ -103,7 +113,9 @@ pub(crate) fn always_apart(chain: &Chain, (a, pa): Anchored, (b, pb): Anchored, 
             continue;
         }
         // Halve the joint that moves the point most within the box.
-        let k = (0..outer).max_by(|&i, &j| moves[i].total_cmp(&moves[j])).unwrap_or(0);
+        let k = (0..outer)
+            .max_by(|&i, &j| moves[i].total_cmp(&moves[j]))
+            .expect("an undecided box spans a joint: with none its floor is exact");
         let (lo, hi) = bx[k];
         let mid = 0.5 * (lo + hi);
         let (mut lower, mut upper) = (bx, bx);
@@ -127,7 +139,8 @@ fn inner_floor(chain: &Chain, j: usize, p: &Point3<f64>, pb: &Point3<f64>) -> f6
         JointKind::Revolute => len(p.x - pb.x, len(p.y, p.z) - len(pb.y, pb.z)),
         JointKind::Prismatic => {
             let along = p.x - pb.x;
-            let left = along - along.clamp(chain.joints[j].min, chain.joints[j].max);
+            let (lo, hi) = travel(chain, j);
+            let left = along - along.clamp(lo, hi);
             (p - pb - nalgebra::Vector3::x() * (along - left)).norm()
         }
     }
@@ -178,14 +191,15 @@ mod tests {
     }
 
     /// Joint values over the whole turn of every revolute joint and the
-    /// travel of every slide.
+    /// widened travel of every slide.
     fn any_q(m: &CollisionModel, rng: &mut impl Rng) -> Vec<f64> {
-        m.chain
-            .joints
-            .iter()
-            .map(|j| match j.kind {
+        (0..m.chain.dof())
+            .map(|j| match m.chain.kinds[j] {
                 JointKind::Revolute => rng.gen_range(-PI..PI),
-                JointKind::Prismatic => rng.gen_range(j.min..=j.max),
+                JointKind::Prismatic => {
+                    let (lo, hi) = travel(&m.chain, j);
+                    rng.gen_range(lo..=hi)
+                }
             })
             .collect()
     }
@@ -244,7 +258,7 @@ mod tests {
                 let j = a.0;
                 let (lo, hi) = match m.chain.kinds[j] {
                     JointKind::Revolute => (-PI, PI),
-                    JointKind::Prismatic => (m.chain.joints[j].min, m.chain.joints[j].max),
+                    JointKind::Prismatic => travel(&m.chain, j),
                 };
                 let mut q = m.chain.home();
                 let mut frames = vec![Iso::identity(); q.len() + 1];

@@ -165,6 +165,10 @@ impl Centres {
         let scale = mag + 2.0 * reach;
         let widened = min + SCREEN_SLACK * scale;
         let limit = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
+        let mut screened = vec![false; n * n];
+        for &(i, j) in &pairs {
+            (screened[i * n + j], screened[j * n + i]) = (true, true);
+        }
         let nb = n.div_ceil(LANES);
         let mut tiles = Vec::new();
         for a in 0..nb {
@@ -173,7 +177,7 @@ impl Centres {
                 for (r, lanes) in limits.iter_mut().enumerate() {
                     for (l, lim) in lanes.iter_mut().enumerate() {
                         let (i, j) = tile_pair(a, b, r, l);
-                        if pairs.contains(&(i.min(j), i.max(j))) && first_in_tile(a == b, r, l) {
+                        if i < n && j < n && screened[i * n + j] && first_in_tile(a == b, r, l) {
                             *lim = limit;
                         }
                     }

@@ -319,10 +319,10 @@ impl CollisionModel {
                 mv.centres.push((i, j, r));
             }
         }
-        for &(ga, gb) in &self.near_pairs {
+        for (&(ga, gb), &reach) in self.near_pairs.iter().zip(&self.near_reach) {
             let r = rates.rel(ga, gb);
             if r > 0.0 {
-                mv.pairs.push((ga, gb, r));
+                mv.pairs.push((ga, gb, r, reach));
             }
         }
         for &g in &self.floor_groups {
@@ -375,9 +375,8 @@ impl CollisionModel {
         let clearance = self.clearance;
         let mut items = std::mem::take(&mut self.sweep_items);
         items.clear();
-        for &(ga, gb, r) in &mv.pairs {
+        for &(ga, gb, r, reach) in &mv.pairs {
             // Squared first: most pairs are far and need no square root.
-            let reach = self.groups[ga].bound.1 + self.groups[gb].bound.1 + clearance;
             let d2 = (self.group_c[gb] - self.group_c[ga]).norm_squared();
             let limit = reach + r * best;
             if d2 < limit * limit {
@@ -559,7 +558,9 @@ pub(crate) struct Moving {
     /// |dq| per joint (for pose-local rates).
     dq: Vec<f64>,
     centres: Vec<(usize, usize, f64)>,
-    pairs: Vec<(usize, usize, f64)>,
+    /// Group pairs with their rate and the centre distance below which
+    /// their spheres come within the clearance (`near_reach`).
+    pairs: Vec<(usize, usize, f64, f64)>,
     floor: Vec<(usize, f64)>,
     obstacles: Vec<(usize, usize, f64)>,
 }
