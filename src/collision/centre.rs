@@ -161,7 +161,9 @@ impl Centres {
         // than a centre it carries plus that centre's norm). Frames
         // somewhat beyond the joint limits (a drive overshooting one) are
         // still screened safely, as the slack is several times the
-        // rounding; the CLI refuses joints outside the limits.
+        // rounding, and the pairs left out stay apart (see `apart`: any
+        // turn, slides to 100 mm past their travel); the CLI refuses
+        // joints outside the limits.
         let scale = mag + 2.0 * reach;
         let widened = min + SCREEN_SLACK * scale;
         let limit = (widened * widened * (1.0 + SCREEN_SLACK)) as f32;
