@@ -6,8 +6,9 @@
 //! the distances from one centre to every later non-adjacent one form a
 //! contiguous loop. The check at a pose (most poses are clear) first
 //! screens every pair at once in single precision, four centres to a
-//! SIMD lane group, with the minimum widened far beyond the rounding
-//! error; only a screen that finds something goes on to the exact pairs.
+//! SIMD lane group and two groups to a tile, with the minimum widened far
+//! beyond the rounding error; only a screen that finds something goes on
+//! to the exact pairs.
 //! Pairs proved never to come below the minimum (see `apart`) are not
 //! screened at all.
 

@@ -349,7 +349,9 @@ impl CollisionModel {
     /// (group pairs, floor, obstacles) first get a bounding-sphere step, and
     /// only those below the best step found so far are refined (body
     /// spheres, then distance bounds), the smallest first, so that few
-    /// distances are computed.
+    /// distances are computed. An item that might limit the step by its
+    /// all-configuration rate is given its pose-local rate (see the
+    /// module notes) before it counts.
     fn advance(&mut self, mv: &Moving, horizon: f64) -> Option<f64> {
         self.begin();
         self.pose_axes();
