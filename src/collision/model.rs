@@ -108,11 +108,11 @@ pub struct CollisionModel {
     /// Per pose of a sweep: each revolute joint's axis (origin and
     /// direction; None for a slide), and per item the prefix sums by joint
     /// of its pose-local rate and of the revolute |dq|, valid in
-    /// generation `near_gen[item]`.
+    /// generation `rate_gen[item]`.
     pub(crate) axes: Vec<Option<(Vector3<f64>, Vector3<f64>)>>,
-    pub(crate) near: Vec<f64>,
-    pub(crate) near_turns: Vec<f64>,
-    pub(crate) near_gen: Vec<u32>,
+    pub(crate) rate_pref: Vec<f64>,
+    pub(crate) turn_pref: Vec<f64>,
+    pub(crate) rate_gen: Vec<u32>,
     pub(crate) moving: super::swept::Moving,
 }
 
@@ -203,18 +203,18 @@ impl CollisionModel {
             }
         }
         let clearance = scheme.collision.clearance;
-        let near_pairs: Vec<(usize, usize)> = group_pairs
-            .iter()
-            .copied()
-            .filter(|&(i, j)| {
-                let (a, b) = (&groups[i], &groups[j]);
-                !always_apart(chain, (a.anchor, a.c), (b.anchor, b.c), a.bound.1 + b.bound.1 + clearance)
-            })
-            .collect();
-        let near_reach = near_pairs.iter().map(|&(a, b)| groups[a].bound.1 + groups[b].bound.1 + clearance).collect();
+        let (mut near_pairs, mut near_reach) = (Vec::new(), Vec::new());
+        for &(i, j) in &group_pairs {
+            let (a, b) = (&groups[i], &groups[j]);
+            let reach = a.bound.1 + b.bound.1 + clearance;
+            if !always_apart(chain, (a.anchor, a.c), (b.anchor, b.c), reach) {
+                near_pairs.push((i, j));
+                near_reach.push(reach);
+            }
+        }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let reach = super::swept::Reach::new(chain, &groups);
-        let (near, items) = (reach.arm.len(), reach.last.len());
+        let (per_joint, items) = (reach.arm.len(), reach.last.len());
         let min = scheme.collision.min_centre_distance;
         let apart = |i: usize, j: usize| always_apart(chain, centre_local[i], centre_local[j], min);
         let centres =
@@ -237,9 +237,9 @@ impl CollisionModel {
             sweep_pref: Vec::new(),
             sweep_items: Vec::new(),
             axes: vec![None; chain.dof()],
-            near: vec![0.0; near],
-            near_turns: vec![0.0; near],
-            near_gen: vec![0; items],
+            rate_pref: vec![0.0; per_joint],
+            turn_pref: vec![0.0; per_joint],
+            rate_gen: vec![0; items],
             moving: Default::default(),
             joint: vec![Iso::identity(); chain.dof() + 1],
             centre_local,
@@ -308,7 +308,7 @@ impl CollisionModel {
         if self.generation == 0 {
             self.posed_gen.fill(0);
             self.body_c_gen.fill(0);
-            self.near_gen.fill(0);
+            self.rate_gen.fill(0);
             self.generation = 1;
         }
         for (g, grp) in self.groups.iter().enumerate() {

@@ -508,23 +508,18 @@ impl CollisionModel {
     fn rate(&mut self, mv: &Moving, (item, p, radius): (usize, Point3<f64>, f64), after: Option<usize>) -> f64 {
         let Some(k) = self.reach.last[item] else { return 0.0 };
         let base = item * self.reach.n;
-        if self.near_gen[item] != self.generation {
-            self.near_gen[item] = self.generation;
+        if self.rate_gen[item] != self.generation {
+            self.rate_gen[item] = self.generation;
             let (mut acc, mut turns) = (0.0, 0.0);
             for j in 0..=k {
-                match self.axes[j] {
-                    Some((o, x)) => {
-                        acc += mv.dq[j] * (p.coords - o).cross(&x).norm();
-                        turns += mv.dq[j];
-                    }
-                    None => acc += mv.dq[j],
-                }
-                (self.near[base + j], self.near_turns[base + j]) = (acc, turns);
+                acc += self.joint_speed(mv, j, &p);
+                turns += self.turn_speed(mv, j);
+                (self.rate_pref[base + j], self.turn_pref[base + j]) = (acc, turns);
             }
         }
         let below = |v: &[f64]| after.map_or(0.0, |f| v[base + f]);
         // Every point of the item is within `radius` of its centre.
-        self.near[base + k] - below(&self.near) + radius * (self.near_turns[base + k] - below(&self.near_turns))
+        self.rate_pref[base + k] - below(&self.rate_pref) + radius * (self.turn_pref[base + k] - below(&self.turn_pref))
     }
 
     /// As [`CollisionModel::rate`] for the height of `item` over every
@@ -533,11 +528,29 @@ impl CollisionModel {
         let Some(k) = self.reach.last[item] else { return 0.0 };
         (0..=k)
             .filter(|&j| !self.reach.level[j])
-            .map(|j| match self.axes[j] {
-                Some((o, x)) => mv.dq[j] * ((p.coords - o).cross(&x).norm() + radius),
-                None => mv.dq[j],
-            })
+            .map(|j| self.joint_speed(mv, j, &p) + radius * self.turn_speed(mv, j))
             .sum()
+    }
+
+    /// How fast joint j alone moves the point `p` now (mm per unit
+    /// fraction): |dq| times its distance from the axis, or |dq| for a
+    /// slide.
+    #[inline]
+    fn joint_speed(&self, mv: &Moving, j: usize, p: &Point3<f64>) -> f64 {
+        match self.axes[j] {
+            Some((o, x)) => mv.dq[j] * (p.coords - o).cross(&x).norm(),
+            None => mv.dq[j],
+        }
+    }
+
+    /// |dq| of joint j if it turns (what a radius adds to its speed), else 0.
+    #[inline]
+    fn turn_speed(&self, mv: &Moving, j: usize) -> f64 {
+        if self.axes[j].is_some() {
+            mv.dq[j]
+        } else {
+            0.0
+        }
     }
 
     /// The gap beyond the clearance between two shapes as a lower bound
