@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use modarm::bus::driver::Driver;
+use modarm::bus::driver::{Driver, Policy};
 use modarm::bus::emulator::{self, Bank};
 use modarm::bus::tmcl::{param, Command, Reply};
 use modarm::bus::transport::{wire_time, Loopback, SerialTransport, Transport};
@@ -51,7 +51,7 @@ fn poll(c: &mut Criterion) {
     });
     let path = rx.recv().unwrap();
     let mut d = Driver::new(SerialTransport::open(&path, 115_200).unwrap());
-    d.policy.timeout = Duration::from_millis(500);
+    d.policy = Policy::new(115_200, Duration::from_millis(250), 3).unwrap();
     c.bench_function("bus/poll_cycle_8_drives_pty", |b| b.iter(|| poll_cycle(&mut d, 8)));
     drop(d);
     stop.store(true, Ordering::Relaxed);

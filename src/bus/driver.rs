@@ -4,18 +4,19 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::ops::RangeInclusive;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::tmcl::{self, op, param, status, Command, Reply, FRAME_LEN, HOST_ADDRESS};
-use super::transport::Transport;
+use super::transport::{wire_time, Transport};
 
 /// A bus failure, with the command and drive it happened on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BusError {
-    /// No valid reply after every attempt.
-    #[error("drive {address} lost: no valid reply to {command} after {attempts} attempts (last: {last})")]
-    Lost { address: u8, command: String, attempts: u32, last: String },
+    /// No valid reply after every attempt (within `ms` milliseconds).
+    #[error("drive {address} lost: no valid reply to {command} after {attempts} attempts in {ms} ms (last: {last})")]
+    Lost { address: u8, command: String, attempts: u32, ms: u64, last: String },
     /// The drive answered with an error status.
     #[error("drive {address} refused {command}: status {status} ({text})")]
     Protocol { address: u8, command: String, status: u8, text: &'static str },
@@ -34,22 +35,112 @@ impl BusError {
     }
 }
 
-/// Retry and timing policy.
-#[derive(Debug, Clone, Copy)]
+/// Hard range of the baud rate (TMCL drives: 9600 to 1 Mbaud).
+pub const BAUD_RANGE: RangeInclusive<u32> = 9_600..=1_000_000;
+/// Hard range of the reply timeout, ms; at low baud rates the floor is
+/// also the wire time of a frame each way plus 1 ms (see [`Policy::new`]).
+pub const TIMEOUT_MS_RANGE: RangeInclusive<u64> = 5..=250;
+/// Hard range of the retries after a timeout or damaged reply.
+pub const RETRIES_RANGE: RangeInclusive<u32> = 0..=50;
+/// A transaction never retries past this time after its first frame,
+/// whatever the retries left: a drive that stops answering is lost within
+/// it (the motion is unsupervised while it is retried).
+pub const GIVE_UP: Duration = Duration::from_millis(250);
+/// Time a TMCL drive may take between the last byte of a command and the
+/// first byte of its reply, allowed for in the stop timeout.
+pub const REPLY_LATENCY: Duration = Duration::from_millis(5);
+/// Floor and ceiling of the stop timeout (see [`Policy::stop_timeout`]).
+pub const STOP_TIMEOUT_RANGE: RangeInclusive<Duration> = Duration::from_millis(10)..=Duration::from_millis(30);
+
+/// Retry and timing policy, valid by construction ([`Policy::new`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Policy {
-    /// How long to wait for a reply.
-    pub timeout: Duration,
-    /// Extra attempts after the first one.
-    pub retries: u32,
+    baud: u32,
+    timeout: Duration,
+    retries: u32,
     /// After a retried transaction succeeds, wait this long and flush: the
     /// answer to an earlier attempt may still be on its way, and TMCL
     /// replies do not say which request (type, bank) they answer.
-    pub settle: Duration,
+    settle: Duration,
 }
 
 impl Default for Policy {
     fn default() -> Policy {
-        Policy { timeout: Duration::from_millis(100), retries: 3, settle: Duration::from_millis(5) }
+        Policy { baud: 115_200, timeout: Duration::from_millis(50), retries: 3, settle: Duration::from_millis(5) }
+    }
+}
+
+impl Policy {
+    /// A policy within the hard ranges ([`BAUD_RANGE`], [`TIMEOUT_MS_RANGE`],
+    /// [`RETRIES_RANGE`]); the error names the setting and its range.
+    pub fn new(baud: u32, timeout: Duration, retries: u32) -> Result<Policy, String> {
+        if !BAUD_RANGE.contains(&baud) {
+            return Err(format!(
+                "baud rate {baud} is out of range: valid {}..={}",
+                BAUD_RANGE.start(),
+                BAUD_RANGE.end()
+            ));
+        }
+        // A reply cannot come sooner than the two frames take on the wire.
+        let floor = ((2 * wire_time(FRAME_LEN, baud)).as_secs_f64() * 1e3).ceil() as u64 + 1;
+        let lo = (*TIMEOUT_MS_RANGE.start()).max(floor);
+        let ms = timeout.as_secs_f64() * 1e3;
+        if !(lo as f64..=*TIMEOUT_MS_RANGE.end() as f64).contains(&ms) {
+            return Err(format!(
+                "reply timeout {} ms is out of range: valid {lo}..={} ms at {baud} baud",
+                fmt_ms(ms),
+                TIMEOUT_MS_RANGE.end()
+            ));
+        }
+        if !RETRIES_RANGE.contains(&retries) {
+            return Err(format!(
+                "retries {retries} is out of range: valid {}..={}",
+                RETRIES_RANGE.start(),
+                RETRIES_RANGE.end()
+            ));
+        }
+        Ok(Policy { baud, timeout, retries, ..Policy::default() })
+    }
+
+    pub fn baud(&self) -> u32 {
+        self.baud
+    }
+
+    /// How long to wait for a reply.
+    pub fn timeout(&self) -> Duration {
+        self.timeout
+    }
+
+    /// Extra attempts after the first one (within [`GIVE_UP`]).
+    pub fn retries(&self) -> u32 {
+        self.retries
+    }
+
+    /// The longest a transaction takes before its drive is lost: as many
+    /// whole attempts as the retries allow and [`GIVE_UP`] holds (at least
+    /// one).
+    pub fn give_up(&self) -> Duration {
+        let fit = (GIVE_UP.as_secs_f64() / self.timeout.as_secs_f64()).floor().max(1.0) as u32;
+        self.timeout * fit.min(self.retries + 1)
+    }
+
+    /// The wait for an MST reply in the first pass of an emergency stop:
+    /// both frames' wire time plus [`REPLY_LATENCY`], within
+    /// [`STOP_TIMEOUT_RANGE`], never longer than the reply timeout. A
+    /// healthy drive's reply has begun by then (a begun one is waited out to
+    /// its last byte), so the next frame cannot collide with it; 10 ms at
+    /// 115200 baud, 24 ms at 9600.
+    pub fn stop_timeout(&self) -> Duration {
+        let t = 2 * wire_time(FRAME_LEN, self.baud) + REPLY_LATENCY;
+        t.clamp(*STOP_TIMEOUT_RANGE.start(), *STOP_TIMEOUT_RANGE.end()).min(self.timeout)
+    }
+}
+
+fn fmt_ms(ms: f64) -> String {
+    if ms.fract() == 0.0 {
+        format!("{ms:.0}")
+    } else {
+        format!("{ms:.3}")
     }
 }
 
@@ -115,32 +206,141 @@ impl<T: Transport> Driver<T> {
         }
     }
 
-    /// One checked transaction, retried on timeouts and damaged replies.
-    /// Error statuses (< 100) are not retried, except 1 (the drive saw a
-    /// damaged command).
+    /// One checked transaction, retried on timeouts and damaged replies
+    /// while retries are left and the next attempt ends within
+    /// [`GIVE_UP`] of the first frame. Error statuses (< 100) are not
+    /// retried, except 1 (the drive saw a damaged command).
     pub fn transact(&mut self, cmd: Command) -> Result<Answer, BusError> {
-        let attempts = self.policy.retries + 1;
-        let mut last = String::new();
-        for attempt in 0..attempts {
-            if attempt > 0 {
+        let started = Instant::now();
+        let most = self.policy.retries + 1;
+        let mut attempts = 0;
+        let last = loop {
+            if attempts > 0 {
                 self.stats.retries += 1;
             }
+            attempts += 1;
             match self.attempt(&cmd)? {
                 Attempt::Good(a) => {
-                    if attempt > 0 {
+                    if attempts > 1 {
                         std::thread::sleep(self.policy.settle);
                         self.link.clear_input().map_err(|e| BusError::Io(e.to_string()))?;
                     }
                     return Ok(a);
                 }
                 Attempt::Retry(why) => {
-                    self.log("!!", &[], &format!("{why}; attempt {} of {attempts}", attempt + 1));
-                    last = why;
+                    self.log("!!", &[], &format!("{why}; attempt {attempts} of at most {most}"));
+                    if attempts >= most || started.elapsed() + self.policy.timeout > GIVE_UP {
+                        break why;
+                    }
                 }
+            }
+        };
+        let ms = started.elapsed().as_millis() as u64;
+        self.log("!!", &[], &format!("drive {} lost: {attempts} attempts in {ms} ms", cmd.address));
+        self.flush_trace();
+        Err(BusError::Lost { address: cmd.address, command: cmd_text(&cmd), attempts, ms, last })
+    }
+
+    /// The emergency stop on the bus. One pass sends MST to every drive of
+    /// `addresses` in turn, waiting for each reply at most
+    /// [`Policy::stop_timeout`] and retrying nothing, so a dead drive
+    /// delays the next ones by one stop timeout; then up to `rounds - 1`
+    /// more passes over the drives that did not confirm, each with the full
+    /// reply timeout. An MST reply of any drive still to confirm counts for
+    /// it whenever it arrives. `why`, the stop decision, goes into the trace
+    /// first. Returns each address with `None` (confirmed) or why not.
+    pub fn stop_all(&mut self, addresses: &[u8], rounds: u32, why: &str) -> Vec<(u8, Option<String>)> {
+        self.log("!!", &[], &format!("stop decision: {why}"));
+        let mut state: Vec<(u8, Option<String>)> =
+            addresses.iter().map(|a| (*a, Some("not addressed".to_string()))).collect();
+        for round in 0..rounds.max(1) {
+            let wait = if round == 0 { self.policy.stop_timeout() } else { self.policy.timeout };
+            for i in 0..state.len() {
+                if state[i].1.is_none() {
+                    continue;
+                }
+                if round > 0 {
+                    self.stats.retries += 1;
+                }
+                let a = state[i].0;
+                if let Err(e) = self.stop_attempt(a, wait, &mut state) {
+                    state[i].1 = Some(e.to_string());
+                }
+            }
+            if state.iter().all(|(_, w)| w.is_none()) {
+                break;
             }
         }
         self.flush_trace();
-        Err(BusError::Lost { address: cmd.address, command: cmd_text(&cmd), attempts, last })
+        state
+    }
+
+    /// One MST to `a`, its reply awaited at most `wait`; marks in `state`
+    /// the drives whose MST replies arrive meanwhile.
+    fn stop_attempt(&mut self, a: u8, wait: Duration, state: &mut [(u8, Option<String>)]) -> std::io::Result<()> {
+        let mark = |state: &mut [(u8, Option<String>)], addr: u8, why: Option<String>| {
+            if let Some(s) = state.iter_mut().find(|s| s.0 == addr) {
+                s.1 = why;
+            }
+        };
+        let cmd = Command::stop(a);
+        self.stats.transactions += 1;
+        self.link.clear_input()?;
+        let frame = cmd.encode();
+        if self.trace.is_some() {
+            self.log("->", &frame, &cmd.to_string());
+        }
+        self.link.send(&frame)?;
+        let deadline = Instant::now() + wait;
+        loop {
+            let mut buf = [0u8; FRAME_LEN];
+            let mut n = self.link.receive(&mut buf, deadline.saturating_duration_since(Instant::now()))?;
+            if n > 0 && n < FRAME_LEN {
+                // A reply has begun: wait out its last byte before anything
+                // else goes on the half-duplex bus.
+                let rest = wire_time(FRAME_LEN - n, self.policy.baud) + REPLY_LATENCY;
+                n += self.link.receive(&mut buf[n..], rest)?;
+            }
+            if n < FRAME_LEN {
+                self.stats.timeouts += 1;
+                let why = format!("no MST reply within {} ms ({n} of 9 bytes)", wait.as_millis());
+                self.log("<-", &buf[..n], &format!("timeout ({why})"));
+                mark(state, a, Some(why));
+                return Ok(());
+            }
+            let reply = match Reply::decode(&buf) {
+                Ok(r) => r,
+                Err(e) => {
+                    self.stats.bad_replies += 1;
+                    self.log("<-", &buf, &e.to_string());
+                    mark(state, a, Some(format!("damaged reply to MST: {e}")));
+                    return Ok(());
+                }
+            };
+            if self.trace.is_some() {
+                self.log("<-", &buf, &format!("status {} value {}", reply.status, reply.value));
+            }
+            let pending = state.iter().any(|s| s.0 == reply.module && s.1.is_some());
+            if reply.host == HOST_ADDRESS && reply.op == op::MST && reply.ok() && pending {
+                mark(state, reply.module, None);
+                if reply.module == a {
+                    return Ok(());
+                }
+                // A late reply of a drive stopped earlier: keep waiting.
+                continue;
+            }
+            self.stats.bad_replies += 1;
+            let why = if reply.module == a && reply.op == op::MST && !reply.ok() {
+                format!("refused MST: status {} ({})", reply.status, tmcl::status_text(reply.status))
+            } else {
+                format!(
+                    "unexpected reply (drive {}, command {}, status {}) to MST",
+                    reply.module, reply.op, reply.status
+                )
+            };
+            mark(state, a, Some(why));
+            return Ok(());
+        }
     }
 
     fn attempt(&mut self, cmd: &Command) -> Result<Attempt, BusError> {
@@ -153,7 +353,7 @@ impl<T: Transport> Driver<T> {
         }
         self.link.send(&frame).map_err(io)?;
         let mut buf = [0u8; FRAME_LEN];
-        let n = self.link.receive(&mut buf, self.policy.timeout).map_err(io)?;
+        let n = self.link.receive(&mut buf[..], self.policy.timeout).map_err(io)?;
         if n < FRAME_LEN {
             self.stats.timeouts += 1;
             if self.trace.is_some() {
@@ -322,7 +522,7 @@ mod tests {
     #[test]
     fn silence_declares_the_drive_lost_after_the_retries() {
         let mut d = Driver::new(Loopback::new(|_: &[u8; 9]| Vec::new()));
-        d.policy.retries = 2;
+        d.policy = Policy::new(115_200, Duration::from_millis(50), 2).unwrap();
         let e = d.move_to(5, 10).unwrap_err();
         assert!(matches!(e, BusError::Lost { address: 5, attempts: 3, .. }), "{e}");
         assert_eq!(d.stats.timeouts, 3);
@@ -334,7 +534,7 @@ mod tests {
             let c = Command::decode(f).unwrap();
             Reply { host: 2, module: c.address + 1, status: 100, op: c.op, value: 0 }.encode().to_vec()
         }));
-        d.policy.retries = 0;
+        d.policy = Policy::new(115_200, Duration::from_millis(50), 0).unwrap();
         assert!(matches!(d.stop(1), Err(BusError::Lost { .. })));
     }
 
@@ -347,5 +547,122 @@ mod tests {
         let e = d.get_param(4, 200).unwrap_err();
         assert_eq!(e.to_string(), "drive 4 refused GAP 200 (value 0): status 3 (wrong type)");
         assert_eq!(d.stats.retries, 0);
+    }
+
+    /// Silence that costs real time: `receive` waits out its timeout.
+    struct Slow<F: FnMut(&[u8; 9]) -> Vec<u8> + Send> {
+        inner: Loopback<F>,
+        pending: bool,
+    }
+
+    impl<F: FnMut(&[u8; 9]) -> Vec<u8> + Send> Transport for Slow<F> {
+        fn clear_input(&mut self) -> std::io::Result<()> {
+            self.inner.clear_input()
+        }
+        fn send(&mut self, frame: &[u8; 9]) -> std::io::Result<()> {
+            self.inner.send(frame)?;
+            self.pending = true;
+            Ok(())
+        }
+        fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize> {
+            let n = self.inner.receive(buf, timeout)?;
+            if n == 0 && std::mem::take(&mut self.pending) {
+                std::thread::sleep(timeout);
+            }
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn settings_out_of_range_are_refused_with_the_range() {
+        let ms = Duration::from_millis;
+        assert!(Policy::new(115_200, ms(50), 3).is_ok());
+        assert!(Policy::new(115_200, ms(5), 50).is_ok());
+        let e = Policy::new(115_200, ms(50), 51).unwrap_err();
+        assert!(e.contains("0..=50"), "{e}");
+        for t in [0, 4, 251, 100_000] {
+            let e = Policy::new(115_200, ms(t), 3).unwrap_err();
+            assert!(e.contains("5..=250 ms"), "{e}");
+        }
+        // At 9600 baud two frames take 18.75 ms on the wire.
+        let e = Policy::new(9_600, ms(10), 3).unwrap_err();
+        assert!(e.contains("20..=250 ms at 9600 baud"), "{e}");
+        for b in [0, 9_599, 1_000_001] {
+            assert!(Policy::new(b, ms(50), 3).unwrap_err().contains("9600..=1000000"));
+        }
+    }
+
+    #[test]
+    fn the_stop_timeout_is_short_and_derived_from_the_wire_time() {
+        let ms = Duration::from_millis;
+        assert_eq!(Policy::default().stop_timeout(), ms(10));
+        let slow = Policy::new(9_600, ms(100), 3).unwrap();
+        assert_eq!(slow.stop_timeout(), 2 * wire_time(9, 9_600) + REPLY_LATENCY);
+        assert_eq!(Policy::new(115_200, ms(5), 3).unwrap().stop_timeout(), ms(5));
+        assert_eq!(Policy::new(19_200, ms(200), 3).unwrap().stop_timeout(), 2 * wire_time(9, 19_200) + REPLY_LATENCY);
+    }
+
+    #[test]
+    fn many_retries_still_give_up_within_the_give_up_time() {
+        for (timeout, attempts) in [(50, 5), (100, 2), (250, 1), (20, 12)] {
+            let link = Slow { inner: Loopback::new(|_: &[u8; 9]| Vec::new()), pending: false };
+            let mut d = Driver::new(link);
+            d.policy = Policy::new(115_200, Duration::from_millis(timeout), 50).unwrap();
+            let t0 = Instant::now();
+            let e = d.actual(1).unwrap_err();
+            let took = t0.elapsed();
+            assert!(took <= GIVE_UP + Duration::from_millis(30), "{timeout} ms: lost after {took:?}");
+            assert!(took <= d.policy.give_up() + Duration::from_millis(30), "{timeout} ms: {took:?}");
+            match e {
+                BusError::Lost { attempts: n, .. } => assert!(n <= attempts && n >= attempts - 1, "{timeout}: {n}"),
+                e => panic!("{e}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_stop_addresses_every_drive_once_before_any_retry() {
+        let sent = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let log = sent.clone();
+        let link = Slow {
+            inner: Loopback::new(move |f: &[u8; 9]| {
+                log.lock().unwrap().push(f[0]);
+                if f[0] == 2 {
+                    Vec::new()
+                } else {
+                    echo_ok(f)
+                }
+            }),
+            pending: false,
+        };
+        let mut d = Driver::new(link);
+        d.policy = Policy::new(115_200, Duration::from_millis(100), 50).unwrap();
+        let t0 = Instant::now();
+        let r = d.stop_all(&[2, 1, 3], 3, "test");
+        assert_eq!(r[0].0, 2);
+        assert!(r[0].1.as_deref().unwrap().contains("no MST reply within"), "{r:?}");
+        assert_eq!(&r[1..], &[(1, None), (3, None)]);
+        // One pass (10 ms for the dead drive), then two more to it alone.
+        assert_eq!(*sent.lock().unwrap(), vec![2, 1, 3, 2, 2]);
+        assert!(t0.elapsed() < Duration::from_millis(400), "{:?}", t0.elapsed());
+    }
+
+    #[test]
+    fn a_late_stop_reply_confirms_its_drive() {
+        // Drive 1's reply comes only after the next frame went out.
+        let mut held: Option<Vec<u8>> = None;
+        let link = Loopback::new(move |f: &[u8; 9]| {
+            let c = Command::decode(f).unwrap();
+            if c.address == 1 && held.is_none() {
+                held = Some(echo_ok(f));
+                return Vec::new();
+            }
+            let mut out = held.take().unwrap_or_default();
+            out.extend(echo_ok(f));
+            out
+        });
+        let mut d = Driver::new(link);
+        let r = d.stop_all(&[1, 2], 1, "test");
+        assert_eq!(r, vec![(1, None), (2, None)]);
     }
 }

@@ -6,16 +6,17 @@
 //! position) until all are there. At every poll the pose is rebuilt from
 //! the actual positions, handed to the monitor (collision checks plug in
 //! there) and compared with the planned path. Any danger, deviation, stall,
-//! lost drive or interrupt ends in an emergency stop: MST to every drive,
-//! each retried.
+//! lost drive or interrupt ends in an emergency stop: MST to every drive
+//! in one pass, then again to the ones that did not confirm.
 
+use std::ops::RangeInclusive;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
 
-use super::driver::{BusError, Driver};
+use super::driver::{BusError, Driver, Stats};
 use super::mapping::Mapping;
 use super::tmcl::param;
 use super::transport::Transport;
@@ -57,21 +58,16 @@ pub enum IoStep {
     Expect { input: u32, drive: u8, port: u8, on: bool },
 }
 
-/// Limits of the executor.
-#[derive(Debug, Clone, Copy)]
+/// Limits of the executor, each within a hard range (no setting can switch
+/// the supervision off): valid by construction, through the `with_*`
+/// setters, which refuse values out of range.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
-    /// Largest allowed deviation from the planned path, deg (revolute) or
-    /// mm (prismatic), per joint.
-    pub tolerance: f64,
-    /// A waypoint taking longer than `stall_factor` x its expected time
-    /// plus `stall_margin` seconds is a stall.
-    pub stall_factor: f64,
-    pub stall_margin: f64,
-    /// Shortest time between two polls of the drives.
-    pub poll_period: Duration,
-    /// Rounds of MST per drive in an emergency stop (each round is one
-    /// transaction with the driver's own retries).
-    pub stop_rounds: u32,
+    tolerance: f64,
+    stall_factor: f64,
+    stall_margin: f64,
+    poll_period: Duration,
+    stop_rounds: u32,
 }
 
 impl Default for Settings {
@@ -83,6 +79,109 @@ impl Default for Settings {
             poll_period: Duration::from_millis(5),
             stop_rounds: 3,
         }
+    }
+}
+
+/// A setting out of its hard range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{what} {value} is out of range: valid {range}{why}")]
+pub struct OutOfRange {
+    pub what: &'static str,
+    pub value: String,
+    pub range: String,
+    pub why: &'static str,
+}
+
+fn in_range(
+    what: &'static str,
+    v: f64,
+    r: &RangeInclusive<f64>,
+    unit: &str,
+    why: &'static str,
+) -> Result<f64, OutOfRange> {
+    if r.contains(&v) {
+        Ok(v)
+    } else {
+        Err(OutOfRange { what, value: v.to_string(), range: format!("{}..={} {unit}", r.start(), r.end()), why })
+    }
+}
+
+impl Settings {
+    /// Path-deviation tolerance, deg (revolute) / mm (prismatic).
+    pub const TOLERANCE: RangeInclusive<f64> = 0.01..=10.0;
+    /// Before anything moves, every joint must be this close to where the
+    /// plan starts (deg / mm), or the tolerance if tighter.
+    pub const START_TOLERANCE: f64 = 0.1;
+    /// Stall: a waypoint taking longer than factor x its expected time plus
+    /// margin (s).
+    pub const STALL_FACTOR: RangeInclusive<f64> = 1.0..=10.0;
+    pub const STALL_MARGIN: RangeInclusive<f64> = 0.05..=5.0;
+    /// Shortest time between two polls, ms.
+    pub const POLL_PERIOD_MS: RangeInclusive<f64> = 1.0..=50.0;
+    /// Passes of MST over the drives in an emergency stop.
+    pub const STOP_ROUNDS: RangeInclusive<u32> = 1..=5;
+
+    pub fn with_tolerance(mut self, tolerance: f64) -> Result<Settings, OutOfRange> {
+        self.tolerance = in_range(
+            "tolerance",
+            tolerance,
+            &Self::TOLERANCE,
+            "deg / mm",
+            " (the path-deviation check cannot be switched off)",
+        )?;
+        Ok(self)
+    }
+
+    pub fn with_stall(mut self, factor: f64, margin: f64) -> Result<Settings, OutOfRange> {
+        self.stall_factor = in_range("stall factor", factor, &Self::STALL_FACTOR, "x", "")?;
+        self.stall_margin = in_range("stall margin", margin, &Self::STALL_MARGIN, "s", "")?;
+        Ok(self)
+    }
+
+    pub fn with_poll_period(mut self, period: Duration) -> Result<Settings, OutOfRange> {
+        let ms = in_range("poll period", period.as_secs_f64() * 1e3, &Self::POLL_PERIOD_MS, "ms", "")?;
+        self.poll_period = Duration::from_secs_f64(ms / 1e3);
+        Ok(self)
+    }
+
+    pub fn with_stop_rounds(mut self, rounds: u32) -> Result<Settings, OutOfRange> {
+        if !Self::STOP_ROUNDS.contains(&rounds) {
+            return Err(OutOfRange {
+                what: "stop rounds",
+                value: rounds.to_string(),
+                range: format!("{}..={}", Self::STOP_ROUNDS.start(), Self::STOP_ROUNDS.end()),
+                why: "",
+            });
+        }
+        self.stop_rounds = rounds;
+        Ok(self)
+    }
+
+    /// Largest allowed deviation from the planned path, deg / mm, per joint.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// The start-pose check's bound: [`Self::START_TOLERANCE`], or the
+    /// tolerance when tighter; never looser, whatever the tolerance.
+    pub fn start_tolerance(&self) -> f64 {
+        Self::START_TOLERANCE.min(self.tolerance)
+    }
+
+    pub fn stall_factor(&self) -> f64 {
+        self.stall_factor
+    }
+
+    pub fn stall_margin(&self) -> f64 {
+        self.stall_margin
+    }
+
+    pub fn poll_period(&self) -> Duration {
+        self.poll_period
+    }
+
+    pub fn stop_rounds(&self) -> u32 {
+        self.stop_rounds
     }
 }
 
@@ -199,6 +298,9 @@ pub struct Report {
     pub last_q: Option<Vec<f64>>,
     pub polls: u64,
     pub elapsed: f64,
+    /// The bus's transactions, retries, timeouts and damaged replies
+    /// during the run, the emergency stop included.
+    pub bus: Stats,
 }
 
 impl Report {
@@ -213,7 +315,7 @@ pub struct Executor<'a, T: Transport> {
     mapping: Mapping,
     pub settings: Settings,
     /// Where the plan starts (internal units): the drives must be there
-    /// (within the tolerance) before anything moves.
+    /// (within [`Settings::start_tolerance`]) before anything moves.
     pub expect_start: Option<Vec<f64>>,
     interrupt: &'a AtomicBool,
     frames: Frames,
@@ -255,9 +357,10 @@ impl<'a, T: Transport> Executor<'a, T> {
     /// Runs `segments` in order.
     pub fn run(&mut self, segments: &[Segment], monitor: &mut dyn Monitor) -> Report {
         let t0 = Instant::now();
+        let stats0 = self.driver.stats;
         let missing = self.preflight();
         if !missing.is_empty() {
-            return self.report(Some(StopReason::MissingDrives(missing)), None, None, t0);
+            return self.report(Some(StopReason::MissingDrives(missing)), None, None, (t0, stats0));
         }
         let mut current = None;
         let result = (|| {
@@ -266,7 +369,7 @@ impl<'a, T: Transport> Executor<'a, T> {
             if let (Some(want), Some(at)) = (&self.expect_start, &self.last_q) {
                 for (i, j) in self.chain.joints.iter().enumerate() {
                     let (w, a) = (j.to_user(want[i]), j.to_user(at[i]));
-                    if (w - a).abs() > self.settings.tolerance {
+                    if (w - a).abs() > self.settings.start_tolerance() {
                         return Err(StopReason::NotAtStart { joint: i, at: a, want: w, unit: j.unit() });
                     }
                 }
@@ -291,10 +394,10 @@ impl<'a, T: Transport> Executor<'a, T> {
             Ok(())
         })();
         match result {
-            Ok(()) => self.report(None, None, None, t0),
+            Ok(()) => self.report(None, None, None, (t0, stats0)),
             Err(reason) => {
-                let halt = self.emergency_stop();
-                self.report(Some(reason), Some(halt), current, t0)
+                let halt = self.emergency_stop(&reason.to_string());
+                self.report(Some(reason), Some(halt), current, (t0, stats0))
             }
         }
     }
@@ -304,9 +407,10 @@ impl<'a, T: Transport> Executor<'a, T> {
         stop: Option<StopReason>,
         halt: Option<Halt>,
         segment: Option<(usize, usize)>,
-        t0: Instant,
+        (t0, stats0): (Instant, Stats),
     ) -> Report {
         self.driver.flush_trace();
+        let s = self.driver.stats;
         Report {
             stop,
             halt,
@@ -314,6 +418,12 @@ impl<'a, T: Transport> Executor<'a, T> {
             last_q: self.last_q.clone(),
             polls: self.polls,
             elapsed: t0.elapsed().as_secs_f64(),
+            bus: Stats {
+                transactions: s.transactions - stats0.transactions,
+                retries: s.retries - stats0.retries,
+                timeouts: s.timeouts - stats0.timeouts,
+                bad_replies: s.bad_replies - stats0.bad_replies,
+            },
         }
     }
 
@@ -392,6 +502,9 @@ impl<'a, T: Transport> Executor<'a, T> {
             self.driver.move_to(*a, to[i]).map_err(StopReason::Bus)?;
         }
         let expected = expected.max(planned);
+        // Planned speed of each axis, counts/s: a snapshot read over a time
+        // span (a retry inside it) may differ from the line by that much.
+        let rate: Vec<f64> = delta.iter().map(|d| if k > 0.0 { d / k } else { 0.0 }).collect();
         let started = Instant::now();
         let mut actual = vec![0i32; addresses.len()];
         let mut reached = vec![false; addresses.len()];
@@ -402,16 +515,16 @@ impl<'a, T: Transport> Executor<'a, T> {
             }
             // Flags first, then positions back to back: the positions are a
             // near-simultaneous snapshot, and final once every flag is set.
+            // Every value is a drive's latest confirmed reply (a retried
+            // transaction returns only a valid one).
             for (i, a) in addresses.iter().enumerate() {
                 reached[i] = self.driver.reached(*a).map_err(StopReason::Bus)?;
             }
-            let retries = self.driver.stats.retries;
+            let snap = Instant::now();
             for (i, a) in addresses.iter().enumerate() {
                 actual[i] = self.driver.actual(*a).map_err(StopReason::Bus)?;
             }
-            // A retry inside the snapshot spreads it over a timeout or
-            // more; judge the path only on coherent snapshots.
-            let coherent = self.driver.stats.retries == retries;
+            let spread = snap.elapsed().as_secs_f64();
             self.polls += 1;
             let q = self.mapping.to_joints(&actual);
             self.chain.fk_all(&q, &mut self.frames);
@@ -423,9 +536,10 @@ impl<'a, T: Transport> Executor<'a, T> {
             // Progress along the planned line: the median of the moving
             // axes' own progress, so one faulty axis cannot drag it along.
             let p = median_progress(from, to, &actual);
-            for (i, j) in self.chain.joints.iter().enumerate().filter(|_| coherent) {
+            for (i, j) in self.chain.joints.iter().enumerate() {
                 let want = from[i] as f64 + p * (to[i] - from[i]) as f64;
-                let by = j.to_user((actual[i] as f64 - want).abs() / self.mapping.axes[i].counts_per_unit);
+                let off = ((actual[i] as f64 - want).abs() - rate[i] * spread).max(0.0);
+                let by = j.to_user(off / self.mapping.axes[i].counts_per_unit);
                 if by > self.settings.tolerance {
                     return Err(StopReason::Deviation {
                         joint: i,
@@ -436,11 +550,12 @@ impl<'a, T: Transport> Executor<'a, T> {
                 }
             }
             monitor.progress(index, seg, ((w + p) / n).clamp(0.0, 1.0));
-            if coherent && reached.iter().all(|r| *r) {
+            if reached.iter().all(|r| *r) {
                 return Ok(());
             }
             let elapsed = started.elapsed().as_secs_f64();
             if elapsed > expected * self.settings.stall_factor + self.settings.stall_margin {
+                // Never empty: with every flag set the motion is done.
                 let waiting_for = addresses.iter().zip(&reached).filter(|(_, r)| !**r).map(|(a, _)| *a).collect();
                 return Err(StopReason::Stall { elapsed, expected, waiting_for });
             }
@@ -505,29 +620,19 @@ impl<'a, T: Transport> Executor<'a, T> {
         Ok(())
     }
 
-    /// MST to every drive, each retried; reports the ones that did not
-    /// confirm.
-    pub fn emergency_stop(&mut self) -> Halt {
+    /// The emergency stop: MST to every drive in one pass before any
+    /// retry ([`Driver::stop_all`], `stop_rounds` passes at most); `why`
+    /// (the stop decision) is marked in the trace. Reports the drives that
+    /// did not confirm.
+    pub fn emergency_stop(&mut self, why: &str) -> Halt {
         let mut halt = Halt::default();
-        for a in self.mapping.addresses() {
-            let mut last = String::new();
-            let mut ok = false;
-            for _ in 0..self.settings.stop_rounds.max(1) {
-                match self.driver.stop(a) {
-                    Ok(()) => {
-                        ok = true;
-                        break;
-                    }
-                    Err(e) => last = e.to_string(),
-                }
-            }
-            if ok {
-                halt.stopped.push(a);
-            } else {
-                halt.unconfirmed.push((a, last));
+        let addresses = self.mapping.addresses();
+        for (a, failed) in self.driver.stop_all(&addresses, self.settings.stop_rounds, why) {
+            match failed {
+                None => halt.stopped.push(a),
+                Some(w) => halt.unconfirmed.push((a, w)),
             }
         }
-        self.driver.flush_trace();
         halt
     }
 }
@@ -578,7 +683,7 @@ mod tests {
     fn run(bank: Bank, segs: &[Segment], interrupt: bool) -> (Report, Bank) {
         let chain = chain();
         let mut driver = Driver::new(Loopback::new(bank));
-        driver.policy.timeout = Duration::from_millis(5);
+        driver.policy = crate::bus::driver::Policy::new(115_200, Duration::from_millis(5), 3).unwrap();
         let flag = AtomicBool::new(interrupt);
         let report = Executor::new(&mut driver, &chain, &flag).run(segs, &mut NoMonitor);
         let bank = driver.link().handler.clone();
@@ -692,5 +797,45 @@ mod tests {
         let (r, bank) = run(Bank::new(2, &[]), &[segment([1.0, 1.0])], true);
         assert_eq!(r.stop, Some(StopReason::Interrupted));
         assert_eq!(bank.drive(1).unwrap().target, 0);
+    }
+
+    #[test]
+    fn no_setting_switches_the_supervision_off() {
+        let s = Settings::default();
+        for t in [f64::INFINITY, f64::NAN, 1000.0, 0.0, -1.0, 10.01, f64::NEG_INFINITY] {
+            let e = s.with_tolerance(t).unwrap_err().to_string();
+            assert!(e.contains("0.01..=10 deg / mm"), "{e}");
+        }
+        assert_eq!(s.with_tolerance(10.0).unwrap().start_tolerance(), Settings::START_TOLERANCE);
+        assert_eq!(s.with_tolerance(0.05).unwrap().start_tolerance(), 0.05);
+        assert!(s.with_stall(f64::INFINITY, 0.5).is_err() && s.with_stall(2.0, 1e9).is_err());
+        assert!(s.with_stall(0.5, 0.5).is_err() && s.with_stall(2.0, f64::NAN).is_err());
+        assert!(s.with_poll_period(Duration::ZERO).is_err() && s.with_poll_period(Duration::from_secs(1)).is_err());
+        assert!(s.with_stop_rounds(0).is_err() && s.with_stop_rounds(6).is_err());
+        assert!(s.with_stall(10.0, 5.0).is_ok() && s.with_stop_rounds(5).is_ok());
+    }
+
+    #[test]
+    fn the_start_pose_is_checked_tightly_whatever_the_tolerance() {
+        let chain = chain();
+        let mut driver = Driver::new(Loopback::new(Bank::new(2, &[])));
+        let flag = AtomicBool::new(false);
+        let mut ex = Executor::new(&mut driver, &chain, &flag);
+        ex.settings = Settings::default().with_tolerance(10.0).unwrap();
+        ex.expect_start = Some(vec![0.0, 0.5f64.to_radians()]);
+        let r = ex.run(&[segment([1.0, 1.0])], &mut NoMonitor);
+        assert!(matches!(r.stop, Some(StopReason::NotAtStart { joint: 1, .. })), "{r:?}");
+    }
+
+    #[test]
+    fn recovered_bus_errors_complete_the_motion() {
+        for k in 2..=7 {
+            for f in [Fault::Drop { every: k }, Fault::Corrupt { every: k }] {
+                let (r, bank) = run(Bank::new(2, &[f]), &[segment([0.5, -0.25])], false);
+                assert_eq!(r.stop, None, "{f:?}: {r:?}");
+                assert!(r.bus.retries > 0, "{f:?}");
+                assert!(bank.drives.iter().all(|d| d.reached()), "{f:?}");
+            }
+        }
     }
 }

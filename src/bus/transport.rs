@@ -14,9 +14,10 @@ pub trait Transport: Send {
     fn clear_input(&mut self) -> io::Result<()>;
     /// Sends one frame.
     fn send(&mut self, frame: &[u8; FRAME_LEN]) -> io::Result<()>;
-    /// Reads one frame; returns how many bytes arrived before `timeout`
-    /// (fewer than 9 means the reply timed out).
-    fn receive(&mut self, buf: &mut [u8; FRAME_LEN], timeout: Duration) -> io::Result<usize>;
+    /// Reads up to `buf.len()` bytes (one frame, or the rest of one);
+    /// returns how many arrived before `timeout` (fewer means the reply
+    /// timed out).
+    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize>;
 }
 
 /// A serial port (RS-232/RS-485 adapter or a pseudo-terminal).
@@ -52,10 +53,10 @@ impl Transport for SerialTransport {
         self.port.write_all(frame)
     }
 
-    fn receive(&mut self, buf: &mut [u8; FRAME_LEN], timeout: Duration) -> io::Result<usize> {
+    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
         let deadline = Instant::now() + timeout;
         let mut got = 0;
-        while got < FRAME_LEN {
+        while got < buf.len() {
             let now = Instant::now();
             if now >= deadline {
                 break;
@@ -111,8 +112,8 @@ impl<H: FrameHandler> Transport for Loopback<H> {
         Ok(())
     }
 
-    fn receive(&mut self, buf: &mut [u8; FRAME_LEN], _timeout: Duration) -> io::Result<usize> {
-        let n = self.pending.len().min(FRAME_LEN);
+    fn receive(&mut self, buf: &mut [u8], _timeout: Duration) -> io::Result<usize> {
+        let n = self.pending.len().min(buf.len());
         for (i, b) in self.pending.drain(..n).enumerate() {
             buf[i] = b;
         }

@@ -10,7 +10,7 @@ use clap::{Args, Subcommand};
 
 use crate::bus::driver::{BusError, Driver, Policy};
 use crate::bus::emulator::{self, Bank, Fault, InputChange};
-use crate::bus::executor::{Executor, Report, Segment, StopReason, Waypoint};
+use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::exit;
@@ -81,14 +81,16 @@ pub struct PortArgs {
     /// Serial device of the bus (e.g. /dev/ttyUSB0, or the emulator's).
     #[arg(long, value_name = "PORT")]
     pub port: String,
-    /// Baud rate.
-    #[arg(long, default_value_t = 115_200)]
+    /// Baud rate, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
     pub baud: u32,
-    /// Reply timeout, ms.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
+    /// Reply timeout, 5..=250 ms (at least both frames' wire time + 1 ms).
+    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(5..=250))]
     pub timeout: u64,
-    /// Retries after a timeout or damaged reply before a drive is lost.
-    #[arg(long, default_value_t = 3)]
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// when they are used up or another attempt would end more than 250 ms
+    /// after the first.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=50))]
     pub retries: u32,
     /// Write every frame sent and received to FILE.
     #[arg(long, value_name = "FILE")]
@@ -106,8 +108,8 @@ pub struct MoveArgs {
     /// Fraction of every joint's max speed, 0 < s <= 1.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
-    /// Largest allowed deviation from the planned path, deg / mm.
-    #[arg(long, default_value_t = 1.0)]
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
     pub tolerance: f64,
     #[command(flatten)]
     pub port: PortArgs,
@@ -132,14 +134,23 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
     }
 }
 
-/// Opens the port as `PortArgs` says.
+/// `--tolerance`: a number within [`Settings::TOLERANCE`].
+pub(crate) fn tolerance_arg(s: &str) -> Result<f64, String> {
+    let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
+}
+
+/// The executor's settings with `tolerance` (already in range).
+pub(crate) fn settings(tolerance: f64) -> Result<Settings, Failure> {
+    Settings::default().with_tolerance(tolerance).map_err(|e| Failure::Usage(format!("--tolerance: {e}")))
+}
+
+/// Opens the port as `PortArgs` says, once its settings are in range.
 pub(crate) fn open(p: &PortArgs) -> Result<Driver<SerialTransport>, Failure> {
-    if p.baud == 0 {
-        return Err(Failure::Usage("--baud must be positive".into()));
-    }
+    let policy = Policy::new(p.baud, Duration::from_millis(p.timeout), p.retries).map_err(Failure::Usage)?;
     let link = SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
     let mut d = Driver::new(link);
-    d.policy = Policy { timeout: Duration::from_millis(p.timeout.max(1)), retries: p.retries, ..Policy::default() };
+    d.policy = policy;
     if let Some(t) = &p.trace {
         d.trace_to(t).map_err(|e| Failure::Usage(format!("cannot write trace {}: {e}", t.display())))?;
     }
@@ -302,9 +313,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     if !(a.speed > 0.0 && a.speed <= 1.0) {
         return Err(Failure::Usage(format!("--speed {} must be in (0, 1]", a.speed)));
     }
-    if a.tolerance.is_nan() || a.tolerance <= 0.0 {
-        return Err(Failure::Usage(format!("--tolerance {} must be positive", a.tolerance)));
-    }
+    let settings = settings(a.tolerance)?;
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
     let mut collision = CollisionModel::new(&catalog, &scheme, &chain);
@@ -338,7 +347,7 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
         io: None,
     };
     let mut ex = Executor::new(&mut d, &chain, interrupt);
-    ex.settings.tolerance = a.tolerance;
+    ex.settings = settings;
     let mut live = Live { collision, step: false, progress: Progress::new(1, ctx.json()) };
     let report = ex.run(&[seg], &mut live);
     live.progress.finish();
@@ -368,6 +377,8 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
             "joints": user,
             "polls": r.polls,
             "seconds": r.elapsed,
+            "bus": {"transactions": r.bus.transactions, "retries": r.bus.retries,
+                "timeouts": r.bus.timeouts, "bad_replies": r.bus.bad_replies},
             "halt": halt,
         });
         println!("{}", serde_json::to_string_pretty(&out).expect("json"));
@@ -378,7 +389,7 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
             if let Some(u) = &user {
                 println!("{}", fmt_q(u));
             }
-            eprintln!("done in {:.2} s ({} polls)", r.elapsed, r.polls);
+            eprintln!("done in {:.2} s ({} polls, {} retries)", r.elapsed, r.polls, r.bus.retries);
         }
         Some(reason) => {
             let kind = match reason {
@@ -403,6 +414,10 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
                     eprintln!("  drive {a} NOT confirmed stopped: {why}");
                 }
             }
+            eprintln!(
+                "  bus: {} retries ({} timeouts, {} damaged replies) in {} transactions",
+                r.bus.retries, r.bus.timeouts, r.bus.bad_replies, r.bus.transactions
+            );
             if matches!(reason, StopReason::MissingDrives(_)) {
                 eprintln!("  no drive was moved");
             }

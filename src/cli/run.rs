@@ -39,8 +39,9 @@ pub struct RunArgs {
     /// Wait for Enter before each motion; `q` stops.
     #[arg(long)]
     pub step: bool,
-    /// Largest allowed deviation from the planned path, deg / mm.
-    #[arg(long, default_value_t = 1.0)]
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm
+    /// (the start pose is checked to 0.1 deg / mm whatever this is).
+    #[arg(long, default_value_t = 1.0, value_parser = super::bus::tolerance_arg)]
     pub tolerance: f64,
     #[command(flatten)]
     pub port: PortArgs,
@@ -52,9 +53,7 @@ const KEEP: f64 = 0.1;
 
 pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
-    if a.tolerance.is_nan() || a.tolerance <= 0.0 {
-        return Err(Failure::Usage(format!("--tolerance {} must be positive", a.tolerance)));
-    }
+    let settings = super::bus::settings(a.tolerance)?;
     let source = ctx.read(&a.program)?;
     let (program, _) = crate::program::parse(&source.text);
     let pos_path =
@@ -101,7 +100,7 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
     let mut ex = Executor::new(&mut d, &chain, interrupt);
-    ex.settings.tolerance = a.tolerance;
+    ex.settings = settings;
     ex.expect_start = rec.start.clone();
     let mut monitor = Live {
         collision: CollisionModel::new(&catalog, &scheme, &chain),
