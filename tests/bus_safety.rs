@@ -67,13 +67,15 @@ fn ok_reply(l: &Line, drive: u8, op: u8) -> bool {
 
 const MST: u8 = 3;
 
-/// Drive `dead` of 3 goes silent during a move at `--retries 50`: it is
-/// lost within 300 ms of the first frame it leaves unanswered, and every
-/// other drive confirms MST within 50 ms of the stop decision.
-/// Returns (stop latency of each healthy drive, lost-detection time), s.
-fn silent_drive_during_a_move(dead: u8, extra: &[&str]) -> (Vec<(u8, f64)>, f64) {
-    let fault = format!("silent:{dead}:0.3");
-    let emu = Emulator::start(3, "--fault", &[&fault]);
+/// Drives `dead` of 3 go silent during a move at `--retries 50`: the first
+/// one found silent is lost within 300 ms of the first frame it left
+/// unanswered, and every other drive confirms MST within 50 ms of the stop
+/// decision. Returns (stop latency of each healthy drive, lost-detection
+/// time), seconds.
+fn silent_drives_during_a_move(dead: &[u8], extra: &[&str]) -> (Vec<(u8, f64)>, f64) {
+    let faults: Vec<String> = dead.iter().map(|a| format!("silent:{a}:0.3")).collect();
+    let faults: Vec<&str> = faults.iter().map(String::as_str).collect();
+    let emu = Emulator::start(3, "--fault", &faults);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = modarm()
@@ -84,10 +86,11 @@ fn silent_drive_during_a_move(dead: u8, extra: &[&str]) -> (Vec<(u8, f64)>, f64)
         .unwrap();
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{err}");
-    assert!(err.contains(&format!("drive {dead} lost")), "{err}");
-    let healthy: Vec<u8> = (1..=3).filter(|a| *a != dead).collect();
+    let healthy: Vec<u8> = (1..=3).filter(|a| !dead.contains(a)).collect();
     assert!(err.contains(&format!("stopped drives: {healthy:?}")), "{err}");
-    assert!(err.contains(&format!("drive {dead} NOT confirmed stopped")), "{err}");
+    for a in dead {
+        assert!(err.contains(&format!("drive {a} NOT confirmed stopped")), "{err}");
+    }
 
     let lines = read_trace(&trace);
     let decision = lines
@@ -95,6 +98,14 @@ fn silent_drive_during_a_move(dead: u8, extra: &[&str]) -> (Vec<(u8, f64)>, f64)
         .position(|l| l.dir == "!!" && l.what.starts_with("stop decision:"))
         .unwrap_or_else(|| panic!("no stop decision in the trace"));
     let t_stop = lines[decision].t;
+    let lost: u8 = lines[decision]
+        .what
+        .split("drive ")
+        .nth(1)
+        .and_then(|w| w.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no lost drive in `{}`", lines[decision].what));
+    assert!(dead.contains(&lost) && err.contains(&format!("drive {lost} lost")), "{err}");
     let latencies: Vec<(u8, f64)> = healthy
         .iter()
         .map(|d| {
@@ -108,35 +119,47 @@ fn silent_drive_during_a_move(dead: u8, extra: &[&str]) -> (Vec<(u8, f64)>, f64)
     for (d, dt) in &latencies {
         assert!(*dt <= 0.050, "drive {d} got its MST {:.1} ms after the stop decision ({extra:?})", dt * 1e3);
     }
-    // Lost: from the first frame to the dead drive after its last reply.
-    let last_ok = lines[..decision].iter().rposition(|l| l.dir == "<-" && l.bytes.len() == 9 && l.bytes[1] == dead);
-    let first_unanswered = lines[last_ok.unwrap() + 1..decision]
+    // Lost: from the first frame to the lost drive after its last reply.
+    let last_ok = lines[..decision].iter().rposition(|l| l.dir == "<-" && l.bytes.len() == 9 && l.bytes[1] == lost);
+    let first_unanswered = lines[last_ok.expect("a reply before the silence") + 1..decision]
         .iter()
-        .find(|l| l.dir == "->" && l.bytes.first() == Some(&dead))
-        .expect("a frame to the dead drive");
-    let lost = t_stop - first_unanswered.t;
-    assert!(lost <= 0.300, "drive {dead} declared lost {:.0} ms after it fell silent ({extra:?})", lost * 1e3);
+        .find(|l| l.dir == "->" && l.bytes.first() == Some(&lost))
+        .expect("a frame to the lost drive");
+    let detection = t_stop - first_unanswered.t;
+    assert!(
+        detection <= 0.300,
+        "drive {lost} declared lost {:.0} ms after it fell silent ({extra:?})",
+        detection * 1e3
+    );
     eprintln!(
-        "dead drive {dead} {extra:?}: lost after {:.1} ms; MST confirmed after {}",
-        lost * 1e3,
+        "dead {dead:?} {extra:?}: drive {lost} lost after {:.1} ms; MST confirmed after {}",
+        detection * 1e3,
         latencies.iter().map(|(d, t)| format!("drive {d} {:.1} ms", t * 1e3)).collect::<Vec<_>>().join(", ")
     );
-    (latencies, lost)
+    (latencies, detection)
 }
 
 #[test]
 fn a_dead_first_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drive_during_a_move(1, &[]);
+    silent_drives_during_a_move(&[1], &[]);
 }
 
 #[test]
 fn a_dead_middle_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drive_during_a_move(2, &["--timeout", "250"]);
+    silent_drives_during_a_move(&[2], &["--timeout", "250"]);
 }
 
 #[test]
 fn a_dead_last_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drive_during_a_move(3, &["--timeout", "20"]);
+    silent_drives_during_a_move(&[3], &["--timeout", "20"]);
+}
+
+#[test]
+fn a_dead_drive_not_yet_found_costs_one_stop_timeout() {
+    // Drive 1 is found lost; drive 2, silent too, is only found in the
+    // stop's pass, before drive 3.
+    let (latencies, _) = silent_drives_during_a_move(&[1, 2], &["--timeout", "250"]);
+    assert!(latencies[0].1 >= 0.010, "drive 2 was not waited for: {latencies:?}");
 }
 
 /// `(args, the range the error must name)`.

@@ -165,6 +165,9 @@ pub struct Driver<T: Transport> {
     pub policy: Policy,
     pub stats: Stats,
     trace: Option<(BufWriter<File>, Instant)>,
+    /// Drives whose latest transaction got no valid reply: the emergency
+    /// stop addresses them last.
+    silent: Vec<u8>,
 }
 
 enum Attempt {
@@ -175,7 +178,7 @@ enum Attempt {
 
 impl<T: Transport> Driver<T> {
     pub fn new(link: T) -> Driver<T> {
-        Driver { link, policy: Policy::default(), stats: Stats::default(), trace: None }
+        Driver { link, policy: Policy::default(), stats: Stats::default(), trace: None, silent: Vec::new() }
     }
 
     /// Writes every frame sent and received to `path`, one line each.
@@ -221,6 +224,7 @@ impl<T: Transport> Driver<T> {
             attempts += 1;
             match self.attempt(&cmd)? {
                 Attempt::Good(a) => {
+                    self.silent.retain(|x| *x != cmd.address);
                     if attempts > 1 {
                         std::thread::sleep(self.policy.settle);
                         self.link.clear_input().map_err(|e| BusError::Io(e.to_string()))?;
@@ -236,15 +240,19 @@ impl<T: Transport> Driver<T> {
             }
         };
         let ms = started.elapsed().as_millis() as u64;
+        if !self.silent.contains(&cmd.address) {
+            self.silent.push(cmd.address);
+        }
         self.log("!!", &[], &format!("drive {} lost: {attempts} attempts in {ms} ms", cmd.address));
         self.flush_trace();
         Err(BusError::Lost { address: cmd.address, command: cmd_text(&cmd), attempts, ms, last })
     }
 
     /// The emergency stop on the bus. One pass sends MST to every drive of
-    /// `addresses` in turn, waiting for each reply at most
-    /// [`Policy::stop_timeout`] and retrying nothing, so a dead drive
-    /// delays the next ones by one stop timeout; then up to `rounds - 1`
+    /// `addresses` in turn (drives whose latest transaction went unanswered
+    /// last), waiting for each reply at most [`Policy::stop_timeout`] and
+    /// retrying nothing, so a drive that does not answer delays the next
+    /// ones by one stop timeout at most; then up to `rounds - 1`
     /// more passes over the drives that did not confirm, each with the full
     /// reply timeout. An MST reply of any drive still to confirm counts for
     /// it whenever it arrives. `why`, the stop decision, goes into the trace
@@ -253,9 +261,11 @@ impl<T: Transport> Driver<T> {
         self.log("!!", &[], &format!("stop decision: {why}"));
         let mut state: Vec<(u8, Option<String>)> =
             addresses.iter().map(|a| (*a, Some("not addressed".to_string()))).collect();
+        let mut order: Vec<usize> = (0..state.len()).collect();
+        order.sort_by_key(|i| self.silent.contains(&state[*i].0));
         for round in 0..rounds.max(1) {
             let wait = if round == 0 { self.policy.stop_timeout() } else { self.policy.timeout };
-            for i in 0..state.len() {
+            for &i in &order {
                 if state[i].1.is_none() {
                     continue;
                 }
@@ -306,6 +316,9 @@ impl<T: Transport> Driver<T> {
                 let why = format!("no MST reply within {} ms ({n} of 9 bytes)", wait.as_millis());
                 self.log("<-", &buf[..n], &format!("timeout ({why})"));
                 mark(state, a, Some(why));
+                if !self.silent.contains(&a) {
+                    self.silent.push(a);
+                }
                 return Ok(());
             }
             let reply = match Reply::decode(&buf) {
@@ -323,6 +336,7 @@ impl<T: Transport> Driver<T> {
             let pending = state.iter().any(|s| s.0 == reply.module && s.1.is_some());
             if reply.host == HOST_ADDRESS && reply.op == op::MST && reply.ok() && pending {
                 mark(state, reply.module, None);
+                self.silent.retain(|x| *x != reply.module);
                 if reply.module == a {
                     return Ok(());
                 }
@@ -664,5 +678,27 @@ mod tests {
         let mut d = Driver::new(link);
         let r = d.stop_all(&[1, 2], 1, "test");
         assert_eq!(r, vec![(1, None), (2, None)]);
+    }
+
+    #[test]
+    fn a_drive_already_lost_is_stopped_last() {
+        let sent = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let log = sent.clone();
+        let link = Loopback::new(move |f: &[u8; 9]| {
+            log.lock().unwrap().push(f[0]);
+            if f[0] == 1 {
+                Vec::new()
+            } else {
+                echo_ok(f)
+            }
+        });
+        let mut d = Driver::new(link);
+        assert!(matches!(d.actual(1), Err(BusError::Lost { address: 1, .. })));
+        sent.lock().unwrap().clear();
+        let r = d.stop_all(&[1, 2, 3], 1, "test");
+        assert_eq!(*sent.lock().unwrap(), vec![2, 3, 1]);
+        assert_eq!(r[0].0, 1);
+        assert!(r[0].1.is_some());
+        assert_eq!(&r[1..], &[(2, None), (3, None)]);
     }
 }
