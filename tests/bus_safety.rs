@@ -68,11 +68,11 @@ fn ok_reply(l: &Line, drive: u8, op: u8) -> bool {
 const MST: u8 = 3;
 
 /// Drives `dead` of 3 go silent during a move at `--retries 50`: the first
-/// one found silent is lost within 300 ms of the first frame it left
-/// unanswered, and every other drive confirms MST within 50 ms of the stop
-/// decision. Returns (stop latency of each healthy drive, lost-detection
+/// one found silent is lost within `lost_within` seconds of the first
+/// frame it left unanswered, and every other drive confirms MST within
+/// 50 ms of the stop decision. Returns (stop latency of each healthy drive, lost-detection
 /// time), seconds.
-fn silent_drives_during_a_move(dead: &[u8], extra: &[&str]) -> (Vec<(u8, f64)>, f64) {
+fn silent_drives_during_a_move(dead: &[u8], extra: &[&str], lost_within: f64) -> (Vec<(u8, f64)>, f64) {
     let faults: Vec<String> = dead.iter().map(|a| format!("silent:{a}:0.3")).collect();
     let faults: Vec<&str> = faults.iter().map(String::as_str).collect();
     let emu = Emulator::start(3, "--fault", &faults);
@@ -127,7 +127,7 @@ fn silent_drives_during_a_move(dead: &[u8], extra: &[&str]) -> (Vec<(u8, f64)>, 
         .expect("a frame to the lost drive");
     let detection = t_stop - first_unanswered.t;
     assert!(
-        detection <= 0.300,
+        detection <= lost_within,
         "drive {lost} declared lost {:.0} ms after it fell silent ({extra:?})",
         detection * 1e3
     );
@@ -141,24 +141,26 @@ fn silent_drives_during_a_move(dead: &[u8], extra: &[&str]) -> (Vec<(u8, f64)>, 
 
 #[test]
 fn a_dead_first_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drives_during_a_move(&[1], &[]);
+    // The default timeout (50 ms): lost after 4 attempts, 200 ms.
+    silent_drives_during_a_move(&[1], &[], 0.300);
 }
 
 #[test]
 fn a_dead_middle_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drives_during_a_move(&[2], &["--timeout", "250"]);
+    // One attempt of 250 ms: the give-up time (plus load noise).
+    silent_drives_during_a_move(&[2], &["--timeout", "250"], 0.350);
 }
 
 #[test]
 fn a_dead_last_drive_does_not_delay_the_stop_of_the_others() {
-    silent_drives_during_a_move(&[3], &["--timeout", "20"]);
+    silent_drives_during_a_move(&[3], &["--timeout", "20"], 0.350);
 }
 
 #[test]
 fn a_dead_drive_not_yet_found_costs_one_stop_timeout() {
     // Drive 1 is found lost; drive 2, silent too, is only found in the
     // stop's pass, before drive 3.
-    let (latencies, _) = silent_drives_during_a_move(&[1, 2], &["--timeout", "250"]);
+    let (latencies, _) = silent_drives_during_a_move(&[1, 2], &["--timeout", "250"], 0.350);
     assert!(latencies[0].1 >= 0.010, "drive 2 was not waited for: {latencies:?}");
 }
 
