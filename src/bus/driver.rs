@@ -116,9 +116,9 @@ impl Policy {
         self.retries
     }
 
-    /// The longest a transaction takes before its drive is lost: as many
-    /// whole attempts as the retries allow and [`GIVE_UP`] holds (at least
-    /// one).
+    /// At most how long a transaction of a silent drive takes before the
+    /// drive is lost: as many whole attempts as the retries allow and
+    /// [`GIVE_UP`] holds (at least one); 200 ms at the defaults.
     pub fn give_up(&self) -> Duration {
         let fit = (GIVE_UP.as_secs_f64() / self.timeout.as_secs_f64()).floor().max(1.0) as u32;
         self.timeout * fit.min(self.retries + 1)

@@ -1,7 +1,10 @@
 //! The pendant on the bus: each jog's planned set-points are run by the
 //! executor of `modarm run` (lockstep moves, polling of the actual
 //! positions, deviation and stall watch, emergency stop), with a monitor
-//! that checks every polled pose for collisions.
+//! that checks every polled pose for collisions. The supervision settings
+//! are the executor's defaults and the bus policy is validated by
+//! `Policy::new` when the port opens: no pendant setting can switch the
+//! supervision off.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
