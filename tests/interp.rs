@@ -5,7 +5,7 @@ use modarm::catalog::default_catalog;
 use modarm::diag::Source;
 use modarm::kinematics::Chain;
 use modarm::program::interp::{Command, Outcome, Problem, Sink};
-use modarm::program::{dry_run, inputs::Inputs, Positions};
+use modarm::program::{dry_run, inputs::Inputs, Limits, Positions};
 
 #[derive(Default)]
 struct Record {
@@ -32,9 +32,17 @@ fn joint_moves_are_synchronised_and_timed_by_the_slowest_joint() {
     // Home is (0, 20, 60, 0, 40, 0): J2 moves 40 deg, J1 10 deg, at 1/2 speed.
     let text = "MOVEJ J(10, 60, 60, 0, 40, 0) SPEED 1/2\n";
     let mut rec = Record::default();
-    let summary =
-        dry_run(text, &catalog, &chain, &scheme, &Positions::for_scheme(&scheme), &Inputs::default(), &mut rec)
-            .unwrap();
+    let summary = dry_run(
+        text,
+        &catalog,
+        &chain,
+        &scheme,
+        &Positions::for_scheme(&scheme),
+        &Inputs::default(),
+        Limits::default(),
+        &mut rec,
+    )
+    .unwrap();
     assert!(rec.problems.is_empty(), "{:?}", rec.problems);
     // 12 deg/s * 1/2 = 6 deg/s, 24 deg/s^2: 40/6 + 6/24 s.
     let expect = 40.0 / 6.0 + 0.25;

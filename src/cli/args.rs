@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::program::Limits;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "modarm",
@@ -276,6 +278,8 @@ pub struct RenderArgs {
     /// USE names, beside the program).
     #[arg(long, value_name = "FILE", requires = "program")]
     pub positions: Option<PathBuf>,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -297,4 +301,47 @@ pub struct CheckArgs {
     /// input arrives at once, `IF IN` reads OFF).
     #[arg(long, value_name = "FILE")]
     pub inputs: Option<PathBuf>,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The bounds of a dry run, for every command that dry-runs a program
+/// (`check`, `run`, `render --program`). Each has a hard range.
+#[derive(Debug, Clone, Args)]
+pub struct LimitArgs {
+    /// Dry run: most commands executed (each loop iteration's commands
+    /// count), 1..=1000000000; hitting it is an error at that line.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().commands, value_parser = commands)]
+    pub max_commands: u64,
+    /// Dry run: most simulated time in seconds, 1..=31536000 (default 24 h);
+    /// passing it is an error at that line.
+    #[arg(long, value_name = "S", default_value_t = Limits::default().time, value_parser = time)]
+    pub max_time: f64,
+    /// Dry run: most problems shown, 1..=1000000; the rest are counted in
+    /// one line.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().problems, value_parser = problems)]
+    pub max_problems: u64,
+}
+
+impl LimitArgs {
+    pub fn limits(&self) -> Limits {
+        Limits { commands: self.max_commands, time: self.max_time, problems: self.max_problems }
+    }
+}
+
+fn whole(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| format!("`{s}` is not a whole number"))
+}
+
+fn commands(s: &str) -> Result<u64, String> {
+    crate::program::limits::check_commands(whole(s)?)
+}
+
+fn time(s: &str) -> Result<f64, String> {
+    let v = s.trim().parse::<f64>().map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    crate::program::limits::check_time(v)
+}
+
+fn problems(s: &str) -> Result<u64, String> {
+    crate::program::limits::check_problems(whole(s)?)
 }

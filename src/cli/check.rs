@@ -57,6 +57,8 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     }
     let inputs = super::context::read_inputs(a.inputs.as_deref())?;
     diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
+    let limits = a.limits.limits();
+    diags.extend(crate::program::limits::check(&program, &limits));
     diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
 
     let stdout = std::io::stdout();
@@ -86,6 +88,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         same_scheme,
         planner: crate::sim::planner(&catalog, &chain, &scheme),
         inputs: &inputs,
+        limits,
     };
     let mut summary = {
         let mut sink = Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new() };
@@ -104,6 +107,14 @@ fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
         v["clean"] = json!(s.problems == 0 && !s.aborted);
         let _ = writeln!(out, "{v}");
     } else {
+        if s.unreported > 0 {
+            let _ = writeln!(
+                out,
+                "... and {} more problem(s) not shown (the first {} are; see --max-problems)",
+                s.unreported,
+                s.problems + s.warnings - s.unreported
+            );
+        }
         if !ran {
             let _ = writeln!(out, "not run: the program has {} error(s)", s.problems);
         }
@@ -119,6 +130,17 @@ fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
             if s.stopped { ", ended by STOP" } else { "" },
             if s.aborted { ", ABORTED in step mode" } else { "" },
         );
+        if let Some(hit) = &s.limit {
+            let (what, flag) = match hit.limit {
+                "time" => ("simulated time", "--max-time"),
+                _ => ("executed commands", "--max-commands"),
+            };
+            let _ = writeln!(
+                out,
+                "stopped: the dry run reached its limit of {what} at line {}:{} ({flag} raises it)",
+                hit.line, hit.col
+            );
+        }
     }
     let _ = out.flush();
 }
@@ -190,10 +212,13 @@ impl<W: Write> Printer<'_, W> {
                 Severity::Error => "error",
                 Severity::Warning => "warning",
             };
+            let kind = match p.code {
+                Some(code) => format!("{} {code}", p.kind),
+                None => p.kind.to_string(),
+            };
             let _ = writeln!(
                 self.out,
-                "       {sev}[{}]: line {}:{} `{}`: {} (t={:.2} s, {:.0}% of the move)",
-                p.kind,
+                "       {sev}[{kind}]: line {}:{} `{}`: {} (t={:.2} s, {:.0}% of the move)",
                 p.line,
                 p.col,
                 p.command,

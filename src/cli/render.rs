@@ -263,6 +263,8 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     let same_scheme = positions.matches(&scheme);
     let inputs = Inputs::default();
     diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
+    let limits = a.limits.limits();
+    diags.extend(crate::program::limits::check(&program, &limits));
     diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
     let errors = diags.iter().any(|d| d.severity == Severity::Error);
     let report = Report::new(source.clone(), diags);
@@ -279,11 +281,23 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
         same_scheme,
         planner: crate::sim::planner(&catalog, &chain, &scheme),
         inputs: &inputs,
+        limits,
     };
     let mut rec = Recorder::default();
-    Machine::new(&program, setup).run(&program, &mut rec);
-    for p in &rec.problems {
+    let summary = Machine::new(&program, setup).run(&program, &mut rec);
+    for p in rec.problems.iter().filter(|p| p.kind != "limit") {
         eprintln!("warning: {}:{}:{}: {} ({})", source.name, p.line, p.col, p.message, p.kind);
+    }
+    if summary.unreported > 0 {
+        eprintln!("warning: ... and {} more problem(s) not shown (see --max-problems)", summary.unreported);
+    }
+    // A run cut short by a limit has no end to draw.
+    if let Some(hit) = &summary.limit {
+        let flag = if hit.limit == "time" { "--max-time" } else { "--max-commands" };
+        return Err(Failure::Wrong(format!(
+            "{}:{}:{}: the dry run reached its {} limit here ({flag} raises it); nothing written",
+            source.name, hit.line, hit.col, hit.limit
+        )));
     }
     let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
     let mut model = CollisionModel::new(&catalog, &scheme, &chain);

@@ -44,6 +44,8 @@ pub struct RunArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub port: PortArgs,
+    #[command(flatten)]
+    pub limits: super::args::LimitArgs,
 }
 
 /// Joint-space straightness for keeping dry-run samples as set-points,
@@ -69,8 +71,16 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 
     // The dry run, recorded.
     let mut rec = Recorder::new(&chain, &scheme.io);
-    let summary = match crate::program::dry_run(&source.text, &catalog, &chain, &scheme, &positions, &inputs, &mut rec)
-    {
+    let summary = match crate::program::dry_run(
+        &source.text,
+        &catalog,
+        &chain,
+        &scheme,
+        &positions,
+        &inputs,
+        a.limits.limits(),
+        &mut rec,
+    ) {
         Ok(s) => s,
         Err(diags) => {
             let report = Report::new(source.clone(), diags);

@@ -8,6 +8,7 @@ use crate::diag::Diagnostic;
 
 use super::ast::*;
 use super::codes;
+use super::numbers::{self, evaluate, Quantity};
 use super::positions::Positions;
 use super::suggest::did_you_mean;
 
@@ -131,9 +132,9 @@ impl Checker<'_, '_> {
             StmtKind::MoveJ { target, .. } | StmtKind::MoveL { target, .. } => self.target(target),
             StmtKind::Appro { target, distance, .. } => {
                 self.target(target);
-                self.expr(distance);
+                self.value(distance, &numbers::DISTANCE);
             }
-            StmtKind::Depart { distance, .. } => self.expr(distance),
+            StmtKind::Depart { distance, .. } => self.value(distance, &numbers::DISTANCE),
             StmtKind::MoveJoint { steps, .. } => {
                 for s in steps {
                     if let Some(dof) = self.env.dof {
@@ -146,35 +147,34 @@ impl Checker<'_, '_> {
                             );
                         }
                     }
-                    self.expr(&s.delta);
+                    self.value(&s.delta, &numbers::JOINT_STEP);
                 }
             }
-            StmtKind::MoveRel { steps, .. } => steps.iter().for_each(|s| self.expr(&s.delta)),
-            StmtKind::Delay(e) => self.non_negative(e, "a DELAY"),
-            StmtKind::Out { output: e, .. } => self.signal(e),
+            StmtKind::MoveRel { steps, .. } => {
+                for s in steps {
+                    self.value(&s.delta, if s.axis < 3 { &numbers::SHIFT } else { &numbers::TURN });
+                }
+            }
+            StmtKind::Delay(e) => self.value(e, &numbers::DELAY),
+            StmtKind::Out { output: e, .. } => self.value(e, &numbers::SIGNAL),
             StmtKind::WaitIn { input, timeout, .. } => {
-                self.signal(input);
+                self.value(input, &numbers::SIGNAL);
                 if let Some(t) = timeout {
-                    self.non_negative(t, "a TIMEOUT");
+                    self.value(t, &numbers::TIMEOUT);
                 }
             }
             StmtKind::If { input, then, otherwise, .. } => {
-                self.signal(input);
+                self.value(input, &numbers::SIGNAL);
                 self.body(then);
                 self.body(otherwise);
             }
             StmtKind::Loop { count, body } => {
-                self.expr(count);
-                if let Some(n) = const_eval(count) {
-                    if n < 0.0 || n.fract() != 0.0 {
-                        self.bad_value(count, "a LOOP count is a whole number >= 0");
-                    }
-                }
+                self.value(count, &numbers::LOOP_COUNT);
                 self.body(body);
             }
             StmtKind::For { var, from, to, body } => {
-                self.expr(from);
-                self.expr(to);
+                self.value(from, &numbers::FOR_BOUND);
+                self.value(to, &numbers::FOR_BOUND);
                 self.scope.push(var.key.clone());
                 self.body(body);
                 self.scope.pop();
@@ -196,26 +196,43 @@ impl Checker<'_, '_> {
         }
     }
 
-    fn bad_value(&mut self, e: &Expr, help: &str) {
-        self.diags.push(
-            Diagnostic::error(codes::BAD_VALUE, "value out of range")
-                .at(e.span.clone())
-                .label("here")
-                .help(help.to_string()),
-        );
-    }
-
-    fn non_negative(&mut self, e: &Expr, what: &str) {
+    /// Checks `e` (its names), and when it is constant its value against
+    /// the range of `q`; a division by zero or an overflow is an error
+    /// even when the rest of the expression is not constant.
+    fn value(&mut self, e: &Expr, q: &Quantity) {
         self.expr(e);
-        if const_eval(e).is_some_and(|v| v < 0.0) {
-            self.bad_value(e, &format!("{what} is a time in seconds, >= 0"));
+        match evaluate(e, &|_| None) {
+            Err(err) => self.diags.push(
+                Diagnostic::error(codes::NOT_FINITE, err.message())
+                    .at(err.span().clone())
+                    .label("has no value")
+                    .help(q.valid()),
+            ),
+            Ok(Some(v)) => {
+                if let Some(fault) = q.fault(v) {
+                    self.diags.push(
+                        Diagnostic::error(codes::BAD_VALUE, fault)
+                            .at(e.span.clone())
+                            .label("not valid here")
+                            .help(q.valid()),
+                    );
+                }
+            }
+            Ok(None) => {}
         }
     }
 
-    fn signal(&mut self, e: &Expr) {
+    /// Checks an index expression's names and arithmetic (its range is
+    /// the array's, checked by the caller).
+    fn index(&mut self, e: &Expr) {
         self.expr(e);
-        if const_eval(e).is_some_and(|v| v < 1.0 || v.fract() != 0.0 || v > 64.0) {
-            self.bad_value(e, "signals are numbered 1..64");
+        if let Err(err) = evaluate(e, &|_| None) {
+            self.diags.push(
+                Diagnostic::error(codes::NOT_FINITE, err.message())
+                    .at(err.span().clone())
+                    .label("has no value")
+                    .help("an array index is a whole number from 1 to the array's size"),
+            );
         }
     }
 
@@ -245,7 +262,7 @@ impl Checker<'_, '_> {
     fn target(&mut self, t: &Target) {
         match t {
             Target::Joints { values, span } => {
-                values.iter().for_each(|e| self.expr(e));
+                values.iter().for_each(|e| self.value(e, &numbers::JOINT_VALUE));
                 if let Some(dof) = self.env.dof {
                     if values.len() != dof {
                         self.diags.push(
@@ -263,7 +280,9 @@ impl Checker<'_, '_> {
                 }
             }
             Target::World { values, span } => {
-                values.iter().for_each(|e| self.expr(e));
+                for (i, e) in values.iter().enumerate() {
+                    self.value(e, if i < 3 { &numbers::POSITION } else { &numbers::ANGLE });
+                }
                 if values.len() != 6 {
                     self.diags.push(
                         Diagnostic::error(codes::ARITY, format!("W() has {} values, a pose has 6", values.len()))
@@ -275,7 +294,7 @@ impl Checker<'_, '_> {
             }
             Target::Named { name, index, span } => {
                 if let Some(e) = index {
-                    self.expr(e);
+                    self.index(e);
                 }
                 if self.syms.points.contains_key(&name.key) {
                     if index.is_some() {
@@ -346,22 +365,10 @@ impl Checker<'_, '_> {
     }
 }
 
-/// Value of an expression without variables.
+/// Value of an expression without variables (None: not constant, or no
+/// value at all, which [`check`] reports).
 pub fn const_eval(e: &Expr) -> Option<f64> {
-    Some(match &e.kind {
-        ExprKind::Num(n) => *n,
-        ExprKind::Var(_) => return None,
-        ExprKind::Neg(a) => -const_eval(a)?,
-        ExprKind::Bin(op, a, b) => {
-            let (a, b) = (const_eval(a)?, const_eval(b)?);
-            match op {
-                BinOp::Add => a + b,
-                BinOp::Sub => a - b,
-                BinOp::Mul => a * b,
-                BinOp::Div => a / b,
-            }
-        }
-    })
+    evaluate(e, &|_| None).ok().flatten()
 }
 
 /// Reports every CALL that closes a cycle of subroutine calls.

@@ -23,3 +23,5 @@ pub const BAD_NUMBER: &str = "E0521";
 pub const JOINT_NUMBER: &str = "E0522";
 pub const POSITIONS_FILE: &str = "E0523";
 pub const BAD_VALUE: &str = "E0524";
+pub const NOT_FINITE: &str = "E0525";
+pub const LIMIT: &str = "E0526";

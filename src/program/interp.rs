@@ -15,7 +15,10 @@ use crate::sim::profile::Profile;
 
 use super::ast::*;
 use super::checks::Symbols;
+use super::codes;
 use super::inputs::Inputs;
+use super::limits::Limits;
+use super::numbers::{self, evaluate, Quantity};
 use super::positions::Positions;
 
 /// A command about to run or just run.
@@ -46,8 +49,13 @@ pub struct Outcome {
 pub struct Problem {
     pub severity: Severity,
     /// unreachable, joint-limit, line-not-followable, collision,
-    /// not-taught, index-out-of-range, wait-timeout, unsupported, bad-value.
+    /// not-taught, index-out-of-range, wait-timeout, unsupported, bad-value,
+    /// limit.
     pub kind: &'static str,
+    /// The stable code, for the kinds that have one (bad-value: E0524 out
+    /// of range, E0525 no value; limit: E0526).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub code: Option<&'static str>,
     pub line: usize,
     pub col: usize,
     pub command: String,
@@ -112,6 +120,21 @@ pub struct Summary {
     pub aborted: bool,
     /// True when a STOP ended the run.
     pub stopped: bool,
+    /// The limit that ended the run, if one did.
+    pub limit: Option<LimitHit>,
+    /// Problems (and warnings) counted but not reported, past the
+    /// problem limit.
+    pub unreported: u64,
+}
+
+/// Where and why a limit of the dry run stopped it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LimitHit {
+    /// "commands" (executed commands) or "time" (simulated time).
+    pub limit: &'static str,
+    /// The command at which it was hit.
+    pub line: usize,
+    pub col: usize,
 }
 
 /// Line starts, for O(log n) line:col lookups.
@@ -138,6 +161,8 @@ enum Flow {
     Next,
     Stop,
     Abort,
+    /// A limit of the dry run was hit (reported).
+    Limit,
 }
 
 /// Where a motion goes, resolved.
@@ -156,6 +181,9 @@ pub struct Machine<'a> {
     same_scheme: bool,
     planner: Planner<'a>,
     inputs: &'a Inputs,
+    limits: Limits,
+    /// Problems passed to the sink so far.
+    reported: u64,
     q: Vec<f64>,
     t: f64,
     speed: f64,
@@ -178,6 +206,7 @@ pub struct RunSetup<'a> {
     pub same_scheme: bool,
     pub planner: Planner<'a>,
     pub inputs: &'a Inputs,
+    pub limits: Limits,
 }
 
 impl<'a> Machine<'a> {
@@ -193,6 +222,8 @@ impl<'a> Machine<'a> {
             same_scheme: setup.same_scheme,
             planner: setup.planner,
             inputs: setup.inputs,
+            limits: setup.limits,
+            reported: 0,
             q: setup.chain.home(),
             t: 0.0,
             speed: 1.0,
@@ -211,6 +242,7 @@ impl<'a> Machine<'a> {
             Flow::Next => {}
             Flow::Stop => self.summary.stopped = true,
             Flow::Abort => self.summary.aborted = true,
+            Flow::Limit => {}
         }
         self.summary.cycle_time = self.t;
         self.summary
@@ -240,11 +272,23 @@ impl<'a> Machine<'a> {
             }
             Severity::Warning => self.summary.warnings += 1,
         }
+        // Past the limit problems are only counted (the summary says where
+        // a run-ending limit was hit).
+        if self.reported >= self.limits.problems {
+            self.summary.unreported += 1;
+            return;
+        }
+        self.reported += 1;
+        let (line, col) = match extra.at {
+            Some(offset) => self.lines.line_col(self.text, offset),
+            None => (cmd.line, cmd.col),
+        };
         sink.problem(&Problem {
             severity,
             kind,
-            line: cmd.line,
-            col: cmd.col,
+            code: extra.code,
+            line,
+            col,
             command: cmd.text.to_string(),
             message,
             joint: extra.joint.map(|j| j + 1),
@@ -259,6 +303,14 @@ impl<'a> Machine<'a> {
             return Flow::Next;
         }
         let cmd = self.command(st);
+        if self.summary.commands >= self.limits.commands {
+            let msg = format!(
+                "the dry run stops here: it has executed {} commands, its limit (--max-commands)",
+                self.limits.commands
+            );
+            self.limit(sink, &cmd, "commands", msg);
+            return Flow::Limit;
+        }
         if !sink.before(&cmd) {
             return Flow::Abort;
         }
@@ -292,42 +344,64 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Appro { straight, target, distance, speed } => {
                 let speed = self.speed_of(speed);
-                let d = self.eval(distance);
+                let d = self.value(distance, &numbers::DISTANCE, &cmd, sink);
                 let pose = match self.goal(target, &cmd, sink) {
                     Some(Goal::Joints(q)) => Some(self.chain.fk_tool(&q)),
                     Some(Goal::Pose(p)) => Some(p),
                     None => None,
                 };
-                match pose {
-                    Some(p) => {
+                match (pose, d) {
+                    (Some(p), Some(d)) => {
                         let back = p * Translation3::new(0.0, 0.0, -d);
+                        self.cartesian(&back, *straight, speed, &cmd, sink)
+                    }
+                    _ => "not moved".into(),
+                }
+            }
+            StmtKind::Depart { straight, distance, speed } => {
+                let speed = self.speed_of(speed);
+                match self.value(distance, &numbers::DISTANCE, &cmd, sink) {
+                    Some(d) => {
+                        let back = self.chain.fk_tool(&self.q) * Translation3::new(0.0, 0.0, -d);
                         self.cartesian(&back, *straight, speed, &cmd, sink)
                     }
                     None => "not moved".into(),
                 }
             }
-            StmtKind::Depart { straight, distance, speed } => {
-                let speed = self.speed_of(speed);
-                let d = self.eval(distance);
-                let back = self.chain.fk_tool(&self.q) * Translation3::new(0.0, 0.0, -d);
-                self.cartesian(&back, *straight, speed, &cmd, sink)
-            }
             StmtKind::MoveJoint { steps, speed } => {
                 let speed = self.speed_of(speed);
                 let mut q = self.q.clone();
+                let mut valid = true;
                 for s in steps {
-                    let d = self.eval(&s.delta);
-                    if let Some(j) = self.chain.joints.get(s.joint - 1) {
-                        q[s.joint - 1] += j.from_user(d);
+                    match self.value(&s.delta, &numbers::JOINT_STEP, &cmd, sink) {
+                        Some(d) => {
+                            if let Some(j) = self.chain.joints.get(s.joint - 1) {
+                                q[s.joint - 1] += j.from_user(d);
+                            }
+                        }
+                        None => valid = false,
                     }
                 }
-                self.joint_move(q, speed, &cmd, sink)
+                if valid {
+                    self.joint_move(q, speed, &cmd, sink)
+                } else {
+                    "not moved".into()
+                }
             }
             StmtKind::MoveRel { frame, steps, speed } => {
                 let speed = self.speed_of(speed);
                 let mut v = [0.0; 6];
+                let mut valid = true;
                 for s in steps {
-                    v[s.axis] = self.eval(&s.delta);
+                    let q = if s.axis < 3 { &numbers::SHIFT } else { &numbers::TURN };
+                    match self.value(&s.delta, q, &cmd, sink) {
+                        Some(d) => v[s.axis] = d,
+                        None => valid = false,
+                    }
+                }
+                if !valid {
+                    sink.done(&cmd, &Outcome { result: "not moved".into(), duration: 0.0, ok: false });
+                    return Flow::Next;
                 }
                 let rot = Rotation3::from_euler_angles(v[3].to_radians(), v[4].to_radians(), v[5].to_radians());
                 let cur = self.chain.fk_tool(&self.q);
@@ -348,25 +422,31 @@ impl<'a> Machine<'a> {
                 self.speed = s.fraction;
                 format!("speed {}", speed_text(s.fraction))
             }
-            StmtKind::Delay(e) => {
-                let s = self.eval(e);
-                if s.is_finite() && s >= 0.0 {
+            StmtKind::Delay(e) => match self.value(e, &numbers::DELAY, &cmd, sink) {
+                Some(s) => {
                     self.t += s;
                     format!("waited {s} s")
-                } else {
-                    self.problem(sink, &cmd, "bad-value", format!("DELAY {s} is not a time >= 0"), Extra::default());
-                    "not waited".into()
                 }
-            }
-            StmtKind::Out { output, on } => {
-                let n = self.eval(output);
-                sink.io(&cmd, &IoEvent::Out { n: io_number(n), on: *on });
-                format!("OUT {n} {}", on_off(*on))
-            }
+                None => "not waited".into(),
+            },
+            StmtKind::Out { output, on } => match self.value(output, &numbers::SIGNAL, &cmd, sink) {
+                Some(n) => {
+                    sink.io(&cmd, &IoEvent::Out { n: io_number(n), on: *on });
+                    format!("OUT {n} {}", on_off(*on))
+                }
+                None => "not set".into(),
+            },
             StmtKind::WaitIn { input, on, timeout } => {
-                let n = self.eval(input);
-                let n = if n.fract() == 0.0 && (1.0..=64.0).contains(&n) { n as u32 } else { 0 };
-                let timeout = timeout.as_ref().map(|e| self.eval(e));
+                let n = self.value(input, &numbers::SIGNAL, &cmd, sink);
+                let to = match timeout {
+                    Some(e) => self.value(e, &numbers::TIMEOUT, &cmd, sink).map(Some),
+                    None => Some(None),
+                };
+                let (Some(n), Some(timeout)) = (n, to) else {
+                    sink.done(&cmd, &Outcome { result: "not waited".into(), duration: 0.0, ok: false });
+                    return Flow::Next;
+                };
+                let n = n as u32;
                 sink.io(&cmd, &IoEvent::WaitIn { n: (n > 0).then_some(n), on: *on, timeout });
                 match (self.inputs.wait(n, *on, self.t), timeout) {
                     (Some(w), Some(to)) if w > to => {
@@ -422,16 +502,20 @@ impl<'a> Machine<'a> {
                 "stop".into()
             }
             StmtKind::If { input, on, then, otherwise } => {
-                let n = self.eval(input);
-                let state = n.fract() == 0.0 && n >= 1.0 && self.inputs.state(n as u32, self.t);
+                // An input number without a value reads OFF (and is reported).
+                let n = self.value(input, &numbers::SIGNAL, &cmd, sink);
+                let state = n.is_some_and(|n| self.inputs.state(n as u32, self.t));
                 let taken = state == *on;
-                sink.io(&cmd, &IoEvent::IfIn { n: io_number(n), state });
+                if let Some(n) = n {
+                    sink.io(&cmd, &IoEvent::IfIn { n: io_number(n), state });
+                }
+                let shown = n.map_or("?".to_string(), |n| n.to_string());
                 sink.done(
                     &cmd,
                     &Outcome {
-                        result: format!("IN {n} is {}: {}", on_off(state), if taken { "THEN" } else { "ELSE" }),
+                        result: format!("IN {shown} is {}: {}", on_off(state), if taken { "THEN" } else { "ELSE" }),
                         duration: 0.0,
-                        ok: true,
+                        ok: !self.failed,
                     },
                 );
                 self.depth += 1;
@@ -440,9 +524,14 @@ impl<'a> Machine<'a> {
                 return f;
             }
             StmtKind::Loop { count, body } => {
-                let n = self.eval(count);
-                let n = if n.is_finite() && n >= 0.0 { n.floor() as u64 } else { 0 };
+                let Some(n) = self.value(count, &numbers::LOOP_COUNT, &cmd, sink) else {
+                    sink.done(&cmd, &Outcome { result: "not run".into(), duration: 0.0, ok: false });
+                    return Flow::Next;
+                };
+                let n = n as u64;
                 sink.done(&cmd, &Outcome { result: format!("{n} times"), duration: 0.0, ok: true });
+                // An empty body does nothing however often it runs.
+                let n = if body.is_empty() { 0 } else { n };
                 self.depth += 1;
                 for _ in 0..n {
                     match self.body(body, sink) {
@@ -457,9 +546,16 @@ impl<'a> Machine<'a> {
                 return Flow::Next;
             }
             StmtKind::For { var, from, to, body } => {
-                let (a, b) = (self.eval(from).round(), self.eval(to).round());
-                let (a, b) = if a.is_finite() && b.is_finite() { (a as i64, b as i64) } else { (1, 0) };
+                let a = self.value(from, &numbers::FOR_BOUND, &cmd, sink);
+                let b = self.value(to, &numbers::FOR_BOUND, &cmd, sink);
+                let (Some(a), Some(b)) = (a, b) else {
+                    sink.done(&cmd, &Outcome { result: "not run".into(), duration: 0.0, ok: false });
+                    return Flow::Next;
+                };
+                let (a, b) = (a as i64, b as i64);
                 sink.done(&cmd, &Outcome { result: format!("{} = {a} to {b}", var.text), duration: 0.0, ok: true });
+                // An empty body does nothing however often it runs.
+                let b = if body.is_empty() { a - 1 } else { b };
                 self.depth += 1;
                 self.vars.push((var.key.clone(), 0.0));
                 let mut f = Flow::Next;
@@ -497,41 +593,61 @@ impl<'a> Machine<'a> {
                 return f;
             }
         };
+        if self.t > self.limits.time && self.summary.limit.is_none() {
+            let msg = format!(
+                "the dry run stops here: its simulated time {:.2} s is over its limit of {} s (--max-time)",
+                self.t, self.limits.time
+            );
+            self.problem(sink, &cmd, "limit", msg, Extra { code: Some(codes::LIMIT), ..Extra::default() });
+            self.summary.limit = Some(LimitHit { limit: "time", line: cmd.line, col: cmd.col });
+            flow = Flow::Limit;
+        }
         sink.done(&cmd, &Outcome { result, duration: self.t - start, ok: !self.failed });
         flow
+    }
+
+    /// Reports that limit `which` stops the run at `cmd` (not executed).
+    fn limit(&mut self, sink: &mut dyn Sink, cmd: &Command, which: &'static str, message: String) {
+        self.failed = true;
+        self.problem(sink, cmd, "limit", message, Extra { code: Some(codes::LIMIT), ..Extra::default() });
+        self.summary.limit = Some(LimitHit { limit: which, line: cmd.line, col: cmd.col });
+        sink.done(cmd, &Outcome { result: "not run (limit)".into(), duration: 0.0, ok: false });
     }
 
     fn speed_of(&self, s: &Option<Speed>) -> f64 {
         s.as_ref().map_or(self.speed, |s| s.fraction)
     }
 
-    fn eval(&self, e: &Expr) -> f64 {
-        match &e.kind {
-            ExprKind::Num(n) => *n,
-            ExprKind::Var(n) => self.vars.iter().rev().find(|v| v.0 == n.key).map_or(f64::NAN, |v| v.1),
-            ExprKind::Neg(a) => -self.eval(a),
-            ExprKind::Bin(op, a, b) => {
-                let (a, b) = (self.eval(a), self.eval(b));
-                match op {
-                    BinOp::Add => a + b,
-                    BinOp::Sub => a - b,
-                    BinOp::Mul => a * b,
-                    BinOp::Div => a / b,
-                }
-            }
-        }
+    /// The value of `e` if it is one of `q`'s; else a bad-value problem at
+    /// the expression (out of range: E0524; division by zero or overflow:
+    /// E0525) and None.
+    fn value(&mut self, e: &Expr, q: &Quantity, cmd: &Command, sink: &mut dyn Sink) -> Option<f64> {
+        let vars = &self.vars;
+        let lookup = |n: &Name| vars.iter().rev().find(|v| v.0 == n.key).map(|v| v.1);
+        let (message, code, at) = match evaluate(e, &lookup) {
+            Ok(Some(v)) => match q.fault(v) {
+                None => return Some(v),
+                Some(fault) => (format!("{fault}: {}", q.valid()), codes::BAD_VALUE, e.span.start),
+            },
+            // Unknown names are refused by the checks before any run.
+            Ok(None) => (format!("{} has no value here", q.what), codes::NOT_FINITE, e.span.start),
+            Err(err) => (format!("{}: {}", err.message(), q.valid()), codes::NOT_FINITE, err.span().start),
+        };
+        self.problem(sink, cmd, "bad-value", message, Extra { code: Some(code), at: Some(at), ..Extra::default() });
+        None
     }
 
     fn goal(&mut self, target: &Target, cmd: &Command, sink: &mut dyn Sink) -> Option<Goal> {
         match target {
             Target::Joints { values, .. } => {
-                let user: Vec<f64> = values.iter().map(|e| self.eval(e)).collect();
-                if user.len() != self.chain.dof() || user.iter().any(|v| !v.is_finite()) {
+                let user: Vec<f64> =
+                    values.iter().map(|e| self.value(e, &numbers::JOINT_VALUE, cmd, sink)).collect::<Option<_>>()?;
+                if user.len() != self.chain.dof() {
                     self.problem(
                         sink,
                         cmd,
                         "bad-value",
-                        format!("J() needs {} finite values", self.chain.dof()),
+                        format!("J() needs {} values", self.chain.dof()),
                         Extra::default(),
                     );
                     return None;
@@ -539,9 +655,13 @@ impl<'a> Machine<'a> {
                 Some(Goal::Joints(self.chain.from_user(&user)))
             }
             Target::World { values, .. } => {
-                let v: Vec<f64> = values.iter().map(|e| self.eval(e)).collect();
-                if v.len() != 6 || v.iter().any(|v| !v.is_finite()) {
-                    self.problem(sink, cmd, "bad-value", "W() needs 6 finite values".into(), Extra::default());
+                let v: Vec<f64> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| self.value(e, if i < 3 { &numbers::POSITION } else { &numbers::ANGLE }, cmd, sink))
+                    .collect::<Option<_>>()?;
+                if v.len() != 6 {
+                    self.problem(sink, cmd, "bad-value", "W() needs 6 values".into(), Extra::default());
                     return None;
                 }
                 Some(Goal::Pose(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }.to_iso()))
@@ -551,7 +671,21 @@ impl<'a> Machine<'a> {
                     return self.goal(value, cmd, sink);
                 }
                 let (decl, size) = self.syms.arrays.get(&name.key).copied()?;
-                let i = index.as_ref().map_or(f64::NAN, |e| self.eval(e));
+                let vars = &self.vars;
+                let lookup = |n: &Name| vars.iter().rev().find(|v| v.0 == n.key).map(|v| v.1);
+                let i = match index.as_ref().map(|e| evaluate(e, &lookup)) {
+                    Some(Ok(Some(i))) => i,
+                    Some(Err(err)) => {
+                        let msg =
+                            format!("{}: an index of {} is a whole number in 1..={size}", err.message(), decl.text);
+                        let ex =
+                            Extra { code: Some(codes::NOT_FINITE), at: Some(err.span().start), ..Extra::default() };
+                        self.problem(sink, cmd, "bad-value", msg, ex);
+                        return None;
+                    }
+                    // No index, or unknown names: refused by the checks.
+                    _ => f64::NAN,
+                };
                 if !(i.fract() == 0.0 && i >= 1.0 && i <= size as f64) {
                     self.problem(
                         sink,
@@ -757,7 +891,13 @@ impl<'a> Machine<'a> {
                     j.to_user(j.max),
                     j.unit()
                 );
-                let ex = Extra { joint: Some(i), modules: vec![j.module], fraction, time: Some(self.t + seg_t) };
+                let ex = Extra {
+                    joint: Some(i),
+                    modules: vec![j.module],
+                    fraction,
+                    time: Some(self.t + seg_t),
+                    ..Extra::default()
+                };
                 self.problem(sink, cmd, "joint-limit", msg, ex);
                 stopped_at = Some(fraction);
                 break;
@@ -775,10 +915,10 @@ impl<'a> Machine<'a> {
                             c.limit,
                         );
                         let ex = Extra {
-                            joint: None,
                             modules: c.modules(),
                             fraction: f,
                             time: Some(self.t + seg_t * c.fraction),
+                            ..Extra::default()
                         };
                         self.problem(sink, cmd, "collision", msg, ex);
                     }
@@ -796,7 +936,7 @@ impl<'a> Machine<'a> {
                 joint: fail.joint,
                 modules: fail.joint.map(|j| vec![chain.joints[j].module]).unwrap_or_default(),
                 fraction: fail.fraction,
-                time: None,
+                ..Extra::default()
             };
             let msg = match fail.joint {
                 Some(j) if fail.kind == "joint-limit" => format!(
@@ -832,6 +972,9 @@ struct Extra {
     modules: Vec<usize>,
     fraction: f64,
     time: Option<f64>,
+    code: Option<&'static str>,
+    /// Where in the text (byte offset), when not at the command's start.
+    at: Option<usize>,
 }
 
 fn on_off(on: bool) -> &'static str {

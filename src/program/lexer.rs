@@ -66,6 +66,26 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                         end += 1;
                     }
                 }
+                // `1e38`: a clear error rather than a number and a stray name.
+                let exp = end < bytes.len() && matches!(bytes[end], b'e' | b'E') && {
+                    let d = if matches!(bytes.get(end + 1), Some(b'+' | b'-')) { end + 2 } else { end + 1 };
+                    bytes.get(d).is_some_and(u8::is_ascii_digit)
+                };
+                if exp {
+                    let mut e = end + 1;
+                    while e < bytes.len() && (bytes[e].is_ascii_alphanumeric() || matches!(bytes[e], b'+' | b'-')) {
+                        e += 1;
+                    }
+                    diags.push(
+                        Diagnostic::error(codes::BAD_NUMBER, format!("`{}`: numbers have no exponent", &text[i..e]))
+                            .at(start..e)
+                            .label("exponent")
+                            .help("write the number in full, e.g. 1000 or 0.001"),
+                    );
+                    tokens.push(Token { kind: TokenKind::Number(0.0), span: start..e });
+                    i = e;
+                    continue;
+                }
                 let word = &text[i..end];
                 match word.parse::<f64>() {
                     Ok(v) if v.is_finite() => Some((TokenKind::Number(v), end)),
@@ -123,6 +143,15 @@ mod tests {
         assert_eq!(kinds[7], TokenKind::Str("hi".into()));
         assert_eq!(kinds[8], TokenKind::Number(1.5));
         assert_eq!(t[0].span, 0..5);
+    }
+
+    #[test]
+    fn exponents_are_malformed_numbers() {
+        let (t, d) = lex("DELAY 1e38\nDELAY 2.5E-3 ; x\n");
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert_eq!((d[0].code, d[0].span.clone()), (codes::BAD_NUMBER, Some(6..10)));
+        assert_eq!(d[1].span, Some(17..23));
+        assert!(matches!(t[1].kind, TokenKind::Number(_)) && t[2].kind == TokenKind::Newline);
     }
 
     #[test]

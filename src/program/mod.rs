@@ -9,12 +9,15 @@ pub mod inputs;
 pub mod interp;
 
 pub mod lexer;
+pub mod limits;
+pub mod numbers;
 pub mod parser;
 pub mod positions;
 mod suggest;
 pub mod token;
 
 pub use checks::{check, CheckEnv};
+pub use limits::Limits;
 pub use parser::parse;
 pub use positions::{Positions, Taught};
 
@@ -29,8 +32,10 @@ pub fn compile(text: &str, env: CheckEnv) -> (ast::Program, Vec<Diagnostic>) {
 }
 
 /// Compiles and dry-runs `text` on `chain` with the default planner of
-/// [`crate::sim::planner`]; events go to `sink`. Static errors stop it
-/// before any motion (they are returned).
+/// [`crate::sim::planner`] within `limits`; events go to `sink`. Static
+/// errors (a constant loop over a limit among them) stop it before any
+/// motion (they are returned).
+#[allow(clippy::too_many_arguments)] // the inputs of one run, each distinct
 pub fn dry_run(
     text: &str,
     catalog: &crate::catalog::Catalog,
@@ -38,10 +43,13 @@ pub fn dry_run(
     scheme: &crate::scheme::Scheme,
     positions: &Positions,
     inputs: &inputs::Inputs,
+    limits: Limits,
     sink: &mut dyn interp::Sink,
 ) -> Result<interp::Summary, Vec<Diagnostic>> {
     let env = CheckEnv { dof: Some(chain.dof()), positions: Some(positions) };
-    let (program, diags) = compile(text, env);
+    let (program, mut diags) = compile(text, env);
+    diags.extend(limits::check(&program, &limits));
+    diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
     if diags.iter().any(|d| d.severity == crate::diag::Severity::Error) {
         return Err(diags);
     }
@@ -52,6 +60,7 @@ pub fn dry_run(
         same_scheme: positions.matches(scheme),
         planner: crate::sim::planner(catalog, chain, scheme),
         inputs,
+        limits,
     };
     Ok(interp::Machine::new(&program, setup).run(&program, sink))
 }

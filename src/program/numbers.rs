@@ -1,0 +1,168 @@
+//! The numbers of a program: how an expression is evaluated (division by
+//! zero and non-finite results are errors, not NaN) and the range of every
+//! value the commands take. One table serves the static checks (constant
+//! expressions, before running) and the interpreter (computed values).
+
+use super::ast::{BinOp, Expr, ExprKind, Name};
+use super::token::Span;
+
+/// What a value is used for and the values it may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantity {
+    /// How the value is named in messages, e.g. "a DELAY".
+    pub what: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// Whole numbers only.
+    pub whole: bool,
+    /// Unit for messages, e.g. "s", "mm", "deg / mm" (empty: none).
+    pub unit: &'static str,
+}
+
+/// Largest length, angle or joint value a program may give, mm or deg
+/// (100 m, or 100,000 degrees of turn): beyond any arm, and small enough
+/// that every motion stays cheap to sample.
+pub const MAX_POSE: f64 = 100_000.0;
+
+/// Longest single DELAY or TIMEOUT: 24 h, s.
+pub const MAX_WAIT: f64 = 86_400.0;
+
+/// Largest LOOP count and FOR bound magnitude.
+pub const MAX_COUNT: f64 = 1_000_000_000.0;
+
+const fn pose(what: &'static str, unit: &'static str) -> Quantity {
+    Quantity { what, min: -MAX_POSE, max: MAX_POSE, whole: false, unit }
+}
+
+pub const DELAY: Quantity = Quantity { what: "a DELAY", min: 0.0, max: MAX_WAIT, whole: false, unit: "s" };
+pub const TIMEOUT: Quantity = Quantity { what: "a TIMEOUT", min: 0.0, max: MAX_WAIT, whole: false, unit: "s" };
+pub const LOOP_COUNT: Quantity = Quantity { what: "a LOOP count", min: 0.0, max: MAX_COUNT, whole: true, unit: "" };
+pub const FOR_BOUND: Quantity =
+    Quantity { what: "a FOR bound", min: -MAX_COUNT, max: MAX_COUNT, whole: true, unit: "" };
+pub const SIGNAL: Quantity = Quantity { what: "a signal number", min: 1.0, max: 64.0, whole: true, unit: "" };
+pub const JOINT_VALUE: Quantity = pose("a joint value", "deg / mm");
+pub const JOINT_STEP: Quantity = pose("a joint step", "deg / mm");
+pub const POSITION: Quantity = pose("a W() position", "mm");
+pub const ANGLE: Quantity = pose("a W() angle", "deg");
+pub const DISTANCE: Quantity = pose("an APPRO / DEPART distance", "mm");
+pub const SHIFT: Quantity = pose("a DX / DY / DZ step", "mm");
+pub const TURN: Quantity = pose("an RX / RY / RZ step", "deg");
+
+impl Quantity {
+    /// True when `v` is a valid value.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite() && v >= self.min && v <= self.max && (!self.whole || v.fract() == 0.0)
+    }
+
+    /// What would be valid, e.g. "a DELAY is a number in 0..=86400 s".
+    pub fn valid(&self) -> String {
+        let kind = if self.whole { "a whole number" } else { "a number" };
+        let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+        format!("{} is {kind} in {}..={}{unit}", self.what, self.min, self.max)
+    }
+
+    /// Why `v` is not valid (None when it is).
+    pub fn fault(&self, v: f64) -> Option<String> {
+        if self.contains(v) {
+            return None;
+        }
+        let why = if self.whole && v.is_finite() && v.fract() != 0.0 && v >= self.min && v <= self.max {
+            "is not a whole number"
+        } else {
+            "is out of range"
+        };
+        Some(format!("{} {v} {why}", self.what))
+    }
+}
+
+/// Why an expression has no value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EvalError {
+    /// A division whose divisor is 0 (span: the division).
+    DivisionByZero(Span),
+    /// A result too large for a number (span: the operation).
+    NotFinite(Span),
+}
+
+impl EvalError {
+    pub fn span(&self) -> &Span {
+        match self {
+            EvalError::DivisionByZero(s) | EvalError::NotFinite(s) => s,
+        }
+    }
+
+    pub fn message(&self) -> &'static str {
+        match self {
+            EvalError::DivisionByZero(_) => "division by zero",
+            EvalError::NotFinite(_) => "the result is too large to be a number",
+        }
+    }
+}
+
+/// The value of `e`, with `var` giving the loop variables it knows.
+/// `Ok(None)`: some variable is unknown (not constant). A division by a
+/// divisor known to be 0 is an error even when the dividend is unknown.
+pub fn evaluate(e: &Expr, var: &dyn Fn(&Name) -> Option<f64>) -> Result<Option<f64>, EvalError> {
+    Ok(match &e.kind {
+        ExprKind::Num(n) => Some(*n),
+        ExprKind::Var(n) => var(n),
+        ExprKind::Neg(a) => evaluate(a, var)?.map(|v| -v),
+        ExprKind::Bin(op, a, b) => {
+            let (a, b) = (evaluate(a, var)?, evaluate(b, var)?);
+            if *op == BinOp::Div && b == Some(0.0) {
+                return Err(EvalError::DivisionByZero(e.span.clone()));
+            }
+            let (Some(a), Some(b)) = (a, b) else { return Ok(None) };
+            let v = match op {
+                BinOp::Add => a + b,
+                BinOp::Sub => a - b,
+                BinOp::Mul => a * b,
+                BinOp::Div => a / b,
+            };
+            if !v.is_finite() {
+                return Err(EvalError::NotFinite(e.span.clone()));
+            }
+            Some(v)
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn expr(text: &str) -> Expr {
+        let (p, d) = crate::program::parse(&format!("DELAY {text}\n"));
+        assert!(d.is_empty(), "{d:?}");
+        match &p.body[0].kind {
+            crate::program::ast::StmtKind::Delay(e) => e.clone(),
+            _ => unreachable!("a DELAY"),
+        }
+    }
+
+    #[test]
+    fn division_by_zero_is_an_error_even_with_unknown_dividend() {
+        let none = |_: &Name| None;
+        assert_eq!(evaluate(&expr("10/0"), &none), Err(EvalError::DivisionByZero(6..10)));
+        assert_eq!(evaluate(&expr("i/(2-2)"), &none), Err(EvalError::DivisionByZero(6..13)));
+        assert_eq!(evaluate(&expr("i/2"), &none), Ok(None));
+        assert_eq!(evaluate(&expr("-(3*4)/2"), &none), Ok(Some(-6.0)));
+    }
+
+    #[test]
+    fn overflow_is_an_error() {
+        let big = "9".repeat(300);
+        let e = expr(&format!("{big}*{big}"));
+        assert!(matches!(evaluate(&e, &|_| None), Err(EvalError::NotFinite(_))));
+    }
+
+    #[test]
+    fn ranges_say_what_is_valid() {
+        assert!(DELAY.contains(0.5) && !DELAY.contains(-1.0) && !DELAY.contains(f64::NAN));
+        assert!(!DELAY.contains(1e38));
+        assert_eq!(DELAY.valid(), "a DELAY is a number in 0..=86400 s");
+        assert_eq!(FOR_BOUND.fault(1.5).as_deref(), Some("a FOR bound 1.5 is not a whole number"));
+        assert_eq!(LOOP_COUNT.fault(-1.0).as_deref(), Some("a LOOP count -1 is out of range"));
+        assert!(FOR_BOUND.fault(99_999_999_999_999.0).is_some());
+    }
+}
