@@ -69,16 +69,14 @@ fn a_for_bound_divided_by_zero_is_an_error_before_running() {
 
 #[test]
 fn non_whole_for_bounds_are_refused_constant_or_computed() {
-    refused(
-        "FOR i = 1.5 TO 3\n  DELAY 1\nEND\n",
-        &["error[E0524]: {p}:1:9: a FOR bound 1.5 is not a whole number"],
-    );
+    refused("FOR i = 1.5 TO 3\n  DELAY 1\nEND\n", &["error[E0524]: {p}:1:9: a FOR bound 1.5 is not a whole number"]);
     // Computed: j/2 is 0.5 at the first iteration.
     let (_d, p) = program("FOR j = 1 TO 3\n FOR i = 1 TO j/2\n  DELAY 0\n END\nEND\n");
     let o = check(&[&p]);
     assert_eq!(o.code, 1, "{}", o.stdout);
     assert!(
-        o.stdout.contains("error[bad-value E0524]: line 2:15 `FOR i = 1 TO j/2`: a FOR bound 0.5 is not a whole number"),
+        o.stdout
+            .contains("error[bad-value E0524]: line 2:15 `FOR i = 1 TO j/2`: a FOR bound 0.5 is not a whole number"),
         "{}",
         o.stdout
     );
@@ -265,7 +263,10 @@ fn limit_flags_have_hard_ranges() {
         assert_eq!(check(&[flag, value, &p]).code, 0, "{flag} {value}");
     }
     // The same flags, ranges and defaults on every command that dry-runs.
-    for cmd in [&["run", "schemes/arm6.ron", &p, "--port", "/nonexistent"][..], &["render", "schemes/arm6.ron", "--program", &p, "-o", "x.gif"]] {
+    for cmd in [
+        &["run", "schemes/arm6.ron", &p, "--port", "/nonexistent"][..],
+        &["render", "schemes/arm6.ron", "--program", &p, "-o", "x.gif"],
+    ] {
         let o = modarm().args(cmd).args(["--max-time", "0"]).timeout(QUICK).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{cmd:?}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("1..=31536000"), "{cmd:?}");
@@ -306,12 +307,8 @@ fn run_and_render_dry_runs_are_bounded_too() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains(&format!("{p}:3:5: the dry run reached its commands limit here")), "{stderr}");
     assert!(!gif.exists());
-    let o = modarm()
-        .args(["render", "schemes/arm6.ron", "--program", &q, "-o"])
-        .arg(&gif)
-        .timeout(QUICK)
-        .output()
-        .unwrap();
+    let o =
+        modarm().args(["render", "schemes/arm6.ron", "--program", &q, "-o"]).arg(&gif).timeout(QUICK).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("E0526"));
 }

@@ -59,3 +59,41 @@ fn joint_moves_are_synchronised_and_timed_by_the_slowest_joint() {
     // Times increase: a streamed, ordered trajectory.
     assert!(rec.samples.windows(2).all(|w| w[1].0 >= w[0].0));
 }
+
+#[test]
+fn limits_bound_the_run_and_what_it_reports() {
+    let catalog = default_catalog();
+    let path = format!("{}/schemes/arm6.ron", env!("CARGO_MANIFEST_DIR"));
+    let scheme = modarm::scheme::load(&Source::new(&path, std::fs::read_to_string(&path).unwrap()), &catalog).unwrap();
+    let chain = Chain::build(&catalog, &scheme).unwrap();
+    let positions = Positions::for_scheme(&scheme);
+    let run = |text: &str, limits: Limits, rec: &mut Record| {
+        dry_run(text, &catalog, &chain, &scheme, &positions, &Inputs::default(), limits, rec)
+    };
+    // A computed flood of index errors: stopped at the command limit, at
+    // most `problems` of them reach the sink, the rest are counted.
+    let text = "COORD P[2]\nFOR j = 1 TO 1\n FOR i = 1 TO j*1000000000\n  MOVEJ P[i+2]\n END\nEND\n";
+    let limits = Limits { commands: 5000, problems: 7, ..Limits::default() };
+    let mut rec = Record::default();
+    let s = run(text, limits, &mut rec).expect("no static error");
+    assert_eq!(s.commands, 5000);
+    assert_eq!(rec.problems.len(), 7);
+    assert_eq!(s.problems, 4999);
+    assert_eq!(s.unreported, 4999 - 7);
+    let hit = s.limit.expect("stopped by a limit");
+    assert_eq!((hit.limit, hit.line, hit.col), ("commands", 4, 3));
+    // Simulated time: the command that passes it is the last.
+    let mut rec = Record::default();
+    let s = run("FOR i = 1 TO 10\n DELAY i\nEND\n", Limits { time: 9.5, ..Limits::default() }, &mut rec).unwrap();
+    assert_eq!((s.commands, s.cycle_time), (5, 10.0));
+    assert_eq!(s.limit.map(|h| (h.limit, h.line)), Some(("time", 2)));
+    assert_eq!(rec.problems.last().map(|p| (p.kind, p.code)), Some(("limit", Some("E0526"))));
+    // A constant loop over the limit never starts.
+    let err = run("LOOP 100\n DELAY 0\nEND\n", Limits { commands: 50, ..Limits::default() }, &mut Record::default())
+        .expect_err("refused statically");
+    assert_eq!(err.iter().map(|d| d.code).collect::<Vec<_>>(), ["E0526"]);
+    // Empty loop bodies cost nothing, whatever the count.
+    let s =
+        run("LOOP 1000000000\nEND\nFOR i = 1 TO 1000000000\nEND\n", Limits::default(), &mut Record::default()).unwrap();
+    assert_eq!((s.commands, s.problems), (2, 0));
+}
