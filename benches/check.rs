@@ -6,7 +6,7 @@ use modarm::catalog::default_catalog;
 use modarm::diag::Source;
 use modarm::kinematics::Chain;
 use modarm::program::interp::{Command, Outcome, Problem, Sink};
-use modarm::program::{dry_run, inputs::Inputs, Positions};
+use modarm::program::{dry_run, inputs::Inputs, Limits, Positions};
 
 /// Counts events, keeps nothing (as a CI consumer streaming JSON would).
 #[derive(Default)]
@@ -48,7 +48,8 @@ fn check(c: &mut Criterion) {
     let prog = program();
     // Sanity: the program is clean and really has 10,000 motions.
     let mut sink = Count::default();
-    let s = dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, &mut sink).expect("compiles");
+    let s =
+        dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, Limits::default(), &mut sink).expect("compiles");
     assert_eq!(s.motions, 10_000);
     assert_eq!(s.problems, 0, "the generated program must be clean");
     let mut g = c.benchmark_group("check");
@@ -56,7 +57,7 @@ fn check(c: &mut Criterion) {
     g.bench_function("arm8 10000 motions, swept", |b| {
         b.iter(|| {
             let mut sink = Count::default();
-            dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, &mut sink).expect("runs")
+            dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, Limits::default(), &mut sink).expect("runs")
         })
     });
     g.finish();
