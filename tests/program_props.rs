@@ -100,3 +100,22 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let (_, diags) = compile(&blocks, CheckEnv::default());
     assert_eq!(diags.len(), 20_000);
 }
+
+#[test]
+fn long_operator_chains_are_an_error_not_a_stack_overflow() {
+    // A left-deep tree as deep as the chain is long: 100,000 terms.
+    for op in ["+", "*", "-", "/"] {
+        let text = format!(
+            "DELAY 1{}\nFOR i = 1 TO 2\n DELAY i{}\nEND\n",
+            format!("{op}1").repeat(100_000),
+            "+i".repeat(100_000)
+        );
+        let (_, diags) = compile(&text, CheckEnv::default());
+        assert!(diags.iter().any(|d| d.message == "expression too long"), "{op}");
+        assert!(diags.iter().all(|d| d.span.is_some()));
+    }
+    // At the bound: parsed and evaluated.
+    let text = format!("DELAY 0{}\n", "+0".repeat(256));
+    let (_, diags) = compile(&text, CheckEnv::default());
+    assert!(diags.is_empty(), "{diags:?}");
+}

@@ -23,6 +23,11 @@ pub const COMMANDS: &[&str] = &[
 /// Deepest block nesting accepted (keeps every later pass's recursion shallow).
 pub const MAX_DEPTH: usize = 100;
 
+/// Most operators (`+ - * /` and signs) in one line's expressions: a
+/// tree is no deeper than its operators, so every recursive pass over it
+/// (checks, evaluation) stays shallow.
+pub const MAX_OPERATORS: usize = 256;
+
 /// The allowed SPEED fractions (the pendant's quarter steps).
 pub const SPEEDS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 
@@ -40,7 +45,7 @@ pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
             continue;
         }
         let span = line[0].span.start..line[line.len() - 1].span.end;
-        let mut p = LineParser { toks: &line, pos: 0, end: span.end };
+        let mut p = LineParser { toks: &line, pos: 0, end: span.end, operators: 0 };
         let opener = ["FOR", "LOOP", "IF", "SUB"].iter().any(|k| line[0].is_kw(k));
         let line_end = text[span.start..].find('\n').map_or(text.len(), |n| span.start + n);
         let lexically_bad = lex_errors.iter().any(|o| (span.start..line_end).contains(o));
@@ -254,6 +259,8 @@ struct LineParser<'a> {
     pos: usize,
     /// Byte offset of the end of the line, for "found end of line" carets.
     end: usize,
+    /// Operators parsed so far on the line (at most [`MAX_OPERATORS`]).
+    operators: usize,
 }
 
 type PResult<T> = Result<T, Diagnostic>;
@@ -619,6 +626,18 @@ impl LineParser<'_> {
         self.expr_at(0)
     }
 
+    /// Counts one operator at the current token.
+    fn operator(&mut self) -> PResult<()> {
+        self.operators += 1;
+        if self.operators > MAX_OPERATORS {
+            return Err(Diagnostic::error(codes::EXPECTED, "expression too long")
+                .at(self.here())
+                .label(format!("operator {}", self.operators))
+                .help(format!("at most {MAX_OPERATORS} operators on a line; split the computation")));
+        }
+        Ok(())
+    }
+
     fn expr_at(&mut self, depth: usize) -> PResult<Expr> {
         let mut lhs = self.term(depth)?;
         loop {
@@ -627,6 +646,7 @@ impl LineParser<'_> {
                 Some(TokenKind::Minus) => BinOp::Sub,
                 _ => return Ok(lhs),
             };
+            self.operator()?;
             self.pos += 1;
             let rhs = self.term(depth)?;
             let span = lhs.span.start..rhs.span.end;
@@ -642,6 +662,7 @@ impl LineParser<'_> {
                 Some(TokenKind::Slash) => BinOp::Div,
                 _ => return Ok(lhs),
             };
+            self.operator()?;
             self.pos += 1;
             let rhs = self.factor(depth)?;
             let span = lhs.span.start..rhs.span.end;
@@ -667,6 +688,9 @@ impl LineParser<'_> {
             TokenKind::Number(n) => Ok(Expr { kind: ExprKind::Num(*n), span: t.span }),
             TokenKind::Ident(s) => Ok(Expr { kind: ExprKind::Var(Name::new(s, t.span.clone())), span: t.span }),
             TokenKind::Minus | TokenKind::Plus => {
+                self.pos -= 1;
+                self.operator()?;
+                self.pos += 1;
                 let inner = self.factor(depth + 1)?;
                 let span = t.span.start..inner.span.end;
                 if t.kind == TokenKind::Plus {
