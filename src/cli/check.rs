@@ -145,6 +145,21 @@ fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
     let _ = out.flush();
 }
 
+/// One `{"type":"command",...}` JSON line.
+#[derive(serde::Serialize)]
+struct CommandLine<'a> {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    line: usize,
+    col: usize,
+    text: &'a str,
+    depth: usize,
+    time: f64,
+    duration: f64,
+    result: &'a str,
+    ok: bool,
+}
+
 /// Prints the run as it happens.
 struct Printer<'w, W: Write> {
     json: bool,
@@ -176,11 +191,22 @@ impl<W: Write> Sink for Printer<'_, W> {
     fn done(&mut self, cmd: &Command, o: &Outcome) {
         let pending = std::mem::take(&mut self.pending);
         if self.json {
-            let v = json!({
-                "type": "command", "line": cmd.line, "col": cmd.col, "text": cmd.text, "depth": cmd.depth,
-                "time": round3(cmd.time), "duration": round3(o.duration), "result": o.result, "ok": o.ok,
-            });
-            let _ = writeln!(self.out, "{v}");
+            // Written straight from a borrowed struct: the line of every
+            // executed command, up to --max-commands of them, without a tree.
+            let line = CommandLine {
+                kind: "command",
+                line: cmd.line,
+                col: cmd.col,
+                text: cmd.text,
+                depth: cmd.depth,
+                time: round3(cmd.time),
+                duration: round3(o.duration),
+                result: &o.result,
+                ok: o.ok,
+            };
+            if serde_json::to_writer(&mut *self.out, &line).is_ok() {
+                let _ = writeln!(self.out);
+            }
         } else {
             let result = if o.ok {
                 o.result.clone()
