@@ -206,6 +206,7 @@ pub struct RunSetup<'a> {
     pub same_scheme: bool,
     pub planner: Planner<'a>,
     pub inputs: &'a Inputs,
+    /// Bounds of the run (brought into their hard ranges).
     pub limits: Limits,
 }
 
@@ -222,7 +223,7 @@ impl<'a> Machine<'a> {
             same_scheme: setup.same_scheme,
             planner: setup.planner,
             inputs: setup.inputs,
-            limits: setup.limits,
+            limits: setup.limits.clamped(),
             reported: 0,
             q: setup.chain.home(),
             t: 0.0,

@@ -42,6 +42,17 @@ impl Limits {
         check_problems(self.problems)?;
         Ok(())
     }
+
+    /// Every bound brought into its hard range (a NaN time: the default),
+    /// so that no value given to the library can switch a limit off.
+    pub fn clamped(self) -> Limits {
+        let time = if self.time.is_nan() { Limits::default().time } else { self.time };
+        Limits {
+            commands: self.commands.clamp(*Limits::COMMANDS.start(), *Limits::COMMANDS.end()),
+            time: time.clamp(*Limits::TIME.start(), *Limits::TIME.end()),
+            problems: self.problems.clamp(*Limits::PROBLEMS.start(), *Limits::PROBLEMS.end()),
+        }
+    }
 }
 
 impl Default for Limits {
@@ -93,7 +104,7 @@ pub fn check(program: &Program, limits: &Limits) -> Vec<Diagnostic> {
     let mut w = Walker {
         subs: program.subs.iter().map(|s| (s.name.key.as_str(), s)).collect(),
         memo: HashMap::new(),
-        limits,
+        limits: limits.clamped(),
         diags: Vec::new(),
         commands_reported: false,
         time_reported: false,
@@ -102,18 +113,18 @@ pub fn check(program: &Program, limits: &Limits) -> Vec<Diagnostic> {
     w.diags
 }
 
-struct Walker<'p, 'l> {
+struct Walker<'p> {
     subs: HashMap<&'p str, &'p Sub>,
     /// Each SUB's work, once known (None while being walked: recursion,
     /// reported by the checks, counts as nothing).
     memo: HashMap<&'p str, Option<Work>>,
-    limits: &'l Limits,
+    limits: Limits,
     diags: Vec<Diagnostic>,
     commands_reported: bool,
     time_reported: bool,
 }
 
-impl<'p> Walker<'p, '_> {
+impl<'p> Walker<'p> {
     fn body(&mut self, body: &'p [Stmt]) -> Work {
         let mut total = Work::default();
         for st in body {
@@ -290,5 +301,8 @@ mod tests {
         assert!(Limits { time: f64::NAN, ..Limits::default() }.validate().is_err());
         assert!(Limits { time: f64::INFINITY, ..Limits::default() }.validate().is_err());
         assert_eq!(check_problems(0), Err("0 is outside 1..=1000000 problems".into()));
+        let off = Limits { commands: u64::MAX, time: f64::INFINITY, problems: 0 }.clamped();
+        assert_eq!(off, Limits { commands: 1_000_000_000, time: 31_536_000.0, problems: 1 });
+        assert_eq!(Limits { time: f64::NAN, ..Limits::default() }.clamped(), Limits::default());
     }
 }
