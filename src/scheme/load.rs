@@ -109,13 +109,20 @@ pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
 
 /// Turns field-path problems into diagnostics with spans.
 pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
+    let uses_matrix =
+        ron_tree::parse(&source.text).as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
+    locate(source, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
+}
+
+/// Field-path problems of any RON file (scheme, catalogue, positions) as
+/// diagnostics pointing at the text of each field; `map` rewrites a path
+/// into the file's own layout first.
+pub fn locate(source: &Source, problems: Vec<validate::Problem>, map: impl Fn(&FieldPath) -> FieldPath) -> Report {
     let tree = ron_tree::parse(&source.text);
-    let uses_matrix = tree.as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
     let items = problems
         .into_iter()
         .map(|p| {
-            let path = if uses_matrix { matrix_path(&p.path) } else { p.path.clone() };
-            let span = tree.as_ref().map(|t| t.locate(&path).span.clone()).unwrap_or(0..0);
+            let span = tree.as_ref().map(|t| t.locate(&map(&p.path)).span.clone()).unwrap_or(0..0);
             Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
         })
         .collect();

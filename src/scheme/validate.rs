@@ -9,6 +9,41 @@ use super::Scheme;
 /// The most drives one TMCL bus carries (the paper's 8 controllers).
 pub const MAX_ACTUATED: usize = 8;
 
+/// Largest coordinate or size (mm) a scheme or catalogue may give: 10 m,
+/// far beyond any arm of these modules, so a typo (or NaN, 1e308) is caught
+/// where it is read instead of turning FK and the collision checks to NaN.
+pub const MAX_LENGTH: f64 = 10_000.0;
+
+/// Largest tool rotation angle (deg).
+pub const MAX_ANGLE: f64 = 360.0;
+
+/// Largest collision distance (mm) a scheme may ask for.
+pub const MAX_CLEARANCE: f64 = 1_000.0;
+
+/// The program's I/O numbers (`OUT n`, `IN n`).
+pub const IO_NUMBERS: std::ops::RangeInclusive<u32> = 1..=64;
+
+/// A number as a message shows it: huge and tiny ones in e-notation, so
+/// `1e308` is not printed as 309 digits.
+#[derive(Debug, Clone, Copy)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e9).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
+/// True when `v` is a finite number in `lo..=hi`.
+pub fn in_range(v: f64, lo: f64, hi: f64) -> bool {
+    v.is_finite() && v >= lo && v <= hi
+}
+
 /// One step of a path into the scheme's RON tree.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Seg {
@@ -59,7 +94,7 @@ pub struct Problem {
     pub help: String,
 }
 
-fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
+pub fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
     Problem { code, message, path, help }
 }
 
@@ -183,6 +218,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let range = format!("{}..{} {unit}", j.min, j.max);
         if let Some(min) = o.min {
             if !(min >= j.min && min <= j.max) {
+                let min = Num(min);
                 out.push(problem(
                     "E0309",
                     at.clone().f("min"),
@@ -193,6 +229,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
         if let Some(max) = o.max {
             if !(max >= j.min && max <= j.max) {
+                let max = Num(max);
                 out.push(problem(
                     "E0309",
                     at.clone().f("max"),
@@ -254,6 +291,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             for (jn0, v) in scheme.home.iter().enumerate() {
                 if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                     if !(*v >= min && *v <= max) {
+                        let v = Num(*v);
                         out.push(problem(
                             "E0312",
                             FieldPath::field("home").i(jn0),
@@ -294,23 +332,46 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
     }
 
+    // Tool offset and rotation: finite and physical.
+    let tool = FieldPath::field("tool");
+    for (k, v) in scheme.tool.offset.iter().enumerate() {
+        if !in_range(*v, -MAX_LENGTH, MAX_LENGTH) {
+            let v = Num(*v);
+            out.push(problem(
+                "E0325",
+                tool.clone().f("offset").i(k),
+                format!("tool offset {} is {v} mm", ["x", "y", "z"][k]),
+                format!("a tool offset is a finite length in -{MAX_LENGTH}..{MAX_LENGTH} mm"),
+            ));
+        }
+    }
+    for (k, v) in scheme.tool.rpy.iter().enumerate() {
+        if !in_range(*v, -MAX_ANGLE, MAX_ANGLE) {
+            let v = Num(*v);
+            out.push(problem(
+                "E0325",
+                tool.clone().f("rpy").i(k),
+                format!("tool rotation {} is {v} deg", ["rx", "ry", "rz"][k]),
+                format!("a tool rotation is a finite angle in -{MAX_ANGLE}..{MAX_ANGLE} deg"),
+            ));
+        }
+    }
+
     // Collision settings and the work cell.
     let col = FieldPath::field("collision");
-    if scheme.collision.min_centre_distance.is_nan() || scheme.collision.min_centre_distance < 0.0 {
-        out.push(problem(
-            "E0317",
-            col.clone().f("min_centre_distance"),
-            "min_centre_distance must not be negative".into(),
-            "a distance in mm, e.g. 70".into(),
-        ));
-    }
-    if scheme.collision.clearance.is_nan() || scheme.collision.clearance < 0.0 {
-        out.push(problem(
-            "E0317",
-            col.clone().f("clearance"),
-            "clearance must not be negative".into(),
-            "a distance in mm, e.g. 2".into(),
-        ));
+    for (field, v, example) in [
+        ("min_centre_distance", scheme.collision.min_centre_distance, 70),
+        ("clearance", scheme.collision.clearance, 2),
+    ] {
+        if !in_range(v, 0.0, MAX_CLEARANCE) {
+            let v = Num(v);
+            out.push(problem(
+                "E0317",
+                col.clone().f(field),
+                format!("{field} is {v} mm"),
+                format!("a distance in 0..{MAX_CLEARANCE} mm, e.g. {example}"),
+            ));
+        }
     }
     let n = scheme.modules.len();
     for (k, (a, b)) in scheme.collision.allowed.iter().enumerate() {
@@ -324,12 +385,14 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
     }
     for (k, o) in scheme.obstacles.iter().enumerate() {
-        if !shape_ok(&o.shape) {
+        let at = FieldPath::field("obstacles").i(k).f("shape");
+        let bad = shape_numbers(&o.shape, &format!("obstacle `{}`", o.name), at.clone(), "E0325", &mut out);
+        if let Some(path) = shape_flaw(&o.shape, at).filter(|_| !bad) {
             out.push(problem(
                 "E0320",
-                FieldPath::field("obstacles").i(k).f("shape"),
-                format!("obstacle `{}` has a non-positive size or radius", o.name),
-                "sizes and radii are positive mm".into(),
+                path,
+                format!("obstacle `{}` has a non-positive size or radius, or no length", o.name),
+                "sizes and radii are positive mm; a cylinder's `from` and `to` differ".into(),
             ));
         }
     }
@@ -348,11 +411,71 @@ fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Opt
     Some((ov.and_then(|o| o.min).unwrap_or(j.min), ov.and_then(|o| o.max).unwrap_or(j.max), unit))
 }
 
-fn shape_ok(s: &Shape) -> bool {
+/// Every number of a shape (`what`, e.g. "obstacle `table`") finite and
+/// within [`MAX_LENGTH`] (`code`, at the exact coordinate); true when one
+/// is not.
+pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: &'static str, out: &mut Vec<Problem>) -> bool {
+    let before = out.len();
+    let point = |field: &'static str, p: &[f64; 3], out: &mut Vec<Problem>| {
+        for (k, v) in p.iter().enumerate() {
+            if !in_range(*v, -MAX_LENGTH, MAX_LENGTH) {
+                let v = Num(*v);
+                out.push(problem(
+                    code,
+                    at.clone().f(field).i(k),
+                    format!("{what}: {field} {} is {v} mm", ["x", "y", "z"][k]),
+                    format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
+                ));
+            }
+        }
+    };
+    let size = |field: &'static str, v: f64, path: FieldPath, out: &mut Vec<Problem>| {
+        // Zero and negative sizes have their own rule (E0320).
+        if !(v.is_finite() && v <= MAX_LENGTH) {
+            let v = Num(v);
+            out.push(problem(
+                code,
+                path,
+                format!("{what}: {field} is {v} mm"),
+                format!("sizes and radii are positive mm, at most {MAX_LENGTH}"),
+            ));
+        }
+    };
     match s {
-        Shape::Box { size, .. } => size.iter().all(|v| *v > 0.0),
-        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => *radius > 0.0 && from != to,
-        Shape::Sphere { radius, .. } => *radius > 0.0,
+        Shape::Box { center, size: sz } => {
+            point("center", center, out);
+            for (k, v) in sz.iter().enumerate() {
+                size("size", *v, at.clone().f("size").i(k), out);
+            }
+        }
+        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
+            point("from", from, out);
+            point("to", to, out);
+            size("radius", *radius, at.clone().f("radius"), out);
+        }
+        Shape::Sphere { center, radius } => {
+            point("center", center, out);
+            size("radius", *radius, at.clone().f("radius"), out);
+        }
+    }
+    out.len() > before
+}
+
+/// The field of `s` (under `at`) that breaks "sizes and radii are
+/// positive, cylinders and capsules have a length", if any.
+pub fn shape_flaw(s: &Shape, at: FieldPath) -> Option<FieldPath> {
+    match s {
+        Shape::Box { size, .. } => size.iter().position(|v| !(*v > 0.0)).map(|k| at.f("size").i(k)),
+        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
+            if !(*radius > 0.0) {
+                Some(at.f("radius"))
+            } else if from == to {
+                Some(at.f("to"))
+            } else {
+                None
+            }
+        }
+        Shape::Sphere { radius, .. } => (!(*radius > 0.0)).then(|| at.f("radius")),
     }
 }
 
@@ -365,6 +488,14 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
         let mut seen: Vec<u32> = Vec::new();
         for (k, p) in ports.iter().enumerate() {
             let at = io.clone().f(field).i(k);
+            if !IO_NUMBERS.contains(&p.n) {
+                out.push(problem(
+                    "E0326",
+                    at.clone().f("n"),
+                    format!("{what} number {} is not in 1..64", p.n),
+                    format!("programs use {what}s 1..64 (`OUT n`, `IN n`)"),
+                ));
+            }
             if !bus.contains(&p.drive) {
                 out.push(problem(
                     "E0321",
