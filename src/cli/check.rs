@@ -9,7 +9,7 @@ use serde_json::json;
 use crate::diag::{Diagnostic, Report, Severity};
 use crate::exit;
 use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
-use crate::program::{codes, CheckEnv, Positions};
+use crate::program::{codes, CheckEnv};
 
 use super::args::CheckArgs;
 use super::{Context, Failure};
@@ -19,25 +19,14 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let source = ctx.read(&a.program)?;
     let (program, mut diags) = crate::program::parse(&source.text);
 
-    let pos_path =
-        Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
-    let positions = match &pos_path {
-        None => Positions::for_scheme(&scheme),
-        Some(p) => match super::context::read_positions(p)? {
-            Ok(pos) => pos,
-            Err(e) => {
-                let mut d = Diagnostic::error(codes::POSITIONS_FILE, format!("positions file {}:{e}", p.display()))
-                        .help("a positions file is RON: (scheme: \"..\", matrix: [[..],[..],[..]], arrays: {\"NAME\": [Some((joints: [..], world: (x, y, z, rx, ry, rz))), None]})");
-                if let Some((_, span)) = &program.uses {
-                    d = d.at(span.clone()).label("named here");
-                } else {
-                    d = d.place("--positions");
-                }
-                diags.push(d);
-                Positions::for_scheme(&scheme)
-            }
-        },
-    };
+    let positions = super::context::read_positions(
+        a.positions.as_deref(),
+        &source,
+        &a.program,
+        program.uses.as_ref(),
+        &scheme,
+        &chain,
+    )?;
     let same_scheme = positions.matches(&scheme);
     if !same_scheme {
         let mut d = Diagnostic::warning(

@@ -21,6 +21,9 @@ pub enum Failure {
     Invalid(Box<Report>),
     /// Input found wrong, plain message (exit 1).
     Wrong(String),
+    /// A file named in an input cannot be read: usage error (exit 2) with
+    /// a located diagnostic at the place that names it.
+    UnreadableAt(Box<Report>),
 }
 
 pub struct Context {
@@ -95,6 +98,10 @@ impl Context {
                 self.print_report(&r);
                 exit::INVALID
             }
+            Failure::UnreadableAt(r) => {
+                self.print_report(&r);
+                exit::USAGE
+            }
             Failure::Wrong(m) => {
                 if self.json() {
                     println!("{}", serde_json::json!({ "error": m }));
@@ -146,12 +153,48 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
     Ok(q)
 }
 
-/// Reads the positions file at `path`: unreadable is a usage error; the
-/// parse result is left to the caller, which reports it in its own way.
-pub fn read_positions(path: &Path) -> Result<Result<crate::program::Positions, String>, Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Usage(format!("cannot read positions file {}: {e}", path.display())))?;
-    Ok(crate::program::Positions::parse(&text))
+/// The positions file of a program, as every command loads it: `--positions`
+/// when given, else the program's `USES "file"` (relative to the program),
+/// else an empty one for the scheme. Checked against the scheme by the
+/// library's one loader: content errors are located in the positions file
+/// (exit 1); an unreadable file is a usage error (exit 2), located at the
+/// `USES` line when the program names it.
+pub fn read_positions(
+    explicit: Option<&Path>,
+    program: &Source,
+    program_path: &Path,
+    uses: Option<&(String, std::ops::Range<usize>)>,
+    scheme: &Scheme,
+    chain: &Chain,
+) -> Result<crate::program::Positions, Failure> {
+    use crate::program::Positions;
+    let Some(path) = Positions::path_for(explicit, program_path, uses.map(|(f, _)| f.as_str())) else {
+        return Ok(Positions::for_scheme(scheme));
+    };
+    let named_at = uses.filter(|_| explicit.is_none()).map(|(_, span)| (program, span.clone()));
+    load_positions(&path, named_at, scheme, chain)
+}
+
+/// Loads and checks the positions file at `path` for `scheme`; `named_at`
+/// is the program text that names it, where an unreadable file is reported.
+pub fn load_positions(
+    path: &Path,
+    named_at: Option<(&Source, std::ops::Range<usize>)>,
+    scheme: &Scheme,
+    chain: &Chain,
+) -> Result<crate::program::Positions, Failure> {
+    use crate::program::positions::LoadError;
+    crate::program::Positions::load_for(path, Some((scheme, chain))).map_err(|e| match (e, named_at) {
+        (LoadError::Invalid(r), _) => Failure::Invalid(r),
+        (LoadError::Unreadable(m), Some((program, span))) => {
+            let d = crate::diag::Diagnostic::error(crate::program::codes::POSITIONS_FILE, m)
+                .at(span)
+                .label("named here")
+                .help("check the file name (relative to the program's directory), or give --positions FILE");
+            Failure::UnreadableAt(Box::new(Report::new(program.clone(), vec![d])))
+        }
+        (LoadError::Unreadable(m), None) => Failure::Usage(m),
+    })
 }
 
 /// Reads `--inputs`; without it every awaited input arrives at once.

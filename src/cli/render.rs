@@ -15,7 +15,7 @@ use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::program::inputs::Inputs;
 use crate::program::interp::{Machine, RunSetup};
-use crate::program::{CheckEnv, Positions};
+use crate::program::CheckEnv;
 use crate::render::gif::GifWriter;
 use crate::render::program::Recorder;
 use crate::render::{self, Arm, Options, RenderError, Shot, View};
@@ -254,12 +254,8 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     let (catalog, scheme, chain) = ctx.scheme(&a.schemes[0])?;
     let source = ctx.read(prog)?;
     let (program, mut diags) = crate::program::parse(&source.text);
-    let pos_path = Positions::path_for(a.positions.as_deref(), prog, program.uses.as_ref().map(|(f, _)| f.as_str()));
-    let positions = match &pos_path {
-        None => Positions::for_scheme(&scheme),
-        Some(p) => super::context::read_positions(p)?
-            .map_err(|e| Failure::Wrong(format!("positions file {}:{e}", p.display())))?,
-    };
+    let positions =
+        super::context::read_positions(a.positions.as_deref(), &source, prog, program.uses.as_ref(), &scheme, &chain)?;
     let same_scheme = positions.matches(&scheme);
     let inputs = Inputs::default();
     diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));

@@ -14,7 +14,6 @@ use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
 use crate::program::interp::{Command, IoEvent, Outcome, Problem, Sink};
-use crate::program::Positions;
 use crate::scheme::{Io, IoPort};
 
 use super::bus::{catch_signals, open, print_report, PortArgs};
@@ -57,13 +56,14 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     }
     let source = ctx.read(&a.program)?;
     let (program, _) = crate::program::parse(&source.text);
-    let pos_path =
-        Positions::path_for(a.positions.as_deref(), &a.program, program.uses.as_ref().map(|(f, _)| f.as_str()));
-    let positions = match &pos_path {
-        None => Positions::for_scheme(&scheme),
-        Some(p) => super::context::read_positions(p)?
-            .map_err(|e| Failure::Usage(format!("positions file {}: {e}", p.display())))?,
-    };
+    let positions = super::context::read_positions(
+        a.positions.as_deref(),
+        &source,
+        &a.program,
+        program.uses.as_ref(),
+        &scheme,
+        &chain,
+    )?;
 
     let inputs = super::context::read_inputs(a.inputs.as_deref())?;
 

@@ -82,6 +82,10 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         eprintln!("note: the program declares no COORD arrays; `coord NAME` creates one");
     }
     let path = default_positions(a, uses.as_deref());
+    if path.exists() {
+        // The same checks and reports as check, run and render.
+        super::context::load_positions(&path, None, &scheme, &chain)?;
+    }
     let mut pendant =
         Pendant::new(catalog, scheme, chain.clone(), declared, Some(path.clone())).map_err(|e| Failure::Usage(e.0))?;
     if a.joints.is_some() {

@@ -6,12 +6,39 @@
 //! after every HOLD.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::diag::{Diagnostic, Report, Source};
 use crate::kinematics::{Chain, Pose};
+use crate::ron_tree::{self, Kind, Node};
+use crate::scheme::validate::{in_range, Num, MAX_LENGTH};
 use crate::scheme::{matrix::Matrix, Scheme};
+
+/// Stable codes of positions-file content (syntax and types are E01xx,
+/// like every RON file).
+pub mod codes {
+    /// An element's joint count differs from the scheme it was taught on.
+    pub const JOINT_COUNT: &str = "E0401";
+    /// A joint value or world coordinate is not finite or not physical.
+    pub const BAD_NUMBER: &str = "E0402";
+}
+
+/// Largest joint value (deg or mm) a positions file may hold.
+pub const MAX_JOINT: f64 = MAX_LENGTH;
+/// Largest world angle (deg) a positions file may hold.
+pub const MAX_ANGLE: f64 = 360.0;
+
+/// Why a positions file could not be used.
+#[derive(Debug, Clone)]
+pub enum LoadError {
+    /// It cannot be read (not there, no permission, not UTF-8).
+    Unreadable(String),
+    /// It was read and found wrong: located diagnostics in the file.
+    Invalid(Box<Report>),
+}
 
 /// One taught position.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,14 +77,104 @@ impl Positions {
         Positions { scheme: scheme.name.clone(), matrix: Matrix::of(scheme).rows().to_vec(), arrays: BTreeMap::new() }
     }
 
-    /// Parses RON text; the error carries line:col.
+    /// Parses RON text and checks every number; the error is the first
+    /// problem as `line:col: message`.
     pub fn parse(text: &str) -> Result<Positions, String> {
-        ron::from_str(text).map_err(|e| format!("{}:{}: {}", e.position.line, e.position.col, e.code))
+        Positions::read(&Source::new("", text), None).map_err(|r| {
+            let d = &r.items[0];
+            let (l, c) = d.span.as_ref().map_or((1, 1), |s| r.source.line_col(s.start));
+            format!("{l}:{c}: [{}] {}", d.code, d.message)
+        })
     }
 
+    /// Reads a positions file (the teach pendant's loader); the error is
+    /// `file:line:col: message` or why it cannot be read.
     pub fn load(path: &Path) -> Result<Positions, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        Positions::parse(&text).map_err(|e| format!("{}:{e}", path.display()))
+        Positions::load_for(path, None).map_err(|e| match e {
+            LoadError::Unreadable(m) => m,
+            LoadError::Invalid(r) => {
+                let d = &r.items[0];
+                format!("{}: [{}] {}", r.location(d), d.code, d.message)
+            }
+        })
+    }
+
+    /// The one loader of positions files every command uses: reads `path`
+    /// and checks it with [`Positions::read`] against the scheme and chain
+    /// it will run on, when given.
+    pub fn load_for(path: &Path, on: Option<(&Scheme, &Chain)>) -> Result<Positions, LoadError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| LoadError::Unreadable(format!("cannot read positions file {}: {e}", path.display())))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            LoadError::Unreadable(format!(
+                "positions file {} is not UTF-8 text (byte {})",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ))
+        })?;
+        Positions::read(&Source::new(path.display().to_string(), text), on)
+            .map_err(|r| LoadError::Invalid(Box::new(r)))
+    }
+
+    /// Parses positions text with located diagnostics: RON syntax and
+    /// types (E01xx), every joint value and world coordinate finite and
+    /// physical (E0402), and, when the file was taught on the scheme it is
+    /// used with (same matrix), every taught element with one value per
+    /// joint (E0401). On another matrix the joint values are not used (the
+    /// world poses are, with warning E0520), so their count is not checked.
+    pub fn read(source: &Source, on: Option<(&Scheme, &Chain)>) -> Result<Positions, Report> {
+        let positions: Positions = crate::ron_file::parse(source)?;
+        let tree = ron_tree::parse(&source.text);
+        let dof = on.filter(|(scheme, _)| positions.matches(scheme)).map(|(_, chain)| chain.dof());
+        let mut items = Vec::new();
+        for (name, elements) in &positions.arrays {
+            for (i, t) in elements.iter().enumerate() {
+                let Some(t) = t else { continue };
+                let at = |field: Option<&str>, k: Option<usize>| element_span(tree.as_ref(), name, i, field, k);
+                let element = format!("{name}[{}]", i + 1);
+                if let Some(dof) = dof.filter(|d| *d != t.joints.len()) {
+                    items.push(
+                        Diagnostic::error(
+                            codes::JOINT_COUNT,
+                            format!("{element} has {} joint values, the scheme has {dof} joints", t.joints.len()),
+                        )
+                        .at(at(Some("joints"), None))
+                        .label(format!("{element}.joints"))
+                        .help(format!("give {dof} values (deg / mm), or re-teach {element} with the pendant (HOLD)")),
+                    );
+                }
+                for (k, v) in t.joints.iter().enumerate() {
+                    if !in_range(*v, -MAX_JOINT, MAX_JOINT) {
+                        items.push(
+                            Diagnostic::error(
+                                codes::BAD_NUMBER,
+                                format!("{element}: joint J{} is {}", k + 1, Num(*v)),
+                            )
+                            .at(at(Some("joints"), Some(k)))
+                            .label(format!("{element}.joints[{k}]"))
+                            .help(format!("joint values are finite deg / mm in -{MAX_JOINT}..{MAX_JOINT}")),
+                        );
+                    }
+                }
+                for (k, v) in t.world.iter().enumerate() {
+                    let (limit, unit) = if k < 3 { (MAX_LENGTH, "mm") } else { (MAX_ANGLE, "deg") };
+                    if !in_range(*v, -limit, limit) {
+                        let axis = ["x", "y", "z", "rx", "ry", "rz"][k];
+                        items.push(
+                            Diagnostic::error(codes::BAD_NUMBER, format!("{element}: world {axis} is {} {unit}", Num(*v)))
+                                .at(at(Some("world"), Some(k)))
+                                .label(format!("{element}.world[{k}]"))
+                                .help(format!("world {axis} is a finite {unit} value in -{limit}..{limit}")),
+                        );
+                    }
+                }
+            }
+        }
+        if items.is_empty() {
+            Ok(positions)
+        } else {
+            Err(Report::new(source.clone(), items))
+        }
     }
 
     pub fn to_ron(&self) -> String {
@@ -97,6 +214,34 @@ impl Positions {
         let taught =
             Taught { joints: chain.to_user(q), world: [p.xyz[0], p.xyz[1], p.xyz[2], p.rpy[0], p.rpy[1], p.rpy[2]] };
         self.arrays.get_mut(&name.to_ascii_uppercase()).expect("declared")[index - 1] = Some(taught);
+    }
+}
+
+/// The text of `arrays[name][index].field[k]`, or of the nearest
+/// enclosing value the file has (array names are data, not field names,
+/// so this walks the span tree itself).
+fn element_span(tree: Option<&Node>, name: &str, index: usize, field: Option<&str>, k: Option<usize>) -> Range<usize> {
+    let Some(root) = tree else { return 0..0 };
+    let Some(arrays) = field_of(root, "arrays") else { return root.span.clone() };
+    let Some(list) = field_of(arrays, name) else { return arrays.span.clone() };
+    let Some(element) = item(list, index) else { return list.span.clone() };
+    let Some(value) = field.and_then(|f| field_of(element, f)) else { return element.span.clone() };
+    k.and_then(|k| item(value, k)).unwrap_or(value).span.clone()
+}
+
+fn field_of<'a>(node: &'a Node, key: &str) -> Option<&'a Node> {
+    match &node.kind {
+        Kind::Fields(f) => f.iter().find(|(n, _, _)| n == key).map(|(_, _, v)| v),
+        // `Some(...)` wraps one value.
+        Kind::Seq(items) if items.len() == 1 => field_of(&items[0], key),
+        _ => None,
+    }
+}
+
+fn item(node: &Node, i: usize) -> Option<&Node> {
+    match &node.kind {
+        Kind::Seq(items) => items.get(i),
+        _ => None,
     }
 }
 
