@@ -7,15 +7,24 @@ use crate::exit;
 use super::args::CollideArgs;
 use super::{Context, Failure};
 
+/// The range of `--resolution` (mm).
+const RESOLUTION: std::ops::RangeInclusive<f64> = 0.01..=100.0;
+
 pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
     let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
     let q0 = ctx.joints(&chain, a.joints.as_deref())?;
-    if !(a.resolution.is_finite() && a.resolution > 0.0) {
-        return Err(Failure::Usage(format!("--resolution must be a positive number of mm, not {}", a.resolution)));
+    // Finer than 0.01 mm a sweep takes millions of poses (1e-300 never ends).
+    if !(RESOLUTION.contains(&a.resolution)) {
+        return Err(Failure::Usage(format!(
+            "--resolution {}: give the largest point motion between checked poses in {}..{} mm",
+            crate::scheme::validate::Num(a.resolution),
+            RESOLUTION.start(),
+            RESOLUTION.end()
+        )));
     }
     let mut model = CollisionModel::new(&catalog, &scheme, &chain);
     if let Some(to) = &a.to {
-        let q1 = ctx.joints(&chain, Some(to.as_str()))?;
+        let q1 = super::context::joint_values(&chain, Some(to.as_str()), "--to")?;
         let sweep = model.sweep(&q0, &q1, a.resolution);
         let first = sweep.first.as_ref().map(|f| model.report(&f.joints, &f.contacts));
         let report = SweepReport {

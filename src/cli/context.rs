@@ -126,7 +126,17 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
     let Some(text) = text else {
         return Ok(chain.home());
     };
-    let user = crate::kinematics::pose::parse_numbers(text).map_err(|e| Failure::Usage(format!("{flag}: {e}")))?;
+    let ranges = || -> String {
+        let r: Vec<String> = chain
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| format!("J{} {}..{} {}", i + 1, j.to_user(j.min), j.to_user(j.max), j.unit()))
+            .collect();
+        r.join(", ")
+    };
+    let user = crate::kinematics::pose::parse_numbers(text)
+        .map_err(|e| Failure::Usage(format!("{flag}: {e}; the joints' limits: {}", ranges())))?;
     if user.len() != chain.dof() {
         let units: Vec<String> =
             chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect();
@@ -135,6 +145,15 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
             user.len(),
             chain.dof(),
             units.join(", ")
+        )));
+    }
+    // Beyond any joint's travel is not a pose at all: a usage error.
+    if let Some(i) = user.iter().position(|v| v.abs() > crate::scheme::validate::MAX_LENGTH) {
+        return Err(Failure::Usage(format!(
+            "{flag}: J{} = {} is out of range; the joints' limits: {}",
+            i + 1,
+            user[i],
+            ranges()
         )));
     }
     let q = chain.from_user(&user);
@@ -202,5 +221,6 @@ pub fn read_inputs(path: Option<&Path>) -> Result<crate::program::inputs::Inputs
     let Some(p) = path else { return Ok(crate::program::inputs::Inputs::default()) };
     let text = std::fs::read_to_string(p)
         .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
-    crate::program::inputs::Inputs::parse(&text).map_err(|e| Failure::Usage(format!("{}: {e}", p.display())))
+    crate::program::inputs::Inputs::read(&Source::new(p.display().to_string(), text))
+        .map_err(|r| Failure::Invalid(Box::new(r)))
 }

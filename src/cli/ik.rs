@@ -14,6 +14,9 @@ use crate::kinematics::{Chain, Pose};
 use super::args::{IkArgs, MaskAxes};
 use super::{Context, Failure};
 
+/// Most targets `--bench` draws.
+const MAX_BENCH: usize = 1_000_000;
+
 pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     let (_catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
     let axes = match a.mask_axes {
@@ -139,8 +142,9 @@ fn batch(
 }
 
 fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, ms: f64) -> Result<u8, Failure> {
-    if n == 0 {
-        return Err(Failure::Usage("--bench needs at least 1 target".into()));
+    // The targets are drawn up front: a million is minutes of solving already.
+    if !(1..=MAX_BENCH).contains(&n) {
+        return Err(Failure::Usage(format!("--bench {n}: give 1..{MAX_BENCH} targets")));
     }
     let targets = ik_stats::random_targets(chain, n, ik_stats::TARGET_SEED);
     // The budget runs on the thread's CPU time so a loaded machine does not

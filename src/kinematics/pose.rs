@@ -28,11 +28,19 @@ impl Pose {
         )
     }
 
-    /// Parses `x y z rx ry rz` (spaces or commas).
+    /// Parses `x y z rx ry rz` (spaces or commas): positions within
+    /// ±[`MAX_POSITION`] mm, angles within ±[`MAX_ANGLE`] deg.
     pub fn parse(text: &str) -> Result<Pose, String> {
         let v = parse_numbers(text)?;
         if v.len() != 6 {
             return Err(format!("a pose has 6 numbers `x y z rx ry rz` (mm, deg), found {}", v.len()));
+        }
+        for (k, x) in v.iter().enumerate() {
+            let (limit, unit) = if k < 3 { (MAX_POSITION, "mm") } else { (MAX_ANGLE, "deg") };
+            if x.abs() > limit {
+                let name = ["x", "y", "z", "rx", "ry", "rz"][k];
+                return Err(format!("{name} = {x} {unit} is out of range: give {name} in -{limit}..{limit} {unit}"));
+            }
         }
         Ok(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] })
     }
@@ -56,11 +64,27 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
-/// Parses a list of numbers separated by spaces and/or commas.
+/// Largest position (mm) of a pose typed by the user: 10 m.
+pub const MAX_POSITION: f64 = 10_000.0;
+
+/// Largest rotation angle (deg) of a pose typed by the user.
+pub const MAX_ANGLE: f64 = 360.0;
+
+/// Largest magnitude of any number typed by the user (mm, deg): beyond
+/// every joint limit, pose and view, so NaN, inf and 1e308 never reach
+/// the kinematics.
+pub const MAX_NUMBER: f64 = 1_000_000.0;
+
+/// Parses a list of numbers separated by spaces and/or commas, each finite
+/// and within ±[`MAX_NUMBER`].
 pub fn parse_numbers(text: &str) -> Result<Vec<f64>, String> {
     text.split(|c: char| c.is_whitespace() || c == ',')
         .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{t}` is not a number")))
+        .map(|t| match t.parse::<f64>() {
+            Ok(v) if v.is_finite() && v.abs() <= MAX_NUMBER => Ok(v),
+            Ok(_) => Err(format!("`{t}` is out of range: numbers are finite, within -{MAX_NUMBER}..{MAX_NUMBER}")),
+            Err(_) => Err(format!("`{t}` is not a number")),
+        })
         .collect()
 }
 
@@ -159,6 +183,18 @@ pub fn post_translate_x(m: &mut Iso, d: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_are_finite_and_bounded() {
+        assert_eq!(parse_numbers("1, -2.5 3e2").unwrap(), vec![1.0, -2.5, 300.0]);
+        for bad in ["NaN", "inf", "-inf", "1e308", "1000001"] {
+            let e = parse_numbers(bad).unwrap_err();
+            assert!(e.contains("-1000000..1000000"), "{bad}: {e}");
+        }
+        assert!(Pose::parse("10001 0 0 0 0 0").unwrap_err().contains("-10000..10000 mm"));
+        assert!(Pose::parse("0 0 0 0 361 0").unwrap_err().contains("-360..360 deg"));
+        assert!(Pose::parse("300 0 200 180 0 -90").is_ok());
+    }
 
     #[test]
     fn rpy_round_trip() {
