@@ -65,7 +65,8 @@ fn nan_and_huge_tool_offsets_are_refused_at_the_offset() {
         assert!(!fk.stdout.contains("NaN"), "{}", fk.stdout);
         assert!(run(&["collide", &file]).stderr.contains("E0325"));
         let prog = write(&dir, "p.prg", "MOVEL W(0, 200, 300, 0, 0, 0)\n");
-        let check = modarm().args(["check", &file, &prog]).timeout(std::time::Duration::from_secs(30)).output().unwrap();
+        let check =
+            modarm().args(["check", &file, &prog]).timeout(std::time::Duration::from_secs(30)).output().unwrap();
         assert_eq!(check.status.code(), Some(1));
         assert!(String::from_utf8_lossy(&check.stderr).contains("E0325"));
     }
@@ -77,7 +78,12 @@ fn nan_and_huge_tool_offsets_are_refused_at_the_offset() {
 #[test]
 fn every_scheme_number_is_finite_and_physical() {
     let cases = [
-        ("tool: (place: 1, offset: (0, 0, 50))", "tool: (place: 1, offset: (0, 0, 50), rpy: (0, inf, 0))", "inf", "E0325"),
+        (
+            "tool: (place: 1, offset: (0, 0, 50))",
+            "tool: (place: 1, offset: (0, 0, 50), rpy: (0, inf, 0))",
+            "inf",
+            "E0325",
+        ),
         ("home: [0, 30, 30],", "home: [0, 30, 30], collision: (clearance: 1e308),", "1e308", "E0317"),
         ("home: [0, 30, 30],", "home: [0, 30, 30], collision: (min_centre_distance: NaN),", "NaN", "E0317"),
         (
@@ -190,7 +196,8 @@ fn a_positions_element_with_the_wrong_joint_count_is_an_error_in_every_command()
     // used, warning E0520), so their count is no error.
     let (prog, _) = pick_place(&dir, PICK2, "joints: [0.000, 80.000]");
     let pos = dir.path().join("pick_place.positions.ron");
-    let text = std::fs::read_to_string(&pos).unwrap().replacen("[1, 2, 1, 2, 1, 1, 1, 1]", "[1, 2, 1, 2, 1, 1, 1, 2]", 1);
+    let text =
+        std::fs::read_to_string(&pos).unwrap().replacen("[1, 2, 1, 2, 1, 1, 1, 1]", "[1, 2, 1, 2, 1, 1, 1, 2]", 1);
     std::fs::write(&pos, text).unwrap();
     let o = run(&["check", "schemes/arm6.ron", &prog]);
     assert!(o.stderr.contains("warning[E0520]"), "{}", o.stderr);
@@ -204,13 +211,21 @@ fn non_finite_positions_values_are_located_errors() {
     let (l, c) = line_col(&pos, "NaN");
     let o = run(&["check", "schemes/arm6.ron", &prog]);
     assert_eq!(o.code, 1, "{}", o.stderr);
-    assert!(o.stderr.contains(&format!("pick_place.positions.ron:{l}:{c}: PICK[2]: world x is NaN mm")), "{}", o.stderr);
+    assert!(
+        o.stderr.contains(&format!("pick_place.positions.ron:{l}:{c}: PICK[2]: world x is NaN mm")),
+        "{}",
+        o.stderr
+    );
     assert!(o.stderr.contains("error[E0402]"));
     let (prog, pos) = pick_place(&dir, PICK2, "joints: [0.000, 1e308, 80.000, 0.000, -20.000, 0.000]");
     let (l, c) = line_col(&pos, "1e308");
     let o = run(&["run", "schemes/arm6.ron", &prog, "--port", "/nonexistent/port"]);
     assert_eq!(o.code, 1, "{}", o.stderr);
-    assert!(o.stderr.contains(&format!("pick_place.positions.ron:{l}:{c}: PICK[2]: joint J2 is 1e308")), "{}", o.stderr);
+    assert!(
+        o.stderr.contains(&format!("pick_place.positions.ron:{l}:{c}: PICK[2]: joint J2 is 1e308")),
+        "{}",
+        o.stderr
+    );
 }
 
 #[test]
@@ -226,7 +241,11 @@ fn an_unreadable_uses_file_is_reported_at_the_uses_line() {
     ] {
         let o = run(&args);
         assert_eq!(o.code, 2, "{args:?}: {}", o.stderr);
-        assert!(o.stderr.contains(&format!("error[E0523]: {prog}:2:1: cannot read positions file")), "{args:?}: {}", o.stderr);
+        assert!(
+            o.stderr.contains(&format!("error[E0523]: {prog}:2:1: cannot read positions file")),
+            "{args:?}: {}",
+            o.stderr
+        );
     }
     // Given with --positions it is an ordinary usage error.
     let o = run(&["check", "schemes/arm6.ron", &prog, "--positions", "/nonexistent/p.ron"]);

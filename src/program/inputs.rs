@@ -148,7 +148,8 @@ mod tests {
 
     #[test]
     fn every_bad_line_is_located() {
-        let r = Inputs::read(&Source::new("in.txt", "1 IN 3 ON\nNaN IN 0 ON ; x\n1e300 IN 2 MAYBE\n2 IN 3\n")).unwrap_err();
+        let r =
+            Inputs::read(&Source::new("in.txt", "1 IN 3 ON\nNaN IN 0 ON ; x\n1e300 IN 2 MAYBE\n2 IN 3\n")).unwrap_err();
         let got: Vec<_> = r
             .items
             .iter()

@@ -112,8 +112,7 @@ impl Positions {
                 e.utf8_error().valid_up_to()
             ))
         })?;
-        Positions::read(&Source::new(path.display().to_string(), text), on)
-            .map_err(|r| LoadError::Invalid(Box::new(r)))
+        Positions::read(&Source::new(path.display().to_string(), text), on).map_err(|r| LoadError::Invalid(Box::new(r)))
     }
 
     /// Parses positions text with located diagnostics: RON syntax and
@@ -146,13 +145,10 @@ impl Positions {
                 for (k, v) in t.joints.iter().enumerate() {
                     if !in_range(*v, -MAX_JOINT, MAX_JOINT) {
                         items.push(
-                            Diagnostic::error(
-                                codes::BAD_NUMBER,
-                                format!("{element}: joint J{} is {}", k + 1, Num(*v)),
-                            )
-                            .at(at(Some("joints"), Some(k)))
-                            .label(format!("{element}.joints[{k}]"))
-                            .help(format!("joint values are finite deg / mm in -{MAX_JOINT}..{MAX_JOINT}")),
+                            Diagnostic::error(codes::BAD_NUMBER, format!("{element}: joint J{} is {}", k + 1, Num(*v)))
+                                .at(at(Some("joints"), Some(k)))
+                                .label(format!("{element}.joints[{k}]"))
+                                .help(format!("joint values are finite deg / mm in -{MAX_JOINT}..{MAX_JOINT}")),
                         );
                     }
                 }
@@ -161,10 +157,13 @@ impl Positions {
                     if !in_range(*v, -limit, limit) {
                         let axis = ["x", "y", "z", "rx", "ry", "rz"][k];
                         items.push(
-                            Diagnostic::error(codes::BAD_NUMBER, format!("{element}: world {axis} is {} {unit}", Num(*v)))
-                                .at(at(Some("world"), Some(k)))
-                                .label(format!("{element}.world[{k}]"))
-                                .help(format!("world {axis} is a finite {unit} value in -{limit}..{limit}")),
+                            Diagnostic::error(
+                                codes::BAD_NUMBER,
+                                format!("{element}: world {axis} is {} {unit}", Num(*v)),
+                            )
+                            .at(at(Some("world"), Some(k)))
+                            .label(format!("{element}.world[{k}]"))
+                            .help(format!("world {axis} is a finite {unit} value in -{limit}..{limit}")),
                         );
                     }
                 }

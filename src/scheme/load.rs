@@ -109,8 +109,7 @@ pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
 
 /// Turns field-path problems into diagnostics with spans.
 pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
-    let uses_matrix =
-        ron_tree::parse(&source.text).as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
+    let uses_matrix = ron_tree::parse(&source.text).as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
     locate(source, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
 }
 

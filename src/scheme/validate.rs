@@ -461,13 +461,18 @@ pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: &'static str, o
     out.len() > before
 }
 
+/// Above zero (NaN is not).
+fn positive(v: f64) -> bool {
+    v > 0.0
+}
+
 /// The field of `s` (under `at`) that breaks "sizes and radii are
 /// positive, cylinders and capsules have a length", if any.
 pub fn shape_flaw(s: &Shape, at: FieldPath) -> Option<FieldPath> {
     match s {
-        Shape::Box { size, .. } => size.iter().position(|v| !(*v > 0.0)).map(|k| at.f("size").i(k)),
+        Shape::Box { size, .. } => size.iter().position(|v| !positive(*v)).map(|k| at.f("size").i(k)),
         Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
-            if !(*radius > 0.0) {
+            if !positive(*radius) {
                 Some(at.f("radius"))
             } else if from == to {
                 Some(at.f("to"))
@@ -475,7 +480,7 @@ pub fn shape_flaw(s: &Shape, at: FieldPath) -> Option<FieldPath> {
                 None
             }
         }
-        Shape::Sphere { radius, .. } => (!(*radius > 0.0)).then(|| at.f("radius")),
+        Shape::Sphere { radius, .. } => (!positive(*radius)).then(|| at.f("radius")),
     }
 }
 
