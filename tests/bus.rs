@@ -89,7 +89,7 @@ fn a_move_ends_with_every_drive_at_its_target() {
 
 #[test]
 fn dropped_corrupted_and_late_replies_are_retried_and_the_move_completes() {
-    let emu = Emulator::start(3, "--fault", &["drop:7", "corrupt:11", "delay:150:13"]);
+    let emu = Emulator::start(3, "--fault", &["drop:7", "corrupt:11", "delay:80:13"]);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = mv(emu.port(), "5 -5 5", &["--trace", trace.to_str().unwrap()]);

@@ -93,6 +93,9 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         for p in &errors {
             eprintln!("error[{}]: line {}:{} `{}`: {}", p.kind, p.line, p.col, p.command, p.message);
         }
+        if summary.unreported > 0 {
+            eprintln!("... and {} more problem(s) not shown (see --max-problems)", summary.unreported);
+        }
         eprintln!(
             "not started: the dry run is not clean ({} problem(s); `modarm check` shows the full report); no drive was addressed",
             summary.problems.max(errors.len() as u64)

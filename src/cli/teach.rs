@@ -37,12 +37,18 @@ pub struct TeachArgs {
     /// without it the pendant runs on the kinematic model alone.
     #[arg(long, value_name = "PORT")]
     pub port: Option<String>,
-    /// Baud rate of the bus.
-    #[arg(long, default_value_t = 115_200, requires = "port")]
+    /// Baud rate of the bus, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, requires = "port",
+          value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
     pub baud: u32,
-    /// Reply timeout on the bus, ms.
-    #[arg(long, default_value_t = 100, value_name = "MS", requires = "port")]
+    /// Reply timeout on the bus, 5..=250 ms (as for `modarm run`).
+    #[arg(long, default_value_t = 50, value_name = "MS", requires = "port",
+          value_parser = clap::value_parser!(u64).range(5..=250))]
     pub timeout: u64,
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// at most 250 ms after its first unanswered frame.
+    #[arg(long, default_value_t = 3, requires = "port", value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub retries: u32,
     /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
     /// on the bus the drives' actual positions are used.
     #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
@@ -102,7 +108,13 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
     }
     if let Some(port) = &a.port {
         crate::teach::drives::catch_signals().map_err(Failure::Usage)?;
-        let pa = super::bus::PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: 3, trace: None };
+        let pa = super::bus::PortArgs {
+            port: port.clone(),
+            baud: a.baud,
+            timeout: a.timeout,
+            retries: a.retries,
+            trace: None,
+        };
         let driver = super::bus::open(&pa)?;
         let model = crate::collision::CollisionModel::new(&pendant.catalog, &pendant.scheme, &chain);
         let drives = BusDrives::new(driver, chain, model, port.clone());
