@@ -53,9 +53,7 @@ impl Context {
             return Ok(Source::new("<stdin>", text));
         }
         let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
-        let text = String::from_utf8(bytes)
-            .map_err(|e| Failure::Usage(format!("{name} is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
-        Ok(Source::new(name, text))
+        Source::from_bytes(name, bytes).map_err(Failure::Invalid)
     }
 
     /// The catalogue in force.
