@@ -149,14 +149,8 @@ impl LineIndex {
             }
         }
         let p = floor_char(text, (lo * BLOCK).clamp(start, end));
-        let mut c = self.chars_before(text, p);
-        for (j, _) in text[p..end].char_indices() {
-            if c >= target {
-                return p + j;
-            }
-            c += 1;
-        }
-        end
+        let skip = target.saturating_sub(self.chars_before(text, p));
+        text[p..end].char_indices().nth(skip).map_or(end, |(j, _)| p + j)
     }
 }
 

@@ -315,6 +315,95 @@ fn the_file_survives_a_kill_mid_session() {
     drop(stdin);
 }
 
+#[cfg(unix)]
+fn mode_of(p: &std::path::Path) -> u32 {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::metadata(p).unwrap().permissions().mode() & 0o777
+}
+
+#[cfg(unix)]
+fn set_mode(p: &std::path::Path, m: u32) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(p, std::fs::Permissions::from_mode(m)).unwrap();
+}
+
+/// A session that teaches one entry into `pos`.
+fn hold_one(pos: &std::path::Path) -> std::process::Output {
+    modarm()
+        .args(["teach", "schemes/arm6.ron", "-j", START, "--format", "json", "--positions", pos.to_str().unwrap()])
+        .write_stdin("coord R\nhold\nquit\n")
+        .output()
+        .unwrap()
+}
+
+/// A read-only positions file was silently replaced (and made writable).
+#[cfg(unix)]
+#[test]
+fn a_read_only_positions_file_is_refused_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let pos = dir.path().join("ro.ron");
+    assert!(hold_one(&pos).status.success());
+    let before = std::fs::read(&pos).unwrap();
+    set_mode(&pos, 0o444);
+    let out = hold_one(&pos);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("positions file {} is read-only", pos.display())), "{err}");
+    assert_eq!(std::fs::read(&pos).unwrap(), before);
+    assert_eq!(mode_of(&pos), 0o444);
+}
+
+/// A symlinked positions file was replaced by a regular file: now the
+/// link stays and its target is rewritten, keeping its mode.
+#[cfg(unix)]
+#[test]
+fn a_symlinked_positions_file_is_written_through_the_link() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("shared")).unwrap();
+    let target = dir.path().join("shared/cell.ron");
+    assert!(hold_one(&target).status.success());
+    set_mode(&target, 0o640);
+    let link = dir.path().join("cell.ron");
+    std::os::unix::fs::symlink("shared/cell.ron", &link).unwrap();
+    let out = modarm()
+        .args(["teach", "schemes/arm6.ron", "-j", START, "--format", "json", "--positions", link.to_str().unwrap()])
+        .write_stdin("coord R\njog j1 +5\nhold 2\nquit\n")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+    let r = &Positions::load(&target).unwrap().arrays["R"];
+    let j1: Vec<f64> = r.iter().map(|e| e.as_ref().unwrap().joints[0]).collect();
+    assert_eq!(j1, vec![20.0, 25.0]);
+    assert_eq!(mode_of(&target), 0o640);
+    // Nothing left beside the link or the target.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    assert_eq!(std::fs::read_dir(dir.path().join("shared")).unwrap().count(), 1);
+}
+
+/// A killed session's temporary file (`.NAME.tmpPID`) is removed when the
+/// next session starts; a live session's is left alone.
+#[test]
+fn a_killed_sessions_temporary_file_is_removed_at_the_next_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let pos = dir.path().join("t.ron");
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    let dead = gone.id();
+    gone.wait().unwrap();
+    let mut alive = std::process::Command::new("sleep").arg("30").spawn().unwrap();
+    let stale = dir.path().join(format!(".t.ron.tmp{dead}"));
+    let live = dir.path().join(format!(".t.ron.tmp{}", alive.id()));
+    std::fs::write(&stale, "(scheme: \"half").unwrap();
+    std::fs::write(&live, "(scheme: \"being written").unwrap();
+    let out = hold_one(&pos);
+    alive.kill().unwrap();
+    alive.wait().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!stale.exists(), "the dead session's temporary file is still there");
+    assert!(live.exists(), "a live session's temporary file was removed");
+    assert!(Positions::load(&pos).unwrap().arrays["R"][0].is_some());
+}
+
 /// `modarm bus emulate` in the background on a pseudo-terminal.
 struct Emulator {
     child: std::process::Child,

@@ -323,6 +323,18 @@ impl Pendant {
         declared: Vec<Declared>,
         path: Option<PathBuf>,
     ) -> Result<Pendant, TeachError> {
+        if let Some(p) = &path {
+            // What a killed session left beside the file (its own temporary
+            // file, the positions themselves are whole in either case).
+            crate::fsutil::remove_stale_temps(p);
+            // Refused now, not at the first HOLD of a long session.
+            if std::fs::metadata(p).is_ok_and(|m| m.permissions().readonly()) {
+                return err(format!(
+                    "positions file {} is read-only: HOLD could not save what is taught; make it writable or name another with --positions",
+                    p.display()
+                ));
+            }
+        }
         let positions = match &path {
             Some(p) if p.exists() => {
                 let len = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
