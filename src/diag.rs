@@ -503,6 +503,46 @@ mod tests {
         assert!(out.contains("╭─[f.txt:1:4]"), "{out}");
     }
 
+    /// The window renders what miette renders from the whole text, for
+    /// short lines and spans of a few lines (miette's own reading is the
+    /// reference here).
+    #[test]
+    fn the_window_matches_miette_on_the_whole_text() {
+        let text = "ab\n\ncdé fgh\n  ijk\nl\n\n\nmnop qrs\ntuv";
+        let source = Source::new("f", text);
+        let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor()).with_context_lines(1);
+        let bounds: Vec<usize> = (0..=text.len()).filter(|i| text.is_char_boundary(*i)).collect();
+        for (n, &a) in bounds.iter().enumerate() {
+            for &b in &bounds[n..(n + 12).min(bounds.len())] {
+                // miette shows an extra line after a span ending in `\n`
+                // (a quirk the window does not copy).
+                if text[..b].ends_with('\n') || (a == b && text[a..].starts_with('\n')) {
+                    continue;
+                }
+                let len = (b - a).max(1).min(text.len().saturating_sub(a).max(1));
+                let label = || LabeledSpan::new(Some("here".into()), a, len);
+                let full = miette::Report::new(MietteDiagnostic::new("").with_label(label()))
+                    .with_source_code(miette::NamedSource::new("f", text.to_string()));
+                let mut want = String::new();
+                let _ = handler.render_report(&mut want, full.as_ref());
+                let w = Window::new(&source, a..b);
+                let mine = miette::Report::new(MietteDiagnostic::new("").with_label(LabeledSpan::new(
+                    Some("here".into()),
+                    w.span.start,
+                    w.span.len(),
+                )))
+                .with_source_code(w);
+                let mut got = String::new();
+                let _ = handler.render_report(&mut got, mine.as_ref());
+                // The header's column counts characters (miette's, bytes).
+                let (l, c) = source.line_col(a);
+                assert!(got.contains(&format!("╭─[f:{l}:{c}]")), "span {a}..{b}: {got}");
+                let body = |s: &str| s.lines().filter(|l| !l.contains("╭─[")).collect::<Vec<_>>().join("\n");
+                assert_eq!(body(&got), body(&want), "span {a}..{b}");
+            }
+        }
+    }
+
     /// Reporting is linear: many diagnostics cost each about the same
     /// (it was quadratic: 32,000 took over a minute).
     #[test]
