@@ -73,20 +73,32 @@ const MST: u8 = 3;
 /// 50 ms of the stop decision. Returns (stop latency of each healthy drive, lost-detection
 /// time), seconds.
 fn silent_drives_during_a_move(dead: &[u8], extra: &[&str], lost_within: f64) -> (Vec<(u8, f64)>, f64) {
+    silent_drives_during_a_move_of(Arm { scheme: SCHEME, drives: 3, joints: "15 15 15" }, dead, extra, lost_within)
+}
+
+/// The arm a move runs on: scheme, number of drives (addresses 1..=N),
+/// target joints.
+struct Arm {
+    scheme: &'static str,
+    drives: u8,
+    joints: &'static str,
+}
+
+fn silent_drives_during_a_move_of(arm: Arm, dead: &[u8], extra: &[&str], lost_within: f64) -> (Vec<(u8, f64)>, f64) {
     let faults: Vec<String> = dead.iter().map(|a| format!("silent:{a}:0.3")).collect();
     let faults: Vec<&str> = faults.iter().map(String::as_str).collect();
-    let emu = Emulator::start(3, "--fault", &faults);
+    let emu = Emulator::start(arm.drives, "--fault", &faults);
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.txt");
     let out = modarm()
-        .args(["bus", "move", SCHEME, "--port", emu.port(), "-j", "15 15 15", "--retries", "50", "--trace"])
+        .args(["bus", "move", arm.scheme, "--port", emu.port(), "-j", arm.joints, "--retries", "50", "--trace"])
         .arg(&trace)
         .args(extra)
         .output()
         .unwrap();
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{err}");
-    let healthy: Vec<u8> = (1..=3).filter(|a| !dead.contains(a)).collect();
+    let healthy: Vec<u8> = (1..=arm.drives).filter(|a| !dead.contains(a)).collect();
     assert!(err.contains(&format!("stopped drives: {healthy:?}")), "{err}");
     for a in dead {
         assert!(err.contains(&format!("drive {a} NOT confirmed stopped")), "{err}");
@@ -147,8 +159,8 @@ fn a_dead_first_drive_does_not_delay_the_stop_of_the_others() {
 
 #[test]
 fn a_dead_middle_drive_does_not_delay_the_stop_of_the_others() {
-    // One attempt of 250 ms: the give-up time (plus load noise).
-    silent_drives_during_a_move(&[2], &["--timeout", "250"], 0.350);
+    // Two attempts of 120 ms, within the 250 ms give-up time (plus load noise).
+    silent_drives_during_a_move(&[2], &["--timeout", "120"], 0.350);
 }
 
 #[test]
@@ -160,8 +172,17 @@ fn a_dead_last_drive_does_not_delay_the_stop_of_the_others() {
 fn a_dead_drive_not_yet_found_costs_one_stop_timeout() {
     // Drive 1 is found lost; drive 2, silent too, is only found in the
     // stop's pass, before drive 3.
-    let (latencies, _) = silent_drives_during_a_move(&[1, 2], &["--timeout", "250"], 0.350);
-    assert!(latencies[0].1 >= 0.010, "drive 2 was not waited for: {latencies:?}");
+    let (latencies, _) = silent_drives_during_a_move(&[1, 2], &["--timeout", "120"], 0.350);
+    assert!(latencies[0].1 >= 0.005, "drive 2 was not waited for: {latencies:?}");
+}
+
+#[test]
+fn seven_drives_falling_silent_at_once_do_not_delay_the_stop_of_the_eighth() {
+    // A cable break behind drive 7 of 8: drive 1 is found lost, drives 2..=7
+    // only in the stop's pass, each costing one stop timeout before drive 8.
+    let arm8 = Arm { scheme: "schemes/arm8.ron", drives: 8, joints: "110 5 25 65 5 45 5 5" };
+    let (latencies, _) = silent_drives_during_a_move_of(arm8, &[1, 2, 3, 4, 5, 6, 7], &["--timeout", "120"], 0.350);
+    assert_eq!(latencies.len(), 1);
 }
 
 /// `(args, the range the error must name)`.
@@ -187,9 +208,9 @@ fn bus_settings_out_of_range_are_usage_errors_naming_the_range() {
     for (flag, range) in [
         ("--retries=51", "0..=50"),
         ("--retries=-1", "0..=50"),
-        ("--timeout=0", "5..=250"),
-        ("--timeout=4", "5..=250"),
-        ("--timeout=100000", "5..=250"),
+        ("--timeout=0", "5..=120"),
+        ("--timeout=4", "5..=120"),
+        ("--timeout=100000", "5..=120"),
         ("--baud=0", "9600..=1000000"),
         ("--baud=2000000", "9600..=1000000"),
     ] {
@@ -200,7 +221,7 @@ fn bus_settings_out_of_range_are_usage_errors_naming_the_range() {
     // The pendant on the bus: checked by the library before the port opens.
     let dir = tempfile::tempdir().unwrap();
     let pos = dir.path().join("p.positions.ron");
-    for (flag, range) in [("--timeout=0", "5..=250"), ("--timeout=9999", "5..=250"), ("--baud=1", "9600..=1000000")] {
+    for (flag, range) in [("--timeout=0", "5..=120"), ("--timeout=9999", "5..=120"), ("--baud=1", "9600..=1000000")] {
         let out = modarm()
             .args(["teach", SCHEME, "--line", "--port", "/nonexistent/tty", flag, "--positions"])
             .arg(&pos)

@@ -39,7 +39,9 @@ impl BusError {
 pub const BAUD_RANGE: RangeInclusive<u32> = 9_600..=1_000_000;
 /// Hard range of the reply timeout, ms; at low baud rates the floor is
 /// also the wire time of a frame each way plus 1 ms (see [`Policy::new`]).
-pub const TIMEOUT_MS_RANGE: RangeInclusive<u64> = 5..=250;
+/// The ceiling leaves room for at least one retry within [`GIVE_UP`], so
+/// `--retries` always means something.
+pub const TIMEOUT_MS_RANGE: RangeInclusive<u64> = 5..=120;
 /// Hard range of the retries after a timeout or damaged reply.
 pub const RETRIES_RANGE: RangeInclusive<u32> = 0..=50;
 /// A transaction never retries past this time after its first frame,
@@ -47,10 +49,14 @@ pub const RETRIES_RANGE: RangeInclusive<u32> = 0..=50;
 /// it (the motion is unsupervised while it is retried).
 pub const GIVE_UP: Duration = Duration::from_millis(250);
 /// Time a TMCL drive may take between the last byte of a command and the
-/// first byte of its reply, allowed for in the stop timeout.
-pub const REPLY_LATENCY: Duration = Duration::from_millis(5);
+/// first byte of its reply, allowed for in the stop timeout: the drives
+/// answer at once (TMCL's telegram pause time, global parameter 75, is 0
+/// by default) after well under a millisecond of processing.
+pub const REPLY_LATENCY: Duration = Duration::from_millis(3);
 /// Floor and ceiling of the stop timeout (see [`Policy::stop_timeout`]).
-pub const STOP_TIMEOUT_RANGE: RangeInclusive<Duration> = Duration::from_millis(10)..=Duration::from_millis(30);
+/// With the 5 ms floor, seven dead drives ahead of the eighth, healthy one
+/// cost 35 ms: every answering drive has its MST within 50 ms.
+pub const STOP_TIMEOUT_RANGE: RangeInclusive<Duration> = Duration::from_millis(5)..=Duration::from_millis(30);
 
 /// Retry and timing policy, valid by construction ([`Policy::new`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,8 +134,8 @@ impl Policy {
     /// both frames' wire time plus [`REPLY_LATENCY`], within
     /// [`STOP_TIMEOUT_RANGE`], never longer than the reply timeout. A
     /// healthy drive's reply has begun by then (a begun one is waited out to
-    /// its last byte), so the next frame cannot collide with it; 10 ms at
-    /// 115200 baud, 24 ms at 9600.
+    /// its last byte), so the next frame cannot collide with it; 5 ms at
+    /// 115200 baud, 22 ms at 9600.
     pub fn stop_timeout(&self) -> Duration {
         let t = 2 * wire_time(FRAME_LEN, self.baud) + REPLY_LATENCY;
         t.clamp(*STOP_TIMEOUT_RANGE.start(), *STOP_TIMEOUT_RANGE.end()).min(self.timeout)
@@ -168,6 +174,12 @@ pub struct Driver<T: Transport> {
     /// Drives whose latest transaction got no valid reply: the emergency
     /// stop addresses them last.
     silent: Vec<u8>,
+}
+
+/// A received frame: the answer to an attempt, or stale.
+enum Judged {
+    Done(Attempt),
+    Stale(String),
 }
 
 enum Attempt {
@@ -366,44 +378,69 @@ impl<T: Transport> Driver<T> {
             self.log("->", &frame, &cmd.to_string());
         }
         self.link.send(&frame).map_err(io)?;
-        let mut buf = [0u8; FRAME_LEN];
-        let n = self.link.receive(&mut buf[..], self.policy.timeout).map_err(io)?;
+        let deadline = Instant::now() + self.policy.timeout;
+        // Replies to other drives or commands are stale (the late answers of
+        // earlier attempts): discarded, and the wait goes on, so the
+        // replies cannot stay one behind their requests.
+        loop {
+            let mut buf = [0u8; FRAME_LEN];
+            let mut n =
+                self.link.receive(&mut buf[..], deadline.saturating_duration_since(Instant::now())).map_err(io)?;
+            if n > 0 && n < FRAME_LEN {
+                // A reply is on the wire: the bus is half-duplex, so it is
+                // read to its last byte before anything else is sent.
+                let rest = wire_time(FRAME_LEN - n, self.policy.baud) + REPLY_LATENCY;
+                n += self.link.receive(&mut buf[n..], rest).map_err(io)?;
+            }
+            match self.judge(cmd, &buf, n)? {
+                Judged::Stale(why) => {
+                    self.stats.bad_replies += 1;
+                    self.log("!!", &[], &format!("{why}: stale, discarded"));
+                }
+                Judged::Done(a) => return Ok(a),
+            }
+        }
+    }
+
+    /// What one received frame (`n` bytes of `buf`) means for `cmd`.
+    fn judge(&mut self, cmd: &Command, buf: &[u8; FRAME_LEN], n: usize) -> Result<Judged, BusError> {
+        let done = |a| Ok(Judged::Done(a));
         if n < FRAME_LEN {
             self.stats.timeouts += 1;
             if self.trace.is_some() {
                 self.log("<-", &buf[..n], "timeout");
             }
-            return Ok(Attempt::Retry(format!(
+            return done(Attempt::Retry(format!(
                 "timeout after {} ms ({n} of 9 bytes)",
                 self.policy.timeout.as_millis()
             )));
         }
         if cmd.expects_version_string() {
-            let (host, text) = tmcl::decode_version(&buf);
+            let (host, text) = tmcl::decode_version(buf);
             if self.trace.is_some() {
-                self.log("<-", &buf, &format!("version {text}"));
+                self.log("<-", buf, &format!("version {text}"));
             }
             if host != HOST_ADDRESS {
                 self.stats.bad_replies += 1;
-                return Ok(Attempt::Retry(format!("version reply to host {host}, expected {HOST_ADDRESS}")));
+                return done(Attempt::Retry(format!("version reply to host {host}, expected {HOST_ADDRESS}")));
             }
             // No checksum here: the "NNNNVnnn" shape is the only check.
             if !plausible_version(&buf[1..]) {
                 self.stats.bad_replies += 1;
-                return Ok(Attempt::Retry(format!("damaged version reply `{text}`")));
+                return done(Attempt::Retry(format!("damaged version reply `{text}`")));
             }
-            return Ok(Attempt::Good(Answer::Version(text)));
+            return done(Attempt::Good(Answer::Version(text)));
         }
-        let reply = match Reply::decode(&buf) {
+        let reply = match Reply::decode(buf) {
             Ok(r) => r,
             Err(e) => {
                 self.stats.bad_replies += 1;
-                self.log("<-", &buf, &e.to_string());
-                return Ok(Attempt::Retry(e.to_string()));
+                self.log("<-", buf, &e.to_string());
+                return done(Attempt::Retry(e.to_string()));
             }
         };
         if self.trace.is_some() {
-            self.log("<-", &buf, &format!("status {} value {}", reply.status, reply.value));
+            self.log("<-", buf, &format!("status {} value {}", reply.status, reply.value));
         }
         let wrong = if reply.host != HOST_ADDRESS {
             Some(format!("reply to host {}, expected {HOST_ADDRESS}", reply.host))
@@ -415,12 +452,11 @@ impl<T: Transport> Driver<T> {
             None
         };
         if let Some(w) = wrong {
-            self.stats.bad_replies += 1;
-            return Ok(Attempt::Retry(w));
+            return Ok(Judged::Stale(w));
         }
         if reply.status == status::BAD_CHECKSUM {
             self.stats.bad_replies += 1;
-            return Ok(Attempt::Retry("drive saw a damaged command (status 1)".into()));
+            return done(Attempt::Retry("drive saw a damaged command (status 1)".into()));
         }
         if !reply.ok() {
             self.flush_trace();
@@ -431,7 +467,7 @@ impl<T: Transport> Driver<T> {
                 text: tmcl::status_text(reply.status),
             });
         }
-        Ok(Attempt::Good(Answer::Reply(reply)))
+        done(Attempt::Good(Answer::Reply(reply)))
     }
 
     fn value(&mut self, cmd: Command) -> Result<i32, BusError> {
@@ -543,6 +579,19 @@ mod tests {
     }
 
     #[test]
+    fn a_stale_reply_is_discarded_and_the_right_one_awaited() {
+        // The late answer of an earlier request to drive 2 comes first.
+        let mut d = Driver::new(Loopback::new(|f: &[u8; 9]| {
+            let c = Command::decode(f).unwrap();
+            let mut out = Reply { host: 2, module: 2, status: 100, op: c.op, value: 9 }.encode().to_vec();
+            out.extend(Reply { host: 2, module: c.address, status: 100, op: c.op, value: 7 }.encode());
+            out
+        }));
+        assert_eq!(d.get_param(1, 1), Ok(7));
+        assert_eq!((d.stats.retries, d.stats.bad_replies), (0, 1));
+    }
+
+    #[test]
     fn a_reply_from_another_drive_is_not_accepted() {
         let mut d = Driver::new(Loopback::new(|f: &[u8; 9]| {
             let c = Command::decode(f).unwrap();
@@ -596,11 +645,11 @@ mod tests {
         assert!(e.contains("0..=50"), "{e}");
         for t in [0, 4, 251, 100_000] {
             let e = Policy::new(115_200, ms(t), 3).unwrap_err();
-            assert!(e.contains("5..=250 ms"), "{e}");
+            assert!(e.contains("5..=120 ms"), "{e}");
         }
         // At 9600 baud two frames take 18.75 ms on the wire.
         let e = Policy::new(9_600, ms(10), 3).unwrap_err();
-        assert!(e.contains("20..=250 ms at 9600 baud"), "{e}");
+        assert!(e.contains("20..=120 ms at 9600 baud"), "{e}");
         for b in [0, 9_599, 1_000_001] {
             assert!(Policy::new(b, ms(50), 3).unwrap_err().contains("9600..=1000000"));
         }
@@ -609,16 +658,16 @@ mod tests {
     #[test]
     fn the_stop_timeout_is_short_and_derived_from_the_wire_time() {
         let ms = Duration::from_millis;
-        assert_eq!(Policy::default().stop_timeout(), ms(10));
+        assert_eq!(Policy::default().stop_timeout(), ms(5));
         let slow = Policy::new(9_600, ms(100), 3).unwrap();
         assert_eq!(slow.stop_timeout(), 2 * wire_time(9, 9_600) + REPLY_LATENCY);
         assert_eq!(Policy::new(115_200, ms(5), 3).unwrap().stop_timeout(), ms(5));
-        assert_eq!(Policy::new(19_200, ms(200), 3).unwrap().stop_timeout(), 2 * wire_time(9, 19_200) + REPLY_LATENCY);
+        assert_eq!(Policy::new(19_200, ms(100), 3).unwrap().stop_timeout(), 2 * wire_time(9, 19_200) + REPLY_LATENCY);
     }
 
     #[test]
     fn many_retries_still_give_up_within_the_give_up_time() {
-        for (timeout, attempts) in [(50, 5), (100, 2), (250, 1), (20, 12)] {
+        for (timeout, attempts) in [(50, 5), (100, 2), (120, 2), (20, 12)] {
             let link = Slow { inner: Loopback::new(|_: &[u8; 9]| Vec::new()), pending: false };
             let mut d = Driver::new(link);
             d.policy = Policy::new(115_200, Duration::from_millis(timeout), 50).unwrap();
@@ -656,7 +705,7 @@ mod tests {
         assert_eq!(r[0].0, 2);
         assert!(r[0].1.as_deref().unwrap().contains("no MST reply within"), "{r:?}");
         assert_eq!(&r[1..], &[(1, None), (3, None)]);
-        // One pass (10 ms for the dead drive), then two more to it alone.
+        // One pass (5 ms for the dead drive), then two more to it alone.
         assert_eq!(*sent.lock().unwrap(), vec![2, 1, 3, 2, 2]);
         assert!(t0.elapsed() < Duration::from_millis(400), "{:?}", t0.elapsed());
     }

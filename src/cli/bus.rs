@@ -84,8 +84,8 @@ pub struct PortArgs {
     /// Baud rate, 9600..=1000000.
     #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
     pub baud: u32,
-    /// Reply timeout, 5..=250 ms (at least both frames' wire time + 1 ms).
-    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(5..=250))]
+    /// Reply timeout, 5..=120 ms (at least both frames' wire time + 1 ms).
+    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
     pub timeout: u64,
     /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
     /// when they are used up or another attempt would end more than 250 ms

@@ -41,9 +41,9 @@ pub struct TeachArgs {
     #[arg(long, default_value_t = 115_200, requires = "port",
           value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
     pub baud: u32,
-    /// Reply timeout on the bus, 5..=250 ms (as for `modarm run`).
+    /// Reply timeout on the bus, 5..=120 ms (as for `modarm run`).
     #[arg(long, default_value_t = 50, value_name = "MS", requires = "port",
-          value_parser = clap::value_parser!(u64).range(5..=250))]
+          value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
     pub timeout: u64,
     /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
     /// at most 250 ms after its first unanswered frame.
