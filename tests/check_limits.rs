@@ -142,9 +142,9 @@ fn loop_1e12_is_refused_before_running() {
     );
     // Within the count's range but over the command limit: refused too.
     refused(
-        "LOOP 20000000\n  DELAY 0\nEND\n",
+        "LOOP 200000\n  DELAY 0\nEND\n",
         &[
-            "error[E0526]: {p}:1:6: this LOOP would execute at least 20000001 commands, over the dry run's limit of 10000000",
+            "error[E0526]: {p}:1:6: this LOOP would execute at least 200001 commands, over the dry run's limit of 100000",
             "--max-commands",
         ],
     );
@@ -311,4 +311,18 @@ fn run_and_render_dry_runs_are_bounded_too() {
         modarm().args(["render", "schemes/arm6.ron", "--program", &q, "-o"]).arg(&gif).timeout(QUICK).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("E0526"));
+}
+
+#[test]
+fn a_computed_runaway_at_the_default_limits_ends_with_bounded_output() {
+    // Twelve million index errors, the bound computed: only the run can
+    // find it, and the default command limit ends it.
+    let (_d, p) = program("COORD A[3]\nFOR i = 1 TO 2\n FOR j = 1 TO i*6000000\n  MOVEJ A[j+3]\n END\nEND\n");
+    let o = check(&[&p]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stdout.contains("summary: 100000 commands"), "{}", o.stdout.lines().last().unwrap_or(""));
+    assert!(o.stdout.contains("limit of executed commands at line 4:3"));
+    // One listing line per command, 1000 problems, then one line more.
+    assert!(o.stdout.len() < 12_000_000, "{} bytes", o.stdout.len());
+    assert_eq!(o.stdout.lines().filter(|l| l.contains("more problem(s) not shown")).count(), 1);
 }

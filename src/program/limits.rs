@@ -56,9 +56,11 @@ impl Limits {
 }
 
 impl Default for Limits {
-    /// 10^7 commands, 24 h of simulated time, 1,000 problems.
+    /// 10^5 commands (a cell program of a thousand cycles runs far fewer;
+    /// the listing prints one line each, ~10 MB at the limit), 24 h of
+    /// simulated time, 1,000 problems.
     fn default() -> Limits {
-        Limits { commands: 10_000_000, time: 86_400.0, problems: 1_000 }
+        Limits { commands: 100_000, time: 86_400.0, problems: 1_000 }
     }
 }
 
