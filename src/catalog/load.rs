@@ -12,10 +12,18 @@ use super::{Catalog, JointKind, ModuleType, DEFAULT_NAME, DEFAULT_RON};
 
 /// Largest revolute joint limit (deg): ten turns either way.
 pub const MAX_TURN: f64 = 3_600.0;
+/// Slowest joint speed (deg/s or mm/s): below it a motion plans as
+/// lasting ages, or (subnormal) as taking no time at all.
+pub const MIN_SPEED: f64 = 0.1;
 /// Largest joint speed (deg/s or mm/s).
 pub const MAX_SPEED: f64 = 100_000.0;
+/// Smallest joint acceleration (deg/s^2 or mm/s^2).
+pub const MIN_ACCEL: f64 = 0.1;
 /// Largest joint acceleration (deg/s^2 or mm/s^2).
 pub const MAX_ACCEL: f64 = 1_000_000.0;
+/// Coarsest drive resolution: one count is at most 1 deg or 1 mm, so a
+/// joint value never rounds to a drive position far from it.
+pub const MIN_COUNTS: f64 = 1.0;
 /// Largest drive resolution (counts per deg or mm).
 pub const MAX_COUNTS: f64 = 1_000_000.0;
 /// Largest module mass (kg).
@@ -111,19 +119,19 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
             ));
         }
         let mut rates_ok = true;
-        for (field, v, hi, what) in [
-            ("max_speed", j.max_speed, MAX_SPEED, format!("{unit}/s")),
-            ("max_accel", j.max_accel, MAX_ACCEL, format!("{unit}/s^2")),
-            ("counts_per_unit", j.counts_per_unit, MAX_COUNTS, format!("counts per {unit}")),
+        for (field, v, lo, hi, what) in [
+            ("max_speed", j.max_speed, MIN_SPEED, MAX_SPEED, format!("{unit}/s")),
+            ("max_accel", j.max_accel, MIN_ACCEL, MAX_ACCEL, format!("{unit}/s^2")),
+            ("counts_per_unit", j.counts_per_unit, MIN_COUNTS, MAX_COUNTS, format!("counts per {unit}")),
         ] {
-            if !(in_range(v, 0.0, hi) && v > 0.0) {
+            if !in_range(v, lo, hi) {
                 rates_ok = false;
                 let v = Num(v);
                 out.push(problem(
                     "E0112",
                     jp.clone().f(field),
                     format!("{name}: {field} is {v}"),
-                    format!("{field} is positive, at most {hi} {what}"),
+                    format!("{field} is a number in {lo}..={hi} {what}"),
                 ));
             }
         }

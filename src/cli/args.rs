@@ -246,9 +246,9 @@ pub struct RenderArgs {
     /// +y), or a view name.
     #[arg(long, value_name = "AZ,EL", allow_hyphen_values = true, conflicts_with = "views")]
     pub view: Option<String>,
-    /// Camera distance from the scene's centre (mm); the picture is always
-    /// framed to fit, so this sets the strength of the perspective.
-    #[arg(long, value_name = "MM")]
+    /// Camera distance from the scene's centre, 10..=100000 mm; the picture
+    /// is always framed to fit, so this sets the strength of the perspective.
+    #[arg(long, value_name = "MM", value_parser = distance)]
     pub distance: Option<f64>,
     /// Orthographic projection instead of perspective.
     #[arg(long)]
@@ -344,4 +344,17 @@ fn time(s: &str) -> Result<f64, String> {
 
 fn problems(s: &str) -> Result<u64, String> {
     crate::program::limits::check_problems(whole(s)?)
+}
+
+/// `render --distance` range, mm: nearer is inside any scene, farther the
+/// perspective is gone and the scene shrinks to nothing.
+const DISTANCE: std::ops::RangeInclusive<f64> = 10.0..=100_000.0;
+
+fn distance(s: &str) -> Result<f64, String> {
+    let valid = format!("give a camera distance in {}..={} mm", DISTANCE.start(), DISTANCE.end());
+    match s.trim().parse::<f64>() {
+        Ok(v) if DISTANCE.contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{} is out of range: {valid}", crate::scheme::validate::Num(v))),
+        Err(_) => Err(format!("`{s}` is not a number: {valid}")),
+    }
 }

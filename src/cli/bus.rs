@@ -15,6 +15,7 @@ use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::exit;
 use crate::kinematics::Chain;
+use crate::scheme::validate::Num;
 
 use super::progress::Progress;
 use super::run::Live;
@@ -105,8 +106,8 @@ pub struct MoveArgs {
     /// Target joint values "j1 j2 ..." (deg / mm).
     #[arg(long, short, allow_hyphen_values = true)]
     pub joints: String,
-    /// Fraction of every joint's max speed, 0 < s <= 1.
-    #[arg(long, default_value_t = 1.0)]
+    /// Fraction of every joint's max speed, 0.01..=1.
+    #[arg(long, default_value_t = 1.0, value_parser = speed_arg)]
     pub speed: f64,
     /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
     #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
@@ -138,6 +139,19 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
 pub(crate) fn tolerance_arg(s: &str) -> Result<f64, String> {
     let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
     Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
+}
+
+/// Slowest `bus move --speed`: below it the drives' speed rounds to a
+/// count or two per second and the move would never end.
+const MIN_SPEED: f64 = 0.01;
+
+/// `--speed`: a fraction of the joints' max speed in [`MIN_SPEED`]..=1.
+fn speed_arg(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (MIN_SPEED..=1.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{} is out of range: give a fraction of the max speed in {MIN_SPEED}..=1", Num(v))),
+        Err(_) => Err(format!("`{s}` is not a number: give a fraction of the max speed in {MIN_SPEED}..=1")),
+    }
 }
 
 /// The executor's settings with `tolerance` (already in range).
@@ -310,9 +324,6 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
 fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
     let target = ctx.joints(&chain, Some(&a.joints))?;
-    if !(a.speed > 0.0 && a.speed <= 1.0) {
-        return Err(Failure::Usage(format!("--speed {} must be in (0, 1]", a.speed)));
-    }
     let settings = settings(a.tolerance)?;
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;

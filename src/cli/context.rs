@@ -46,14 +46,15 @@ impl Context {
         self.format == Format::Json
     }
 
-    /// Reads a file (or stdin for `-`) as UTF-8 text.
+    /// Reads a file (or stdin for `-`) as UTF-8 text; a byte that is not
+    /// is a located error.
     pub fn read(&self, path: &Path) -> Result<Source, Failure> {
         let name = path.display().to_string();
         if name == "-" {
-            let mut text = String::new();
-            std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes)
                 .map_err(|e| Failure::Usage(format!("cannot read stdin: {e}")))?;
-            return Ok(Source::new("<stdin>", text));
+            return Source::from_bytes("<stdin>", bytes).map_err(Failure::Invalid);
         }
         let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
         Source::from_bytes(name, bytes).map_err(Failure::Invalid)
@@ -135,10 +136,11 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
     };
     let user = crate::kinematics::pose::parse_numbers(text)
         .map_err(|e| Failure::Usage(format!("{flag}: {e}; the joints' limits: {}", ranges())))?;
+    // A wrong count is a malformed command-line value, as for `--pose`.
     if user.len() != chain.dof() {
         let units: Vec<String> =
             chain.joints.iter().enumerate().map(|(i, j)| format!("J{} {}", i + 1, j.unit())).collect();
-        return Err(Failure::Wrong(format!(
+        return Err(Failure::Usage(format!(
             "{flag} has {} values, the scheme has {} joints ({})",
             user.len(),
             chain.dof(),
@@ -217,8 +219,8 @@ pub fn load_positions(
 /// Reads `--inputs`; without it every awaited input arrives at once.
 pub fn read_inputs(path: Option<&Path>) -> Result<crate::program::inputs::Inputs, Failure> {
     let Some(p) = path else { return Ok(crate::program::inputs::Inputs::default()) };
-    let text = std::fs::read_to_string(p)
-        .map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
-    crate::program::inputs::Inputs::read(&Source::new(p.display().to_string(), text))
-        .map_err(|r| Failure::Invalid(Box::new(r)))
+    let bytes =
+        std::fs::read(p).map_err(|e| Failure::Usage(format!("cannot read input script {}: {e}", p.display())))?;
+    let source = Source::from_bytes(p.display().to_string(), bytes).map_err(Failure::Invalid)?;
+    crate::program::inputs::Inputs::read(&source).map_err(|r| Failure::Invalid(Box::new(r)))
 }

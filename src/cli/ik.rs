@@ -33,7 +33,10 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     let default_ms = if a.bench.is_some() { 5.0 } else { 50.0 };
     let ms = a.budget_ms.unwrap_or(default_ms);
     if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
-        return Err(Failure::Usage(format!("--budget-ms {ms}: give a time in ms between 0 and 3600000")));
+        return Err(Failure::Usage(format!(
+            "--budget-ms {}: give a time in ms between 0 and 3600000",
+            crate::scheme::validate::Num(ms)
+        )));
     }
     let opts = IkOptions { mask, budget: Duration::from_secs_f64(ms / 1000.0), ..IkOptions::default() };
     if chain.dof() == 0 {

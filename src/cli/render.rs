@@ -59,11 +59,6 @@ fn plan(a: &RenderArgs) -> Result<Plan, Failure> {
         None => (800, 600),
     };
     render::check_size(width, height).map_err(|e| Failure::Usage(format!("--size: {e}")))?;
-    if let Some(d) = a.distance {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(Failure::Usage(format!("--distance {d}: give a positive distance in mm")));
-        }
-    }
     let mut views = match (&a.views, &a.view) {
         (Some(list), _) => {
             let mut v = Vec::new();

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::teach::drives::BusDrives;
 use crate::teach::pendant::{program_arrays, Pendant};
@@ -80,8 +81,22 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         None => (Vec::new(), None),
         Some(p) => {
             let src = ctx.read(p)?;
-            let (program, _) = crate::program::parse(&src.text);
-            (program_arrays(&src.text), program.uses.map(|(f, _)| f))
+            // The static checks of `check`, so a wrong COORD is never
+            // silently dropped. Untaught elements are what teaching is for
+            // (no positions), and the pendant never runs the program (no
+            // dry-run limits).
+            let env = crate::program::CheckEnv { dof: Some(chain.dof()), positions: None };
+            let (program, diags) = crate::program::compile(&src.text, env);
+            let errors = diags.iter().any(|d| d.severity == Severity::Error);
+            let report = Report::new(src.clone(), diags);
+            if errors {
+                return Err(Failure::Invalid(Box::new(report)));
+            }
+            if !report.items.is_empty() {
+                // Warnings only: stdout stays the pendant's.
+                eprint!("{}", report.render(ctx.color));
+            }
+            (program_arrays(&program), program.uses.map(|(f, _)| f))
         }
     };
     if a.program.is_some() && declared.is_empty() {

@@ -5,6 +5,7 @@
 
 use super::ast::{BinOp, Expr, ExprKind, Name};
 use super::token::Span;
+use crate::scheme::validate::Num;
 
 /// What a value is used for and the values it may take.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +72,7 @@ impl Quantity {
         } else {
             "is out of range"
         };
-        Some(format!("{} {v} {why}", self.what))
+        Some(format!("{} {} {why}", self.what, Num(v)))
     }
 }
 

@@ -34,9 +34,10 @@ pub const MAX_ANGLE: f64 = 360.0;
 /// Why a positions file could not be used.
 #[derive(Debug, Clone)]
 pub enum LoadError {
-    /// It cannot be read (not there, no permission, not UTF-8).
+    /// It cannot be read (not there, no permission).
     Unreadable(String),
-    /// It was read and found wrong: located diagnostics in the file.
+    /// It was read and found wrong (not UTF-8 among them): located
+    /// diagnostics in the file.
     Invalid(Box<Report>),
 }
 
@@ -105,14 +106,9 @@ impl Positions {
     pub fn load_for(path: &Path, on: Option<(&Scheme, &Chain)>) -> Result<Positions, LoadError> {
         let bytes = std::fs::read(path)
             .map_err(|e| LoadError::Unreadable(format!("cannot read positions file {}: {e}", path.display())))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            LoadError::Unreadable(format!(
-                "positions file {} is not UTF-8 text (byte {})",
-                path.display(),
-                e.utf8_error().valid_up_to()
-            ))
-        })?;
-        Positions::read(&Source::new(path.display().to_string(), text), on).map_err(|r| LoadError::Invalid(Box::new(r)))
+        // Not UTF-8 is located at the first bad byte, as for every file.
+        let source = Source::from_bytes(path.display().to_string(), bytes).map_err(LoadError::Invalid)?;
+        Positions::read(&source, on).map_err(|r| LoadError::Invalid(Box::new(r)))
     }
 
     /// Parses positions text with located diagnostics: RON syntax and

@@ -20,6 +20,7 @@ use crate::kinematics::pose::fmt_num;
 use crate::kinematics::step::{StepOptions, Twist};
 use crate::kinematics::{Chain, Iso, Pose};
 use crate::program::Positions;
+use crate::scheme::validate::Num;
 use crate::scheme::Scheme;
 
 /// Jog coordinates.
@@ -286,9 +287,10 @@ const FOLLOW_MM: f64 = 0.2;
 const FOLLOW_RAD: f64 = 0.2 * std::f64::consts::PI / 180.0;
 /// Most elements an array may have here.
 pub const MAX_ELEMENTS: usize = 10_000;
-/// Largest Cartesian jog of one command, mm / deg.
-const MAX_JOG_MM: f64 = 2000.0;
-const MAX_JOG_DEG: f64 = 720.0;
+/// Largest jog of one command, mm (translations, prismatic joints) / deg
+/// (rotations, revolute joints): a full turn, a metre.
+pub const MAX_JOG_MM: f64 = 1000.0;
+pub const MAX_JOG_DEG: f64 = 360.0;
 /// Point motion between checked poses of the swept check, mm.
 const SWEEP_RESOLUTION: f64 = 1.0;
 
@@ -573,8 +575,18 @@ impl Pendant {
     /// Jogs `axis` by `amount` (deg for joints and rotations, mm for
     /// translations and prismatic joints), in the current mode's axes.
     pub fn jog(&mut self, axis: JogAxis, amount: f64) -> Result<JogOutcome, TeachError> {
-        if !amount.is_finite() {
-            return err("the jog amount must be a number (deg or mm)");
+        let mm = match axis {
+            JogAxis::Joint(k) => self.chain.joints.get(k).is_some_and(|j| j.kind == JointKind::Prismatic),
+            JogAxis::Move(_) => true,
+            JogAxis::Turn(_) => false,
+        };
+        let (limit, unit) = if mm { (MAX_JOG_MM, "mm") } else { (MAX_JOG_DEG, "deg") };
+        if !(amount.is_finite() && amount.abs() <= limit) {
+            return err(format!(
+                "jog {} {}: one jog moves -{limit}..={limit} {unit}; jog in smaller steps",
+                axis.name().to_ascii_lowercase(),
+                Num(amount)
+            ));
         }
         match axis {
             JogAxis::Joint(k) => self.jog_joint(k, amount),
@@ -644,15 +656,6 @@ impl Pendant {
 
     fn jog_cartesian(&mut self, axis: JogAxis, amount: f64) -> Result<JogOutcome, TeachError> {
         let name = axis.name();
-        let (limit, unit) = if matches!(axis, JogAxis::Turn(_)) { (MAX_JOG_DEG, "deg") } else { (MAX_JOG_MM, "mm") };
-        if amount.abs() > limit {
-            return err(format!(
-                "jog {} {}: one jog moves at most {} {unit}; jog in smaller steps",
-                name.to_ascii_lowercase(),
-                fmt_num(amount),
-                fmt_num(limit)
-            ));
-        }
         let from = self.q.clone();
         let t0 = self.chain.fk_tool(&from);
         let inc = if matches!(axis, JogAxis::Turn(_)) { STEP_DEG } else { STEP_MM };
@@ -1035,9 +1038,8 @@ impl Pendant {
     }
 }
 
-/// The COORD arrays a program declares (parsed with the program parser).
-pub fn program_arrays(text: &str) -> Vec<Declared> {
-    let (program, _) = crate::program::parse(text);
+/// The COORD arrays a program declares.
+pub fn program_arrays(program: &crate::program::ast::Program) -> Vec<Declared> {
     let mut out: Vec<Declared> = Vec::new();
     for s in &program.body {
         if let crate::program::ast::StmtKind::Coord { name, size, .. } = &s.kind {
