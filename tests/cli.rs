@@ -116,7 +116,7 @@ fn fk_rejects_out_of_limit_and_miscounted_joints() {
     modarm()
         .args(["fk", "schemes/arm6.ron", "--joints", "0 1"])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("--joints has 2 values, the scheme has 6 joints"));
     modarm().args(["fk", "schemes/arm6.ron", "--joints", "0 a"]).assert().code(2);
 }

@@ -113,7 +113,7 @@ fn bad_joint_values_are_reported() {
     modarm()
         .args(["collide", &scheme("folding.ron"), "--joints", "0 0"])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("--joints has 2 values"));
     modarm().args(["collide", &scheme("folding.ron"), "--joints", "0 x 0 0"]).assert().code(2);
     modarm()

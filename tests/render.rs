@@ -280,13 +280,13 @@ fn cli_bad_input_gives_clear_errors_and_no_files() {
     run(&["--size", "big", "-o", out.to_str().unwrap()]).assert().code(2).stderr(predicate::str::contains("800x600"));
     run(&["--joints", "1 2 3", "-o", out.to_str().unwrap()])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("has 3 values, the scheme has 6 joints"));
     run(&["--view", "10,95", "-o", out.to_str().unwrap()])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("elevation"));
-    run(&["--distance", "5", "-o", out.to_str().unwrap()])
+    run(&["--distance", "50", "-o", out.to_str().unwrap()])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("inside the scene"));
