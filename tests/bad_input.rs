@@ -182,8 +182,7 @@ fn teach_jog_amounts_have_a_hard_range() {
         .stdout
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-        .filter(|v| v["type"] == "state")
-        .last()
+        .rfind(|v| v["type"] == "state")
         .expect("a state line");
     assert_eq!(last["state"]["joints"], serde_json::json!([0.0, 20.0, 60.0, 0.0, 40.0, 0.0]), "{last}");
 }

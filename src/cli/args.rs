@@ -52,6 +52,12 @@ pub enum Color {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Print the module catalogue in force (RON, or JSON with --format json).
+    ///
+    /// A --catalog FILE gets the checks every command applies, each refusal
+    /// located: coordinates and sizes within ±10000 mm, joint limits within
+    /// ±3600 deg / ±10000 mm, max_speed 0.1..=100000 deg/s (mm/s), max_accel
+    /// 0.1..=1000000 deg/s² (mm/s²), counts_per_unit 1..=1000000, mass
+    /// 0..=1000 kg.
     Catalog,
     /// Validate, encode, decode, show and export schemes.
     #[command(subcommand)]
