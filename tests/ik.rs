@@ -224,7 +224,7 @@ fn cli_position_only_and_mask() {
     modarm().args(["ik", &scheme_arg("arm5"), "--pose", &odd, "--mask", "1 1 1 0 0 0"]).assert().success();
     modarm().args(["ik", &scheme_arg("arm5"), "--pose", &odd, "--mask", "1 1 1 0 0"]).assert().code(2);
     modarm().args(["ik", &scheme_arg("arm5"), "--pose", "1 2 3"]).assert().code(2);
-    modarm().args(["ik", &scheme_arg("arm6"), "--pose", &pose, "--seed", "1 2 3"]).assert().code(1);
+    modarm().args(["ik", &scheme_arg("arm6"), "--pose", &pose, "--seed", "1 2 3"]).assert().code(2);
 }
 
 #[test]

@@ -202,7 +202,7 @@ fn jog_into_a_collision_is_stopped_at_the_last_safe_point() {
 
 #[test]
 fn joint_limits_stop_a_jog() {
-    let (lines, _, _) = session("schemes/arm6.ron", &["-j", START], "jog j4 +500\njog j4 +1\nquit\n");
+    let (lines, _, _) = session("schemes/arm6.ron", &["-j", START], "jog j4 +300\njog j4 +1\nquit\n");
     let jogs: Vec<&Value> = lines.iter().filter(|v| v["jog"].is_object()).collect();
     assert_eq!(jogs[0]["jog"]["done"], 110.0);
     assert!(jogs[0]["jog"]["stopped"].as_str().unwrap().contains("J4 reached its limit 170"));
