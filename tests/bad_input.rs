@@ -233,6 +233,16 @@ fn non_utf8_input_is_located_wherever_it_is_read() {
     let o = run(&["check", "schemes/arm6.ron", &prog, "--inputs", &inputs]);
     assert_eq!(o.code, 1, "{}", o.stderr);
     assert!(o.stderr.contains(&format!("error[E0100]: {inputs}:2:8: not UTF-8 text")), "{}", o.stderr);
+    // A line of an `ik --batch` stream: a bad line at its place, the
+    // stream goes on.
+    let o = run_with(
+        &["ik", "schemes/arm6.ron", "--batch", "-", "--budget-ms", "5"],
+        b"300 0 200 180 0 0\n3\xff0 0 200 180 0 0\n300 0 200 180 0 0\n",
+    );
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    let lines: Vec<&str> = o.stdout.lines().collect();
+    assert_eq!(lines.len(), 3, "{}", o.stdout);
+    assert_eq!(lines[1], "error -:2: not UTF-8 text: byte 0xFF at column 2");
     // A positions file, named by USES or by --positions, in every command.
     let text = std::fs::read_to_string(root().join("programs/pick_place.positions.ron")).unwrap();
     let (l, c) = line_col(&text, "PICK");

@@ -87,7 +87,7 @@ fn batch(
     path: &std::path::Path,
 ) -> Result<u8, Failure> {
     let name = path.display().to_string();
-    let reader: Box<dyn BufRead> = if name == "-" {
+    let mut reader: Box<dyn BufRead> = if name == "-" {
         Box::new(std::io::BufReader::new(std::io::stdin()))
     } else {
         let f = std::fs::File::open(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
@@ -97,14 +97,30 @@ fn batch(
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut q = vec![0.0; chain.dof()];
     let mut code = crate::exit::OK;
-    for (k, line) in reader.lines().enumerate() {
-        let number = k + 1;
-        let line = line.map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
-        let text = line.trim();
-        if text.is_empty() || text.starts_with('#') {
-            continue;
+    let mut bytes = Vec::new();
+    for number in 1.. {
+        bytes.clear();
+        let n = reader.read_until(b'\n', &mut bytes).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        if n == 0 {
+            break;
         }
-        let written = match Pose::parse(text) {
+        // A line that is not UTF-8 is a bad line at its place, like any
+        // other; the stream goes on.
+        let parsed = match std::str::from_utf8(&bytes) {
+            Ok(line) => {
+                let text = line.trim();
+                if text.is_empty() || text.starts_with('#') {
+                    continue;
+                }
+                Pose::parse(text)
+            }
+            Err(e) => {
+                let at = e.valid_up_to();
+                let col = String::from_utf8_lossy(&bytes[..at]).chars().count() + 1;
+                Err(format!("not UTF-8 text: byte 0x{:02X} at column {col}", bytes[at]))
+            }
+        };
+        let written = match parsed {
             Err(e) => {
                 code = crate::exit::INVALID;
                 if ctx.json() {
