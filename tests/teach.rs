@@ -202,7 +202,7 @@ fn jog_into_a_collision_is_stopped_at_the_last_safe_point() {
 
 #[test]
 fn joint_limits_stop_a_jog() {
-    let (lines, _, _) = session("schemes/arm6.ron", &["-j", START], "jog j4 +500\njog j4 +1\nquit\n");
+    let (lines, _, _) = session("schemes/arm6.ron", &["-j", START], "jog j4 +300\njog j4 +1\nquit\n");
     let jogs: Vec<&Value> = lines.iter().filter(|v| v["jog"].is_object()).collect();
     assert_eq!(jogs[0]["jog"]["done"], 110.0);
     assert!(jogs[0]["jog"]["stopped"].as_str().unwrap().contains("J4 reached its limit 170"));
@@ -239,7 +239,7 @@ fn absurd_amounts_and_indices_are_refused_quickly() {
     );
     assert_eq!(code, 1);
     assert!(err.contains("line 1: error: `nan` is not an amount"), "{err}");
-    assert!(err.contains("line 3: error: jog x 1000000000.000: one jog moves at most 2000.000 mm"), "{err}");
+    assert!(err.contains("line 3: error: jog x 1e9: one jog moves -1000..=1000 mm"), "{err}");
     assert!(err.contains("line 4: error: `inf` is not an amount"), "{err}");
     assert!(err.contains("line 6: error: elements are numbered 1..10000"), "{err}");
     assert!(err.contains("line 7: error: `R[99999]`: an array has at most 10000 elements"), "{err}");

@@ -52,6 +52,12 @@ pub enum Color {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Print the module catalogue in force (RON, or JSON with --format json).
+    ///
+    /// A --catalog FILE gets the checks every command applies, each refusal
+    /// located: coordinates and sizes within ±10000 mm, joint limits within
+    /// ±3600 deg / ±10000 mm, max_speed 0.1..=100000 deg/s (mm/s), max_accel
+    /// 0.1..=1000000 deg/s² (mm/s²), counts_per_unit 1..=1000000, mass
+    /// 0..=1000 kg.
     Catalog,
     /// Validate, encode, decode, show and export schemes.
     #[command(subcommand)]
@@ -246,9 +252,9 @@ pub struct RenderArgs {
     /// +y), or a view name.
     #[arg(long, value_name = "AZ,EL", allow_hyphen_values = true, conflicts_with = "views")]
     pub view: Option<String>,
-    /// Camera distance from the scene's centre (mm); the picture is always
-    /// framed to fit, so this sets the strength of the perspective.
-    #[arg(long, value_name = "MM")]
+    /// Camera distance from the scene's centre, 10..=100000 mm; the picture
+    /// is always framed to fit, so this sets the strength of the perspective.
+    #[arg(long, value_name = "MM", value_parser = distance)]
     pub distance: Option<f64>,
     /// Orthographic projection instead of perspective.
     #[arg(long)]
@@ -344,4 +350,17 @@ fn time(s: &str) -> Result<f64, String> {
 
 fn problems(s: &str) -> Result<u64, String> {
     crate::program::limits::check_problems(whole(s)?)
+}
+
+/// `render --distance` range, mm: nearer is inside any scene, farther the
+/// perspective is gone and the scene shrinks to nothing.
+const DISTANCE: std::ops::RangeInclusive<f64> = 10.0..=100_000.0;
+
+fn distance(s: &str) -> Result<f64, String> {
+    let valid = format!("give a camera distance in {}..={} mm", DISTANCE.start(), DISTANCE.end());
+    match s.trim().parse::<f64>() {
+        Ok(v) if DISTANCE.contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{} is out of range: {valid}", crate::scheme::validate::Num(v))),
+        Err(_) => Err(format!("`{s}` is not a number: {valid}")),
+    }
 }

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::teach::drives::BusDrives;
 use crate::teach::pendant::{program_arrays, Pendant};
@@ -16,8 +17,9 @@ use super::{Context, Failure};
 
 #[derive(Debug, Args)]
 #[command(after_help = "Line commands (stdin not a terminal, or --line): mode joint|world|tool, \
-speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg), coord NAME, hold [N], \
-goto NAME[i], list, show, save, snap FILE.png, quit.\n\
+speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg; at most 360 deg or 1000 mm), \
+coord NAME, hold [N], goto NAME[i], list, show, save, snap FILE.png, quit.\n\
+With --program, a program with static errors (as `modarm check` finds them) is refused before the pendant opens.\n\
 The positions file is rewritten atomically after every HOLD.\n\
 Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
 pub struct TeachArgs {
@@ -80,8 +82,22 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         None => (Vec::new(), None),
         Some(p) => {
             let src = ctx.read(p)?;
-            let (program, _) = crate::program::parse(&src.text);
-            (program_arrays(&src.text), program.uses.map(|(f, _)| f))
+            // The static checks of `check`, so a wrong COORD is never
+            // silently dropped. Untaught elements are what teaching is for
+            // (no positions), and the pendant never runs the program (no
+            // dry-run limits).
+            let env = crate::program::CheckEnv { dof: Some(chain.dof()), positions: None };
+            let (program, diags) = crate::program::compile(&src.text, env);
+            let errors = diags.iter().any(|d| d.severity == Severity::Error);
+            let report = Report::new(src.clone(), diags);
+            if errors {
+                return Err(Failure::Invalid(Box::new(report)));
+            }
+            if !report.items.is_empty() {
+                // Warnings only: stdout stays the pendant's.
+                eprint!("{}", report.render(ctx.color));
+            }
+            (program_arrays(&program), program.uses.map(|(f, _)| f))
         }
     };
     if a.program.is_some() && declared.is_empty() {
