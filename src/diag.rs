@@ -423,6 +423,23 @@ impl SourceCode for Window {
     }
 }
 
+/// A number as a message shows it: huge and tiny ones in e-notation, so
+/// `1e308` is not printed as 309 digits (whole numbers up to 16 digits as
+/// written).
+#[derive(Debug, Clone, Copy)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e16).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -139,7 +139,7 @@ fn a_computed_division_by_zero_is_located_at_its_line() {
 fn loop_1e12_is_refused_before_running() {
     refused(
         "LOOP 1000000000000\n  DELAY 0\nEND\n",
-        &["error[E0524]: {p}:1:6: a LOOP count 1e12 is out of range", "0..=1000000000"],
+        &["error[E0524]: {p}:1:6: a LOOP count 1000000000000 is out of range", "0..=1000000000"],
     );
     // Within the count's range but over the command limit: refused too.
     refused(
@@ -155,7 +155,7 @@ fn loop_1e12_is_refused_before_running() {
 fn for_up_to_99999999999999_is_refused_before_running() {
     refused(
         "FOR i = 1 TO 99999999999999\n  DELAY 0\nEND\n",
-        &["error[E0524]: {p}:1:14: a FOR bound 9.9999999999999e13 is out of range"],
+        &["error[E0524]: {p}:1:14: a FOR bound 99999999999999 is out of range"],
     );
     // A billion index errors: one located error, not a flood.
     let (_d, p) = program("COORD P[2]\nFOR i = 1 TO 1000000000\n  MOVEJ P[i]\nEND\n");

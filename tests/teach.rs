@@ -239,7 +239,7 @@ fn absurd_amounts_and_indices_are_refused_quickly() {
     );
     assert_eq!(code, 1);
     assert!(err.contains("line 1: error: `nan` is not an amount"), "{err}");
-    assert!(err.contains("line 3: error: jog x 1e9: one jog moves -1000..=1000 mm"), "{err}");
+    assert!(err.contains("line 3: error: jog x 1000000000: one jog moves -1000..=1000 mm"), "{err}");
     assert!(err.contains("line 4: error: `inf` is not an amount"), "{err}");
     assert!(err.contains("line 6: error: elements are numbered 1..10000"), "{err}");
     assert!(err.contains("line 7: error: `R[99999]`: an array has at most 10000 elements"), "{err}");

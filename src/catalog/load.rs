@@ -5,8 +5,9 @@
 
 use nalgebra::Vector3;
 
+use crate::diag::Num;
 use crate::diag::{Report, Source};
-use crate::scheme::validate::{in_range, problem, shape_flaw, shape_numbers, FieldPath, Num, Problem, MAX_LENGTH};
+use crate::scheme::validate::{in_range, problem, shape_flaw, shape_numbers, FieldPath, Problem, MAX_LENGTH};
 
 use super::{Catalog, JointKind, ModuleType, DEFAULT_NAME, DEFAULT_RON};
 

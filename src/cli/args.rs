@@ -360,7 +360,7 @@ fn distance(s: &str) -> Result<f64, String> {
     let valid = format!("give a camera distance in {}..={} mm", DISTANCE.start(), DISTANCE.end());
     match s.trim().parse::<f64>() {
         Ok(v) if DISTANCE.contains(&v) => Ok(v),
-        Ok(v) => Err(format!("{} is out of range: {valid}", crate::scheme::validate::Num(v))),
+        Ok(v) => Err(format!("{} is out of range: {valid}", crate::diag::Num(v))),
         Err(_) => Err(format!("`{s}` is not a number: {valid}")),
     }
 }

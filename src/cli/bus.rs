@@ -13,9 +13,9 @@ use crate::bus::emulator::{self, Bank, Fault, InputChange};
 use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
+use crate::diag::Num;
 use crate::exit;
 use crate::kinematics::Chain;
-use crate::scheme::validate::Num;
 
 use super::progress::Progress;
 use super::run::Live;

@@ -17,7 +17,7 @@ pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
     if !(RESOLUTION.contains(&a.resolution)) {
         return Err(Failure::Usage(format!(
             "--resolution {}: give the largest point motion between checked poses in {}..{} mm",
-            crate::scheme::validate::Num(a.resolution),
+            crate::diag::Num(a.resolution),
             RESOLUTION.start(),
             RESOLUTION.end()
         )));

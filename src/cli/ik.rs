@@ -35,7 +35,7 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
         return Err(Failure::Usage(format!(
             "--budget-ms {}: give a time in ms between 0 and 3600000",
-            crate::scheme::validate::Num(ms)
+            crate::diag::Num(ms)
         )));
     }
     let opts = IkOptions { mask, budget: Duration::from_secs_f64(ms / 1000.0), ..IkOptions::default() };

@@ -79,7 +79,9 @@ pub fn check_commands(v: u64) -> Result<u64, String> {
 
 /// `time` within [`Limits::TIME`] (NaN is outside).
 pub fn check_time(v: f64) -> Result<f64, String> {
+    // Shown compactly: `1e308`, not 309 digits.
     in_range(v, &Limits::TIME, "s")
+        .map_err(|_| format!("{} is outside {}..={} s", crate::diag::Num(v), Limits::TIME.start(), Limits::TIME.end()))
 }
 
 /// `problems` within [`Limits::PROBLEMS`].

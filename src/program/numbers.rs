@@ -5,7 +5,7 @@
 
 use super::ast::{BinOp, Expr, ExprKind, Name};
 use super::token::Span;
-use crate::scheme::validate::Num;
+use crate::diag::Num;
 
 /// What a value is used for and the values it may take.
 #[derive(Debug, Clone, Copy, PartialEq)]

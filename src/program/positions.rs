@@ -11,10 +11,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::diag::Num;
 use crate::diag::{Diagnostic, Report, Source};
 use crate::kinematics::{Chain, Pose};
 use crate::ron_tree::{self, Kind, Node};
-use crate::scheme::validate::{in_range, Num, MAX_LENGTH};
+use crate::scheme::validate::{in_range, MAX_LENGTH};
 use crate::scheme::{matrix::Matrix, Scheme};
 
 /// Stable codes of positions-file content (syntax and types are E01xx,

@@ -3,6 +3,7 @@
 //! about, so the loader can point at it in the file.
 
 use crate::catalog::{Catalog, ModuleType, Shape};
+use crate::diag::Num;
 
 use super::Scheme;
 
@@ -22,22 +23,6 @@ pub const MAX_CLEARANCE: f64 = 1_000.0;
 
 /// The program's I/O numbers (`OUT n`, `IN n`).
 pub const IO_NUMBERS: std::ops::RangeInclusive<u32> = 1..=64;
-
-/// A number as a message shows it: huge and tiny ones in e-notation, so
-/// `1e308` is not printed as 309 digits.
-#[derive(Debug, Clone, Copy)]
-pub struct Num(pub f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.0;
-        if v.is_finite() && v != 0.0 && !(1e-4..1e9).contains(&v.abs()) {
-            write!(f, "{v:e}")
-        } else {
-            write!(f, "{v}")
-        }
-    }
-}
 
 /// True when `v` is a finite number in `lo..=hi`.
 pub fn in_range(v: f64, lo: f64, hi: f64) -> bool {

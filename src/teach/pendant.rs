@@ -15,12 +15,12 @@ use serde::Serialize;
 
 use crate::catalog::{Catalog, JointKind};
 use crate::collision::{Check, CollisionModel};
+use crate::diag::Num;
 use crate::kinematics::ik::{rotation_log, Axes};
 use crate::kinematics::pose::fmt_num;
 use crate::kinematics::step::{StepOptions, Twist};
 use crate::kinematics::{Chain, Iso, Pose};
 use crate::program::Positions;
-use crate::scheme::validate::Num;
 use crate::scheme::Scheme;
 
 /// Jog coordinates.
