@@ -21,6 +21,11 @@ use super::mapping::Mapping;
 use super::tmcl::param;
 use super::transport::Transport;
 
+/// Slowest speed of a motion, as a fraction of every joint's max speed
+/// (the fastest is 1): slower, a drive's speed rounds to a few counts a
+/// second and the move outlasts any stall bound.
+pub const MIN_SPEED: f64 = 0.01;
+
 /// A joint set-point to reach, internal units (rad / mm).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Waypoint {
@@ -36,7 +41,8 @@ pub struct Segment {
     pub line: usize,
     /// The command as written, for progress and reports.
     pub text: String,
-    /// Fraction of every joint's max speed (the program's SPEED).
+    /// Fraction of every joint's max speed (the program's SPEED), brought
+    /// into [`MIN_SPEED`]..=1.
     pub speed: f64,
     pub waypoints: Vec<Waypoint>,
     /// Seconds to wait after the waypoints (DELAY), drives watched.
@@ -443,8 +449,8 @@ impl<'a, T: Transport> Executor<'a, T> {
         monitor: &mut dyn Monitor,
         (index, seg, w, n): (usize, &Segment, f64, f64),
     ) -> Result<(), StopReason> {
-        let speed = seg.speed;
-        let speed = if speed.is_finite() && speed > 0.0 { speed.min(1.0) } else { 1.0 };
+        // Within the hard range whatever the caller gives; NaN runs slowest.
+        let speed = if seg.speed.is_nan() { MIN_SPEED } else { seg.speed.clamp(MIN_SPEED, 1.0) };
         let delta: Vec<f64> = from.iter().zip(to).map(|(a, b)| (*b as f64 - *a as f64).abs()).collect();
         // Lockstep: every axis covers its distance in the time of the
         // slowest one, with the same normalised profile.
@@ -699,6 +705,21 @@ mod tests {
         assert_eq!(bank.drive(1).unwrap().actual(), m.counts(0, 0.25f64.to_radians()));
         assert_eq!(bank.drive(2).unwrap().actual(), m.counts(1, 0.5f64.to_radians()));
         assert!(r.polls > 2);
+    }
+
+    #[test]
+    fn a_speed_below_the_range_runs_at_the_slowest_speed_not_for_ever() {
+        // 0.02 deg at 1e-300 of full speed would take ~1e300 s (in truth,
+        // at 1 count/s, minutes); at MIN_SPEED it takes ~0.2 s.
+        for speed in [1e-300, f64::NAN, -1.0] {
+            let mut seg = segment([0.02, 0.0]);
+            seg.speed = speed;
+            let (r, bank) = run(Bank::new(2, &[]), &[seg], false);
+            assert_eq!(r.stop, None, "{speed}: {r:?}");
+            assert!(r.elapsed < 5.0, "{speed}: {} s", r.elapsed);
+            let m = Mapping::from_chain(&chain());
+            assert_eq!(bank.drive(1).unwrap().actual(), m.counts(0, 0.02f64.to_radians()));
+        }
     }
 
     #[test]

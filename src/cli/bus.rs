@@ -10,7 +10,7 @@ use clap::{Args, Subcommand};
 
 use crate::bus::driver::{BusError, Driver, Policy};
 use crate::bus::emulator::{self, Bank, Fault, InputChange};
-use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
+use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint, MIN_SPEED};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::diag::Num;
@@ -140,10 +140,6 @@ pub(crate) fn tolerance_arg(s: &str) -> Result<f64, String> {
     let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
     Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
 }
-
-/// Slowest `bus move --speed`: below it the drives' speed rounds to a
-/// count or two per second and the move would never end.
-const MIN_SPEED: f64 = 0.01;
 
 /// `--speed`: a fraction of the joints' max speed in [`MIN_SPEED`]..=1.
 fn speed_arg(s: &str) -> Result<f64, String> {
