@@ -273,3 +273,45 @@ fn cli_bench_prints_rate_and_percentiles() {
         .success()
         .stdout(predicates::str::contains("solved").and(predicates::str::contains("median")));
 }
+
+#[test]
+fn a_larger_iteration_budget_never_gives_a_worse_closest_answer() {
+    // The default budget counts iterations: the attempts are a fixed
+    // sequence and the best is kept, so the same call gives the same
+    // joints and more iterations can only get closer.
+    for name in ["arm6", "arm5"] {
+        let chain = chain(name);
+        let mask = mask_for(&chain);
+        let target = Iso::translation(3000.0, 500.0, 400.0) * Iso::rotation(Vector3::new(0.3, 0.0, 0.0));
+        let mut last = f64::INFINITY;
+        for cap in [50, 500, 3000, 12_000] {
+            let opts = IkOptions { mask, max_iterations: cap, ..IkOptions::default() };
+            let sol = chain.ik(&target, &chain.mid(), &opts).unwrap();
+            let again = chain.ik(&target, &chain.mid(), &opts).unwrap();
+            assert_eq!(sol.q, again.q, "{name} at {cap} iterations");
+            assert!(!sol.report.reached);
+            let r = &sol.report;
+            let cost = (r.position_error / opts.length_scale).powi(2) + r.orientation_error.powi(2);
+            assert!(cost <= last * (1.0 + 1e-12), "{name}: {cap} iterations got {cost}, fewer got {last}");
+            last = cost;
+        }
+    }
+}
+
+#[test]
+fn cli_unreachable_answer_is_the_same_bytes_every_run() {
+    let run = || {
+        modarm()
+            .args(["ik", &scheme_arg("arm6"), "--pose", "3000 0 0 0 0 0", "--max-iterations", "4000"])
+            .output()
+            .unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&a.stdout).contains("unreachable: closest"));
+    assert_eq!(a.stdout, b.stdout);
+    let out =
+        modarm().args(["ik", &scheme_arg("arm6"), "--pose", "0 0 0 0 0 0", "--max-iterations", "0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1..=100000000"));
+}

@@ -182,7 +182,14 @@ pub struct IkArgs {
     /// Axes of the mask's components: world, or the target's tool frame.
     #[arg(long, value_enum, default_value_t = MaskAxes::World, value_name = "AXES")]
     pub mask_axes: MaskAxes,
-    /// Time budget per pose, restarts included (ms); default 50, 5 for --bench.
+    /// Solver iterations per pose, restarts included: the default budget,
+    /// so the answer is the same at any machine load; 1..=100000000.
+    #[arg(long, value_name = "N", default_value_t = crate::kinematics::ik::DEFAULT_MAX_ITERATIONS,
+          value_parser = max_iterations_arg)]
+    pub max_iterations: usize,
+    /// Also a wall-clock budget per pose, restarts included (ms): faster
+    /// answers, but an unreachable target's closest joints then depend on
+    /// the machine's load. `--bench` runs on 5 ms of thread CPU time.
     #[arg(long, value_name = "MS")]
     pub budget_ms: Option<f64>,
 }
@@ -362,5 +369,13 @@ fn distance(s: &str) -> Result<f64, String> {
         Ok(v) if DISTANCE.contains(&v) => Ok(v),
         Ok(v) => Err(format!("{} is out of range: {valid}", crate::diag::Num(v))),
         Err(_) => Err(format!("`{s}` is not a number: {valid}")),
+    }
+}
+
+/// `--max-iterations`: 1..=100000000.
+fn max_iterations_arg(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=100_000_000).contains(&n) => Ok(n),
+        _ => Err(format!("`{s}` is not a whole number in 1..=100000000")),
     }
 }

@@ -30,21 +30,26 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     } else {
         Mask { axes, ..Mask::FULL }
     };
-    let default_ms = if a.bench.is_some() { 5.0 } else { 50.0 };
-    let ms = a.budget_ms.unwrap_or(default_ms);
-    if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
-        return Err(Failure::Usage(format!(
-            "--budget-ms {}: give a time in ms between 0 and 3600000",
-            crate::diag::Num(ms)
-        )));
+    // The benchmark protocol is a 5 ms CPU budget; a plain solve is bounded
+    // by iterations alone unless a time is asked for.
+    let ms = a.budget_ms.or(a.bench.map(|_| 5.0));
+    if let Some(ms) = ms {
+        if !(ms.is_finite() && ms > 0.0 && ms <= 3_600_000.0) {
+            return Err(Failure::Usage(format!(
+                "--budget-ms {}: give a time in ms between 0 and 3600000",
+                crate::diag::Num(ms)
+            )));
+        }
     }
-    let opts = IkOptions { mask, budget: Duration::from_secs_f64(ms / 1000.0), ..IkOptions::default() };
+    let budget = ms.map_or(Duration::MAX, |ms| Duration::from_secs_f64(ms / 1000.0));
+    let max_iterations = if a.bench.is_some() { usize::MAX } else { a.max_iterations };
+    let opts = IkOptions { mask, budget, max_iterations, ..IkOptions::default() };
     if chain.dof() == 0 {
         return Err(Failure::Wrong(format!("{}: the scheme has no actuated joints to solve for", a.scheme.display())));
     }
 
     if let Some(n) = a.bench {
-        return bench(ctx, &scheme.name, &chain, n, &opts, ms);
+        return bench(ctx, &scheme.name, &chain, n, &opts, ms.unwrap_or(5.0));
     }
     let seed = seed(&chain, a.seed.as_deref())?;
     let mut solver = Solver::new(&chain, opts).map_err(|e| Failure::Wrong(e.to_string()))?;

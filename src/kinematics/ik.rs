@@ -125,6 +125,10 @@ impl Stopwatch {
     }
 }
 
+/// Iterations per solve, restarts included, when nothing else is said:
+/// about 30 ms for an unreachable arm8 target on this project's machine.
+pub const DEFAULT_MAX_ITERATIONS: usize = 50_000;
+
 /// Solver settings. `Default` gives the tolerances.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {
@@ -133,7 +137,7 @@ pub struct IkOptions {
     pub tol_mm: f64,
     /// Orientation tolerance (rad).
     pub tol_rad: f64,
-    /// Time budget per solve, restarts included.
+    /// Time budget per solve, restarts included (`Duration::MAX`: none).
     pub budget: Duration,
     /// The clock the budget runs on.
     pub clock: BudgetClock,
@@ -157,9 +161,13 @@ impl Default for IkOptions {
             mask: Mask::FULL,
             tol_mm: 0.01,
             tol_rad: 1e-5,
-            budget: Duration::from_millis(10),
+            // Iterations, not time, by default: the same call gives the same
+            // bytes at any machine load, and a larger cap never a worse
+            // closest answer (the attempts are a fixed sequence, the best
+            // kept). A time budget is opt-in.
+            budget: Duration::MAX,
             clock: BudgetClock::Wall,
-            max_iterations: usize::MAX,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
             attempt_iterations: 64,
             restarts: true,
             rng_seed: 0x6d6f_6461_726d,
