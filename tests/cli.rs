@@ -78,6 +78,18 @@ fn decode_reports_bad_matrices_with_line_and_column() {
 }
 
 #[test]
+fn decode_checks_what_it_decodes_against_the_catalogue() {
+    // A place the module does not have and an orientation past the four:
+    // each refused at its entry, nothing printed to stdout.
+    let out = modarm().args(["scheme", "decode", "-"]).write_stdin("1 2 1\n1 9 1\n1 1 7\n").output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("error[E0302]: <stdin>:2:3: module 2"), "{err}");
+    assert!(err.contains("error[E0303]: <stdin>:3:5: module 3: orientation 7"), "{err}");
+}
+
+#[test]
 fn fk_prints_the_tool_pose() {
     modarm()
         .args(["fk", "schemes/planar3.ron", "--joints", "0 90 0"])

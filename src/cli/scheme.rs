@@ -5,7 +5,6 @@ use serde_json::json;
 use crate::exit;
 use crate::kinematics::pose::clean;
 use crate::scheme::matrix::Matrix;
-use crate::scheme::Scheme;
 
 use super::args::SchemeCommand;
 use super::{Context, Failure};
@@ -24,9 +23,10 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             Ok(exit::OK)
         }
         SchemeCommand::Decode { file, name } => {
+            let catalog = ctx.catalog()?;
             let source = ctx.read(file)?;
-            let matrix = crate::scheme::decode(&source).map_err(|r| Failure::Invalid(Box::new(r)))?;
-            let scheme = Scheme::from_modules(name.clone(), matrix.columns);
+            let scheme =
+                crate::scheme::decode_checked(&source, &catalog, name).map_err(|r| Failure::Invalid(Box::new(r)))?;
             if ctx.json() {
                 println!("{}", serde_json::to_string_pretty(&scheme).expect("json"));
             } else {

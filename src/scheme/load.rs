@@ -156,6 +156,44 @@ pub fn decode(source: &Source) -> Result<Matrix, Report> {
     })
 }
 
+/// A matrix decoded into a scheme named `name`, checked by the module rules
+/// (types, places, orientations, drives): each problem points at its entry
+/// in the matrix text. The rules that need geometry (home pose) are
+/// `scheme validate`'s on the RON it gives.
+pub fn decode_checked(source: &Source, catalog: &Catalog, name: &str) -> Result<Scheme, Report> {
+    let (matrix, spans) = Matrix::parse_located(&source.text).map_err(|errs| {
+        let items = errs
+            .into_iter()
+            .map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help))
+            .collect();
+        Report::new(source.clone(), items)
+    })?;
+    let scheme = Scheme::from_modules(name, matrix.columns);
+    let problems = validate::check(&scheme, catalog);
+    if problems.is_empty() {
+        return Ok(scheme);
+    }
+    let whole = 0..source.text.trim_end().len();
+    let items = problems
+        .into_iter()
+        .map(|p| {
+            let span = match p.path.0.as_slice() {
+                [Seg::Field("modules"), Seg::Index(i), rest @ ..] => {
+                    let row = match rest.first() {
+                        Some(Seg::Field("place")) => 1,
+                        Some(Seg::Field("orientation")) => 2,
+                        _ => 0,
+                    };
+                    spans.get(*i).map_or(whole.clone(), |c| c[row].clone())
+                }
+                _ => whole.clone(),
+            };
+            Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
+        })
+        .collect();
+    Err(Report::new(source.clone(), items))
+}
+
 /// The scheme as RON text, as `decode` prints it.
 pub fn to_ron(scheme: &Scheme) -> String {
     // Only the outer struct is named; nested tuples read as in the examples.

@@ -26,9 +26,31 @@ pub struct Matrix {
     pub columns: Vec<ModuleRef>,
 }
 
+/// Where each entry of a parsed matrix stands in its text: per column, the
+/// byte ranges of its type, place and orientation.
+pub type EntrySpans = Vec<[std::ops::Range<usize>; 3]>;
+
 impl Matrix {
     pub fn of(scheme: &Scheme) -> Matrix {
         Matrix { columns: scheme.modules.clone() }
+    }
+
+    /// [`Matrix::parse`], with where each entry stands.
+    pub fn parse_located(text: &str) -> Result<(Matrix, EntrySpans), Vec<MatrixError>> {
+        let m = Matrix::parse(text)?;
+        // Parsed: three content rows of one entry per column.
+        let mut rows: Vec<Vec<std::ops::Range<usize>>> = Vec::new();
+        let mut offset = 0;
+        for raw in text.split_inclusive('\n') {
+            let content = raw.split('#').next().unwrap_or("").trim_end_matches(['\n', '\r']);
+            if !content.trim().is_empty() {
+                rows.push(tokens(content).map(|(start, tok)| offset + start..offset + start + tok.len()).collect());
+            }
+            offset += raw.len();
+        }
+        let spans =
+            (0..m.columns.len()).map(|c| [rows[0][c].clone(), rows[1][c].clone(), rows[2][c].clone()]).collect();
+        Ok((m, spans))
     }
 
     pub fn rows(&self) -> [Vec<u8>; 3] {

@@ -6,5 +6,5 @@ mod model;
 pub mod urdf;
 pub mod validate;
 
-pub use load::{decode, load, locate, located, parse, to_ron};
+pub use load::{decode, decode_checked, load, locate, located, parse, to_ron};
 pub use model::{CollisionSettings, Grip, Io, IoPort, JointOverride, Level, ModuleRef, Obstacle, Scheme, Tool};
