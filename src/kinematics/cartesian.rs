@@ -4,7 +4,6 @@
 //! its configuration. Where the line cannot be followed the plan says why
 //! (joint limit, singularity, unreachable) and how much of it was done.
 
-use std::time::Duration;
 
 use nalgebra::{Translation3, UnitQuaternion};
 
@@ -123,7 +122,6 @@ impl Chain {
             mask: opts.mask,
             tol_mm: opts.tol_mm,
             tol_rad: opts.tol_rad,
-            budget: Duration::from_millis(50),
             max_iterations: 200,
             attempt_iterations: 200,
             restarts: false,

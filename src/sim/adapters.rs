@@ -3,7 +3,6 @@
 //! collision model (shape distances, centres, floor and obstacles, swept by
 //! conservative advancement).
 
-use std::time::Duration;
 
 use crate::catalog::Catalog;
 use crate::collision::{self, CollisionModel, DEFAULT_RESOLUTION};
@@ -27,9 +26,9 @@ impl<'a> KinematicCartesian<'a> {
     pub fn new(chain: &'a Chain) -> Option<KinematicCartesian<'a>> {
         // Fewer than 6 joints cannot match a full pose: position only.
         let mask = if chain.dof() >= 6 { Mask::FULL } else { Mask::POSITION };
-        // An iteration cap rather than the wall clock, so a dry run gives
+        // An iteration cap and no clock (the default), so a dry run gives
         // the same answer on a loaded CI machine.
-        let opts = IkOptions { mask, budget: Duration::from_secs(2), max_iterations: 3000, ..IkOptions::default() };
+        let opts = IkOptions { mask, max_iterations: 3000, ..IkOptions::default() };
         let solver = Solver::new(chain, opts.clone()).ok()?;
         Some(KinematicCartesian {
             chain,
