@@ -4,7 +4,6 @@
 //! its configuration. Where the line cannot be followed the plan says why
 //! (joint limit, singularity, unreachable) and how much of it was done.
 
-
 use nalgebra::{Translation3, UnitQuaternion};
 
 use crate::catalog::JointKind;

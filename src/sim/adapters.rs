@@ -3,7 +3,6 @@
 //! collision model (shape distances, centres, floor and obstacles, swept by
 //! conservative advancement).
 
-
 use crate::catalog::Catalog;
 use crate::collision::{self, CollisionModel, DEFAULT_RESOLUTION};
 use crate::kinematics::cartesian::{LineOptions, LineStop};
