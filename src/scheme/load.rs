@@ -147,13 +147,14 @@ fn matrix_path(path: &FieldPath) -> FieldPath {
 
 /// Reads the 3-row matrix text of `scheme decode`.
 pub fn decode(source: &Source) -> Result<Matrix, Report> {
-    Matrix::parse(&source.text).map_err(|errs| {
-        let items = errs
-            .into_iter()
-            .map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help))
-            .collect();
-        Report::new(source.clone(), items)
-    })
+    Matrix::parse(&source.text).map_err(|errs| matrix_report(source, errs))
+}
+
+/// Matrix syntax errors as a located report.
+fn matrix_report(source: &Source, errs: Vec<super::matrix::MatrixError>) -> Report {
+    let items =
+        errs.into_iter().map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help)).collect();
+    Report::new(source.clone(), items)
 }
 
 /// A matrix decoded into a scheme named `name`, checked by the module rules
@@ -161,13 +162,7 @@ pub fn decode(source: &Source) -> Result<Matrix, Report> {
 /// in the matrix text. The rules that need geometry (home pose) are
 /// `scheme validate`'s on the RON it gives.
 pub fn decode_checked(source: &Source, catalog: &Catalog, name: &str) -> Result<Scheme, Report> {
-    let (matrix, spans) = Matrix::parse_located(&source.text).map_err(|errs| {
-        let items = errs
-            .into_iter()
-            .map(|e| Diagnostic::error(e.code, e.message).at(e.span).label("here").help(e.help))
-            .collect();
-        Report::new(source.clone(), items)
-    })?;
+    let (matrix, spans) = Matrix::parse_located(&source.text).map_err(|errs| matrix_report(source, errs))?;
     let scheme = Scheme::from_modules(name, matrix.columns);
     let problems = validate::check(&scheme, catalog);
     if problems.is_empty() {
