@@ -7,7 +7,9 @@ use nalgebra::Vector3;
 
 use crate::diag::Num;
 use crate::diag::{Report, Source};
-use crate::scheme::validate::{in_range, problem, shape_flaw, shape_numbers, FieldPath, Problem, MAX_LENGTH};
+use crate::scheme::validate::{
+    coordinates, in_range, problem, shape_flaw, shape_numbers, FieldPath, Problem, MAX_LENGTH,
+};
 
 use super::{Catalog, JointKind, ModuleType, DEFAULT_NAME, DEFAULT_RON};
 
@@ -206,17 +208,13 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
 
 /// A point or direction: three finite coordinates within [`MAX_LENGTH`].
 fn point(out: &mut Vec<Problem>, name: &str, at: FieldPath, what: &str, p: &[f64; 3]) {
-    for (k, v) in p.iter().enumerate() {
-        if !in_range(*v, -MAX_LENGTH, MAX_LENGTH) {
-            let v = Num(*v);
-            out.push(problem(
-                "E0115",
-                at.clone().i(k),
-                format!("{name}: {what} {} is {v}", ["x", "y", "z"][k]),
-                format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
-            ));
-        }
-    }
+    coordinates(
+        out,
+        ("E0115", &at),
+        (p, ["x", "y", "z"], MAX_LENGTH),
+        |axis, v| format!("{name}: {what} {axis} is {v}"),
+        &format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
+    );
 }
 
 #[cfg(test)]

@@ -29,6 +29,22 @@ pub fn in_range(v: f64, lo: f64, hi: f64) -> bool {
     v.is_finite() && v >= lo && v <= hi
 }
 
+/// Each of three numbers finite and within ±`limit`: a problem (`code`,
+/// at `at[k]`, `message(axis, value)`, `help`) for every one that is not.
+pub fn coordinates(
+    out: &mut Vec<Problem>,
+    (code, at): (&'static str, &FieldPath),
+    (p, axes, limit): (&[f64; 3], [&str; 3], f64),
+    message: impl Fn(&str, Num) -> String,
+    help: &str,
+) {
+    for (k, v) in p.iter().enumerate() {
+        if !in_range(*v, -limit, limit) {
+            out.push(problem(code, at.clone().i(k), message(axes[k], Num(*v)), help.to_string()));
+        }
+    }
+}
+
 /// One step of a path into the scheme's RON tree.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Seg {
@@ -319,28 +335,20 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
 
     // Tool offset and rotation: finite and physical.
     let tool = FieldPath::field("tool");
-    for (k, v) in scheme.tool.offset.iter().enumerate() {
-        if !in_range(*v, -MAX_LENGTH, MAX_LENGTH) {
-            let v = Num(*v);
-            out.push(problem(
-                "E0325",
-                tool.clone().f("offset").i(k),
-                format!("tool offset {} is {v} mm", ["x", "y", "z"][k]),
-                format!("a tool offset is a finite length in -{MAX_LENGTH}..{MAX_LENGTH} mm"),
-            ));
-        }
-    }
-    for (k, v) in scheme.tool.rpy.iter().enumerate() {
-        if !in_range(*v, -MAX_ANGLE, MAX_ANGLE) {
-            let v = Num(*v);
-            out.push(problem(
-                "E0325",
-                tool.clone().f("rpy").i(k),
-                format!("tool rotation {} is {v} deg", ["rx", "ry", "rz"][k]),
-                format!("a tool rotation is a finite angle in -{MAX_ANGLE}..{MAX_ANGLE} deg"),
-            ));
-        }
-    }
+    coordinates(
+        &mut out,
+        ("E0325", &tool.clone().f("offset")),
+        (&scheme.tool.offset, ["x", "y", "z"], MAX_LENGTH),
+        |axis, v| format!("tool offset {axis} is {v} mm"),
+        &format!("a tool offset is a finite length in -{MAX_LENGTH}..{MAX_LENGTH} mm"),
+    );
+    coordinates(
+        &mut out,
+        ("E0325", &tool.clone().f("rpy")),
+        (&scheme.tool.rpy, ["rx", "ry", "rz"], MAX_ANGLE),
+        |axis, v| format!("tool rotation {axis} is {v} deg"),
+        &format!("a tool rotation is a finite angle in -{MAX_ANGLE}..{MAX_ANGLE} deg"),
+    );
 
     // Collision settings and the work cell.
     let col = FieldPath::field("collision");
@@ -402,17 +410,13 @@ fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Opt
 pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: &'static str, out: &mut Vec<Problem>) -> bool {
     let before = out.len();
     let point = |field: &'static str, p: &[f64; 3], out: &mut Vec<Problem>| {
-        for (k, v) in p.iter().enumerate() {
-            if !in_range(*v, -MAX_LENGTH, MAX_LENGTH) {
-                let v = Num(*v);
-                out.push(problem(
-                    code,
-                    at.clone().f(field).i(k),
-                    format!("{what}: {field} {} is {v} mm", ["x", "y", "z"][k]),
-                    format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
-                ));
-            }
-        }
+        coordinates(
+            out,
+            (code, &at.clone().f(field)),
+            (p, ["x", "y", "z"], MAX_LENGTH),
+            |axis, v| format!("{what}: {field} {axis} is {v} mm"),
+            &format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
+        )
     };
     let size = |field: &'static str, v: f64, path: FieldPath, out: &mut Vec<Problem>| {
         // Zero and negative sizes have their own rule (E0320).
