@@ -16,8 +16,7 @@ use miette::{
 };
 use serde::Serialize;
 
-/// Stable code of a file that is not UTF-8 text.
-pub const NOT_UTF8: &str = "E0100";
+use crate::codes::Code;
 
 /// A named text the diagnostics point into.
 #[derive(Debug, Clone)]
@@ -46,7 +45,7 @@ impl Source {
                 // puts U+FFFD (3 bytes) where the bad sequence starts.
                 let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
                 let source = Source::new(name, text);
-                let d = Diagnostic::error(NOT_UTF8, format!("not UTF-8 text: byte 0x{byte:02X} at offset {at}"))
+                let d = Diagnostic::error(Code::E0100, format!("not UTF-8 text: byte 0x{byte:02X} at offset {at}"))
                     .at(at..at + '\u{FFFD}'.len_utf8())
                     .label("not UTF-8")
                     .help("save the file as UTF-8 text");
@@ -164,7 +163,7 @@ pub enum Severity {
 /// One problem found in a source.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostic {
-    pub code: &'static str,
+    pub code: Code,
     pub severity: Severity,
     pub message: String,
     /// Byte range of the offending text, when it has one.
@@ -178,7 +177,7 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
-    pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {
+    pub fn error(code: Code, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             code,
             severity: Severity::Error,
@@ -190,7 +189,7 @@ impl Diagnostic {
         }
     }
 
-    pub fn warning(code: &'static str, message: impl Into<String>) -> Diagnostic {
+    pub fn warning(code: Code, message: impl Into<String>) -> Diagnostic {
         Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message) }
     }
 
@@ -225,7 +224,7 @@ pub struct Report {
 /// The JSON shape of a diagnostic (stable for scripts).
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagnosticJson {
-    pub code: &'static str,
+    pub code: Code,
     pub severity: Severity,
     pub message: String,
     pub file: String,
@@ -485,7 +484,7 @@ mod tests {
     }
 
     fn one(text: &str, span: Range<usize>) -> String {
-        let d = Diagnostic::error("E0999", "bad").at(span).label("here").help("fix it");
+        let d = Diagnostic::error(Code::E0101, "bad").at(span).label("here").help("fix it");
         Report::new(Source::new("f.txt", text), vec![d]).render(false)
     }
 
@@ -497,7 +496,7 @@ mod tests {
             let text = format!("first\n{}BOGUS rest\nlast {}\n", "é".repeat(col - 1), " ".repeat(col + 50));
             let at = text.find("BOGUS").unwrap();
             let out = one(&text, at..at + 5);
-            assert!(out.starts_with(&format!("error[E0999]: f.txt:2:{col}: bad\n")), "{}", &out[..80]);
+            assert!(out.starts_with(&format!("error[E0101]: f.txt:2:{col}: bad\n")), "{}", &out[..80]);
             assert!(out.contains(&format!("╭─[f.txt:2:{col}]")), "{out}");
             assert!(out.contains("BOGUS rest"), "{out}");
             assert!(out.contains("╰── here"), "{out}");
@@ -509,7 +508,7 @@ mod tests {
     #[test]
     fn a_short_snippet_is_unchanged() {
         let out = one("one\ntwo three\nfour\n", 8..13);
-        let want = "error[E0999]: f.txt:2:5: bad\n   ╭─[f.txt:2:5]\n 1 │ one\n 2 │ two three\n   ·     ──┬──\n   ·       ╰── here\n 3 │ four\n   ╰────\n  help: fix it\n\n";
+        let want = "error[E0101]: f.txt:2:5: bad\n   ╭─[f.txt:2:5]\n 1 │ one\n 2 │ two three\n   ·     ──┬──\n   ·       ╰── here\n 3 │ four\n   ╰────\n  help: fix it\n\n";
         assert_eq!(out, want);
         // A span running over many lines is shown on its first line.
         let text = "a\n".repeat(100);
@@ -566,7 +565,7 @@ mod tests {
     fn many_diagnostics_render_in_linear_time() {
         let n = 50_000;
         let text = "MOVJ X\n".repeat(n);
-        let items = (0..n).map(|i| Diagnostic::error("E0503", "unknown").at(i * 7..i * 7 + 4).label("x")).collect();
+        let items = (0..n).map(|i| Diagnostic::error(Code::E0503, "unknown").at(i * 7..i * 7 + 4).label("x")).collect();
         let report = Report::new(Source::new("f", text), items);
         let t = std::time::Instant::now();
         let out = report.render(false);
@@ -583,7 +582,7 @@ mod tests {
         bytes.extend([0xC3, 0x28, b'\n', 0xFF]);
         let r = Source::from_bytes("p.prg", bytes).unwrap_err();
         assert_eq!(r.items.len(), 1);
-        assert_eq!(r.items[0].code, NOT_UTF8);
+        assert_eq!(r.items[0].code, Code::E0100);
         assert_eq!(r.location(&r.items[0]), "p.prg:2:14");
         assert!(r.render(false).contains("byte 0xC3"));
         assert!(Source::from_bytes("ok", "é".as_bytes().to_vec()).is_ok());

@@ -4,6 +4,7 @@
 
 pub mod bus;
 pub mod catalog;
+pub mod codes;
 pub mod cli;
 pub mod collision;
 pub mod diag;

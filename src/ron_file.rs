@@ -1,6 +1,7 @@
 //! Reading RON files into typed data with located diagnostics: syntax
 //! errors, unknown fields and wrong types all get file:line:col and a code.
 
+use crate::codes::Code;
 use serde::de::DeserializeOwned;
 
 use crate::diag::{Diagnostic, Report, Source};
@@ -18,27 +19,27 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
     use ron::Error as E;
     let offset = source.offset(e.position.line, e.position.col);
     let end = token_end(&source.text, offset);
-    let (code, message, help): (&'static str, String, Option<String>) = match &e.code {
+    let (code, message, help): (Code, String, Option<String>) = match &e.code {
         E::NoSuchStructField { expected, found, .. } => {
-            ("E0102", format!("unknown field `{found}`"), Some(format!("expected one of {}", list(expected))))
+            (Code::E0102, format!("unknown field `{found}`"), Some(format!("expected one of {}", list(expected))))
         }
         E::MissingStructField { field, outer } => (
-            "E0103",
+            Code::E0103,
             format!("missing field `{field}`{}", outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default()),
             Some(format!("add `{field}: ...`")),
         ),
         E::DuplicateStructField { field, .. } => {
-            ("E0104", format!("field `{field}` is given twice"), Some("keep one of them".into()))
+            (Code::E0104, format!("field `{field}` is given twice"), Some("keep one of them".into()))
         }
         E::NoSuchEnumVariant { expected, found, .. } => {
-            ("E0105", format!("unknown variant `{found}`"), Some(format!("expected one of {}", list(expected))))
+            (Code::E0105, format!("unknown variant `{found}`"), Some(format!("expected one of {}", list(expected))))
         }
-        E::InvalidValueForType { expected, found } => ("E0106", format!("expected {expected}, found {found}"), None),
+        E::InvalidValueForType { expected, found } => (Code::E0106, format!("expected {expected}, found {found}"), None),
         E::ExpectedDifferentLength { expected, found } => {
-            ("E0106", format!("expected {expected}, found {found} elements"), None)
+            (Code::E0106, format!("expected {expected}, found {found} elements"), None)
         }
-        E::Message(m) => ("E0106", m.clone(), None),
-        E::Eof => ("E0101", "unexpected end of file".into(), Some("a bracket or parenthesis is not closed".into())),
+        E::Message(m) => (Code::E0106, m.clone(), None),
+        E::Eof => (Code::E0101, "unexpected end of file".into(), Some("a bracket or parenthesis is not closed".into())),
         other => {
             let text = other.to_string();
             // ron says "Expected integer" etc. for a value of the wrong type.
@@ -46,9 +47,9 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
                 .iter()
                 .any(|t| text.to_ascii_lowercase().starts_with(&format!("expected {t}")));
             if typed {
-                ("E0106", format!("wrong type: {}", lower_first(&text)), None)
+                (Code::E0106, format!("wrong type: {}", lower_first(&text)), None)
             } else {
-                ("E0101", format!("syntax error: {}", lower_first(&text)), None)
+                (Code::E0101, format!("syntax error: {}", lower_first(&text)), None)
             }
         }
     };

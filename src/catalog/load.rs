@@ -3,6 +3,7 @@
 //! Every command reads the catalogue through [`load`], so whatever passes
 //! here is safe to build chains and collision models from.
 
+use crate::codes::Code;
 use nalgebra::Vector3;
 
 use crate::diag::Num;
@@ -59,7 +60,7 @@ pub fn check(c: &Catalog) -> Vec<Problem> {
     module_rules(&c.base, &base, &mut out);
     if c.base.joint.is_some() {
         out.push(problem(
-            "E0117",
+            Code::E0117,
             base.clone().f("joint"),
             "the base has a joint".into(),
             "the base stands still: give the joint to a module type in `modules`".into(),
@@ -70,7 +71,7 @@ pub fn check(c: &Catalog) -> Vec<Problem> {
         let at = FieldPath::field("modules").i(i);
         if seen.contains(&m.id) {
             out.push(problem(
-                "E0110",
+                Code::E0110,
                 at.clone().f("id"),
                 format!("type number {} is used twice", m.id),
                 "give every module type (and the base) its own number".into(),
@@ -90,7 +91,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
         point(out, &name, jp.clone().f("axis"), "joint axis", &j.axis);
         if j.axis.iter().all(|v| v.is_finite()) && Vector3::from(j.axis).norm() < 1e-9 {
             out.push(problem(
-                "E0113",
+                Code::E0113,
                 jp.clone().f("axis"),
                 format!("{name}: the joint axis is the zero vector"),
                 "give the axis direction, e.g. (1, 0, 0)".into(),
@@ -106,7 +107,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
                 limits_ok = false;
                 let v = Num(v);
                 out.push(problem(
-                    "E0115",
+                    Code::E0115,
                     jp.clone().f(field),
                     format!("{name}: joint {field} is {v} {unit}"),
                     format!("joint limits are finite, in -{limit}..{limit} {unit}"),
@@ -115,7 +116,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
         }
         if limits_ok && j.min >= j.max {
             out.push(problem(
-                "E0111",
+                Code::E0111,
                 jp.clone().f("max"),
                 format!("{name}: joint limits {}..{} {unit} are empty", j.min, j.max),
                 "min must be below max".into(),
@@ -131,7 +132,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
                 rates_ok = false;
                 let v = Num(v);
                 out.push(problem(
-                    "E0112",
+                    Code::E0112,
                     jp.clone().f(field),
                     format!("{name}: {field} is {v}"),
                     format!("{field} is a number in {lo}..={hi} {what}"),
@@ -142,7 +143,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
             let counts = j.min.abs().max(j.max.abs()) * j.counts_per_unit;
             if counts > MAX_DRIVE_COUNTS {
                 out.push(problem(
-                    "E0115",
+                    Code::E0115,
                     jp.clone().f("counts_per_unit"),
                     format!("{name}: the joint limits are {counts:.0} drive counts from zero"),
                     format!("TMCL positions are 32-bit: |limit| x counts_per_unit must stay within {}", i32::MAX),
@@ -153,10 +154,10 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
     for (k, b) in m.bodies.iter().enumerate() {
         let bp = at.clone().f("bodies").i(k).f("shape");
         let what = format!("{name}, body `{}`", b.name);
-        let bad = shape_numbers(&b.shape, &what, bp.clone(), "E0115", out);
+        let bad = shape_numbers(&b.shape, &what, bp.clone(), Code::E0115, out);
         if let Some(path) = shape_flaw(&b.shape, bp).filter(|_| !bad) {
             out.push(problem(
-                "E0116",
+                Code::E0116,
                 path,
                 format!("{what}: a non-positive size or radius, or no length"),
                 "sizes and radii are positive mm; a cylinder's `from` and `to` differ".into(),
@@ -168,7 +169,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
         let pp = at.clone().f("places").i(k);
         if ids.contains(&p.id) {
             out.push(problem(
-                "E0118",
+                Code::E0118,
                 pp.clone().f("id"),
                 format!("{name}: place {} is given twice", p.id),
                 "give every place of a module its own number".into(),
@@ -186,7 +187,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
         let x = Vector3::from(p.x);
         if n.norm() < 1e-9 || x.cross(&n).norm() < 1e-9 * x.norm().max(1.0) {
             out.push(problem(
-                "E0114",
+                Code::E0114,
                 pp.clone().f("normal"),
                 format!("{name}, place {}: normal and x must be non-zero and not parallel", p.id),
                 "x is a direction in the face, e.g. normal (0, 0, 1) with x (1, 0, 0)".into(),
@@ -198,7 +199,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
     }
     if !in_range(m.mass, 0.0, MAX_MASS) {
         out.push(problem(
-            "E0115",
+            Code::E0115,
             at.clone().f("mass"),
             format!("{name}: mass is {} kg", Num(m.mass)),
             format!("a mass is finite, in 0..{MAX_MASS} kg"),
@@ -210,7 +211,7 @@ fn module_rules(m: &ModuleType, at: &FieldPath, out: &mut Vec<Problem>) {
 fn point(out: &mut Vec<Problem>, name: &str, at: FieldPath, what: &str, p: &[f64; 3]) {
     coordinates(
         out,
-        ("E0115", &at),
+        (Code::E0115, &at),
         (p, ["x", "y", "z"], MAX_LENGTH),
         |axis, v| format!("{name}: {what} {axis} is {v}"),
         &format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),

@@ -9,7 +9,8 @@ use serde_json::json;
 use crate::diag::{Diagnostic, Report, Severity};
 use crate::exit;
 use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
-use crate::program::{codes, CheckEnv};
+use crate::codes::Code;
+use crate::program::CheckEnv;
 
 use super::args::CheckArgs;
 use super::{Context, Failure};
@@ -30,7 +31,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let same_scheme = positions.matches(&scheme);
     if !same_scheme {
         let mut d = Diagnostic::warning(
-            codes::OTHER_SCHEME,
+            Code::E0520,
             format!("the positions were taught on scheme `{}` with another matrix", positions.scheme),
         )
         .help(format!(
@@ -200,7 +201,7 @@ impl<W: Write> Sink for Printer<'_, W> {
             let result = if o.ok {
                 o.result.clone()
             } else {
-                let mut kinds: Vec<&str> = pending.iter().map(|p| p.kind).collect();
+                let mut kinds: Vec<&str> = pending.iter().map(|p| p.kind.as_str()).collect();
                 kinds.dedup();
                 format!("FAILED ({})", kinds.join(", "))
             };

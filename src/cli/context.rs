@@ -206,7 +206,7 @@ pub fn load_positions(
     crate::program::Positions::load_for(path, Some((scheme, chain))).map_err(|e| match (e, named_at) {
         (LoadError::Invalid(r), _) => Failure::Invalid(r),
         (LoadError::Unreadable(m), Some((program, span))) => {
-            let d = crate::diag::Diagnostic::error(crate::program::codes::POSITIONS_FILE, m)
+            let d = crate::diag::Diagnostic::error(crate::codes::Code::E0523, m)
                 .at(span)
                 .label("named here")
                 .help("check the file name (relative to the program's directory), or give --positions FILE");

@@ -276,7 +276,7 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     };
     let mut rec = Recorder::default();
     let summary = Machine::new(&program, setup).run(&program, &mut rec);
-    for p in rec.problems.iter().filter(|p| p.kind != "limit") {
+    for p in rec.problems.iter().filter(|p| p.kind != crate::codes::ProblemKind::Limit) {
         eprintln!("warning: {}:{}:{}: {} ({})", source.name, p.line, p.col, p.message, p.kind);
     }
     if summary.unreported > 0 {

@@ -4,6 +4,7 @@
 //! nothing is below the floor (E0316). One problem per module pair, the
 //! closest of its body pairs.
 
+use crate::codes::Code;
 use crate::catalog::Catalog;
 use crate::kinematics::pose::fmt_num;
 use crate::scheme::validate::{FieldPath, Problem};
@@ -44,7 +45,7 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
     let name = |m: usize| format!("module {m} ({})", model.type_name(m));
     match (c.kind, &c.b) {
         (Check::Floor, _) => Problem {
-            code: "E0316",
+            code: Code::E0316,
             message: format!(
                 "at home, {} {} is {} mm below the floor",
                 name(c.a.module),
@@ -56,7 +57,7 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
                 .into(),
         },
         (Check::Obstacle, Other::Obstacle(o)) => Problem {
-            code: "E0315",
+            code: Code::E0315,
             message: {
                 let what = format!("at home, {} {}", name(c.a.module), r.a.body.as_deref().unwrap_or(""));
                 let clearance = fmt_num(model.clearance);
@@ -94,7 +95,7 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
                 format!("are {} mm apart", fmt_num(c.distance))
             };
             Problem {
-                code: "E0315",
+                code: Code::E0315,
                 message: format!(
                     "at home, {what} {} and {} {verb}{detail}, {limit}",
                     name(c.a.module),
@@ -108,6 +109,6 @@ fn problem(model: &CollisionModel, c: &Contact) -> Problem {
                 ),
             }
         }
-        _ => Problem { code: "E0315", message: r.line(), path: module_path(c.a.module), help: String::new() },
+        _ => Problem { code: Code::E0315, message: r.line(), path: module_path(c.a.module), help: String::new() },
     }
 }

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use crate::diag::Diagnostic;
 
 use super::ast::*;
-use super::codes;
+use crate::codes::Code;
 use super::numbers::{self, evaluate, Quantity};
 use super::positions::Positions;
 use super::suggest::did_you_mean;
@@ -37,7 +37,7 @@ impl<'p> Symbols<'p> {
         let dup = |name: &'p Name, seen: &mut HashMap<String, &'p Name>, diags: &mut Vec<Diagnostic>| -> bool {
             if let Some(first) = seen.get(&name.key) {
                 diags.push(
-                    Diagnostic::error(codes::DUPLICATE, format!("`{}` is defined twice", name.text))
+                    Diagnostic::error(Code::E0514, format!("`{}` is defined twice", name.text))
                         .at(name.span.clone())
                         .label("second definition")
                         .help(format!(
@@ -140,7 +140,7 @@ impl Checker<'_, '_> {
                     if let Some(dof) = self.env.dof {
                         if s.joint > dof {
                             self.diags.push(
-                                Diagnostic::error(codes::JOINT_NUMBER, format!("the scheme has no joint J{}", s.joint))
+                                Diagnostic::error(Code::E0522, format!("the scheme has no joint J{}", s.joint))
                                     .at(s.joint_span.clone())
                                     .label(format!("joints are J1..J{dof}"))
                                     .help(format!("this scheme has {dof} actuated joints")),
@@ -181,7 +181,7 @@ impl Checker<'_, '_> {
             }
             StmtKind::Call(name) => {
                 if !self.syms.subs.contains_key(&name.key) {
-                    let mut d = Diagnostic::error(codes::UNKNOWN_SUB, format!("no SUB named `{}`", name.text))
+                    let mut d = Diagnostic::error(Code::E0510, format!("no SUB named `{}`", name.text))
                         .at(name.span.clone())
                         .label("unknown subroutine");
                     let subs: Vec<&str> = self.syms.subs.values().map(|s| s.name.text.as_str()).collect();
@@ -203,7 +203,7 @@ impl Checker<'_, '_> {
         self.expr(e);
         match evaluate(e, &|_| None) {
             Err(err) => self.diags.push(
-                Diagnostic::error(codes::NOT_FINITE, err.message())
+                Diagnostic::error(Code::E0525, err.message())
                     .at(err.span().clone())
                     .label("has no value")
                     .help(q.valid()),
@@ -211,7 +211,7 @@ impl Checker<'_, '_> {
             Ok(Some(v)) => {
                 if let Some(fault) = q.fault(v) {
                     self.diags.push(
-                        Diagnostic::error(codes::BAD_VALUE, fault)
+                        Diagnostic::error(Code::E0524, fault)
                             .at(e.span.clone())
                             .label("not valid here")
                             .help(q.valid()),
@@ -228,7 +228,7 @@ impl Checker<'_, '_> {
         self.expr(e);
         if let Err(err) = evaluate(e, &|_| None) {
             self.diags.push(
-                Diagnostic::error(codes::NOT_FINITE, err.message())
+                Diagnostic::error(Code::E0525, err.message())
                     .at(err.span().clone())
                     .label("has no value")
                     .help("an array index is a whole number from 1 to the array's size"),
@@ -241,7 +241,7 @@ impl Checker<'_, '_> {
             ExprKind::Num(_) => {}
             ExprKind::Var(n) => {
                 if !self.scope.contains(&n.key) {
-                    let mut d = Diagnostic::error(codes::UNKNOWN_VARIABLE, format!("no variable `{}` here", n.text))
+                    let mut d = Diagnostic::error(Code::E0518, format!("no variable `{}` here", n.text))
                         .at(n.span.clone())
                         .label("not a loop variable in scope");
                     d = match did_you_mean(&n.text, self.scope.iter().map(String::as_str)) {
@@ -267,7 +267,7 @@ impl Checker<'_, '_> {
                     if values.len() != dof {
                         self.diags.push(
                             Diagnostic::error(
-                                codes::ARITY,
+                                Code::E0513,
                                 format!("J() has {} values, the scheme has {dof} joints", values.len()),
                             )
                             .at(span.clone())
@@ -285,7 +285,7 @@ impl Checker<'_, '_> {
                 }
                 if values.len() != 6 {
                     self.diags.push(
-                        Diagnostic::error(codes::ARITY, format!("W() has {} values, a pose has 6", values.len()))
+                        Diagnostic::error(Code::E0513, format!("W() has {} values, a pose has 6", values.len()))
                             .at(span.clone())
                             .label("expected 6 values")
                             .help("write `W(x, y, z, rx, ry, rz)` in mm and deg"),
@@ -299,7 +299,7 @@ impl Checker<'_, '_> {
                 if self.syms.points.contains_key(&name.key) {
                     if index.is_some() {
                         self.diags.push(
-                            Diagnostic::error(codes::INDEX_USE, format!("`{}` is a POINT, not an array", name.text))
+                            Diagnostic::error(Code::E0515, format!("`{}` is a POINT, not an array", name.text))
                                 .at(span.clone())
                                 .label("indexed point")
                                 .help(format!("write `{}` without `[..]`", name.text)),
@@ -308,7 +308,7 @@ impl Checker<'_, '_> {
                     return;
                 }
                 let Some((_, size)) = self.syms.arrays.get(&name.key).copied() else {
-                    let mut d = Diagnostic::error(codes::UNDEFINED_NAME, format!("`{}` is not defined", name.text))
+                    let mut d = Diagnostic::error(Code::E0507, format!("`{}` is not defined", name.text))
                         .at(name.span.clone())
                         .label("no POINT or COORD of this name");
                     let names: Vec<&str> = self
@@ -327,7 +327,7 @@ impl Checker<'_, '_> {
                 };
                 let Some(index) = index else {
                     self.diags.push(
-                        Diagnostic::error(codes::INDEX_USE, format!("`{}` is an array of {size} positions", name.text))
+                        Diagnostic::error(Code::E0515, format!("`{}` is an array of {size} positions", name.text))
                             .at(span.clone())
                             .label("missing index")
                             .help(format!("pick one element, e.g. `{}[1]` (arrays count from 1)", name.text)),
@@ -338,7 +338,7 @@ impl Checker<'_, '_> {
                 if v.fract() != 0.0 || v < 1.0 || v > size as f64 {
                     self.diags.push(
                         Diagnostic::error(
-                            codes::INDEX_RANGE,
+                            Code::E0508,
                             format!("index {v} is outside `{}[1..{size}]`", name.text),
                         )
                         .at(index.span.clone())
@@ -351,7 +351,7 @@ impl Checker<'_, '_> {
                     if pos.get(&name.key, v as usize).is_none() {
                         self.diags.push(
                             Diagnostic::error(
-                                codes::NOT_TAUGHT,
+                                Code::E0509,
                                 format!("`{}[{v}]` has not been taught yet", name.text),
                             )
                             .at(span.clone())
@@ -416,7 +416,7 @@ fn recursion(program: &Program, syms: &Symbols, diags: &mut Vec<Diagnostic>) {
                     let text = |k: &str| syms.subs.get(k).map_or(k.to_string(), |s| s.name.text.clone());
                     let cycle: Vec<String> = path[at..].iter().chain(std::iter::once(&key)).map(|s| text(s)).collect();
                     diags.push(
-                        Diagnostic::error(codes::RECURSION, format!("recursive call: {}", cycle.join(" -> ")))
+                        Diagnostic::error(Code::E0511, format!("recursive call: {}", cycle.join(" -> ")))
                             .at(callee.span.clone())
                             .label("calls a SUB that is still running")
                             .help("subroutines cannot call themselves, directly or through others; use LOOP or FOR to repeat"),

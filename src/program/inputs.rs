@@ -3,17 +3,8 @@
 //! one change per line: `TIME IN N ON|OFF`, `;` or `#` comments) sets the
 //! state of input N from TIME seconds into the run.
 
+use crate::codes::Code;
 use crate::diag::{Diagnostic, Report, Source};
-
-/// Stable codes of input scripts.
-pub mod codes {
-    /// A line that is not `TIME IN N ON|OFF`.
-    pub const SYNTAX: &str = "E0410";
-    /// A time that is not a finite number of seconds in 0..MAX_TIME.
-    pub const TIME: &str = "E0411";
-    /// An input number outside 1..64.
-    pub const INPUT: &str = "E0412";
-}
 
 /// Latest scripted change (s): 1,000,000 s, about 11.6 days, longer than
 /// any dry run.
@@ -59,7 +50,7 @@ impl Inputs {
             let whole = words[0].1.start..words[words.len() - 1].1.end;
             if words.len() != 4 || !words[1].0.eq_ignore_ascii_case("IN") {
                 items.push(
-                    Diagnostic::error(codes::SYNTAX, format!("expected `TIME IN N ON|OFF`, found `{}`", line.trim()))
+                    Diagnostic::error(Code::E0410, format!("expected `TIME IN N ON|OFF`, found `{}`", line.trim()))
                         .at(whole)
                         .label("here")
                         .help("one change per line, e.g. `2.5 IN 3 ON` (seconds, input 1..64, ON or OFF)"),
@@ -70,7 +61,7 @@ impl Inputs {
             let t = tw.parse::<f64>().ok().filter(|t| (0.0..=MAX_TIME).contains(t));
             if t.is_none() {
                 items.push(
-                    Diagnostic::error(codes::TIME, format!("`{tw}` is not a time in 0..{MAX_TIME} s"))
+                    Diagnostic::error(Code::E0411, format!("`{tw}` is not a time in 0..{MAX_TIME} s"))
                         .at(ts.clone())
                         .label("time")
                         .help(format!("a time is a finite number of seconds from the start, 0..{MAX_TIME}")),
@@ -80,7 +71,7 @@ impl Inputs {
             let n = nw.parse::<u32>().ok().filter(|i| (1..=64).contains(i));
             if n.is_none() {
                 items.push(
-                    Diagnostic::error(codes::INPUT, format!("`{nw}` is not an input number 1..64"))
+                    Diagnostic::error(Code::E0412, format!("`{nw}` is not an input number 1..64"))
                         .at(ns.clone())
                         .label("input")
                         .help("inputs are numbered 1..64, as in `WAIT IN n`"),
@@ -92,7 +83,7 @@ impl Inputs {
                 "OFF" => Some(false),
                 _ => {
                     items.push(
-                        Diagnostic::error(codes::SYNTAX, format!("expected ON or OFF, found `{lw}`"))
+                        Diagnostic::error(Code::E0410, format!("expected ON or OFF, found `{lw}`"))
                             .at(ls.clone())
                             .label("level")
                             .help("the new state of the input: ON or OFF"),
@@ -161,11 +152,11 @@ mod tests {
         assert_eq!(
             got,
             vec![
-                (codes::TIME, 2, 1),
-                (codes::INPUT, 2, 8),
-                (codes::TIME, 3, 1),
-                (codes::SYNTAX, 3, 12),
-                (codes::SYNTAX, 4, 1)
+                (Code::E0411, 2, 1),
+                (Code::E0412, 2, 8),
+                (Code::E0411, 3, 1),
+                (Code::E0410, 3, 12),
+                (Code::E0410, 4, 1)
             ]
         );
         assert!(Inputs::parse("-1 IN 3 ON").is_err());

@@ -15,7 +15,7 @@ use crate::sim::profile::Profile;
 
 use super::ast::*;
 use super::checks::Symbols;
-use super::codes;
+use crate::codes::{Code, ProblemKind};
 use super::inputs::Inputs;
 use super::limits::Limits;
 use super::numbers::{self, evaluate, Quantity};
@@ -48,14 +48,12 @@ pub struct Outcome {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Problem {
     pub severity: Severity,
-    /// unreachable, joint-limit, line-not-followable, collision,
-    /// not-taught, index-out-of-range, wait-timeout, unsupported, bad-value,
-    /// limit.
-    pub kind: &'static str,
+    /// What went wrong (its severity is the kind's).
+    pub kind: ProblemKind,
     /// The stable code, for the kinds that have one (bad-value: E0524 out
     /// of range, E0525 no value; limit: E0526).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub code: Option<&'static str>,
+    pub code: Option<Code>,
     pub line: usize,
     pub col: usize,
     pub command: String,
@@ -264,8 +262,8 @@ impl<'a> Machine<'a> {
         Command { line, col, text: self.text.get(st.span.clone()).unwrap_or(""), depth: self.depth, time: self.t }
     }
 
-    fn problem(&mut self, sink: &mut dyn Sink, cmd: &Command, kind: &'static str, message: String, extra: Extra) {
-        let severity = if kind == "singular" { Severity::Warning } else { Severity::Error };
+    fn problem(&mut self, sink: &mut dyn Sink, cmd: &Command, kind: ProblemKind, message: String, extra: Extra) {
+        let severity = kind.severity();
         match severity {
             Severity::Error => {
                 self.summary.problems += 1;
@@ -455,7 +453,7 @@ impl<'a> Machine<'a> {
                         self.problem(
                             sink,
                             &cmd,
-                            "wait-timeout",
+                            ProblemKind::WaitTimeout,
                             format!("IN {n} did not turn {} within {to} s", on_off(*on)),
                             Extra::default(),
                         );
@@ -471,7 +469,7 @@ impl<'a> Machine<'a> {
                         self.problem(
                             sink,
                             &cmd,
-                            "wait-timeout",
+                            ProblemKind::WaitTimeout,
                             format!("IN {n} never turns {} in the input script", on_off(*on)),
                             Extra::default(),
                         );
@@ -481,7 +479,7 @@ impl<'a> Machine<'a> {
                         self.problem(
                             sink,
                             &cmd,
-                            "wait-forever",
+                            ProblemKind::WaitForever,
                             format!(
                                 "IN {n} never turns {} in the input script: the program would hang here",
                                 on_off(*on)
@@ -573,7 +571,7 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Call(name) => {
                 let Some(sub) = self.syms.subs.get(&name.key).copied() else {
-                    self.problem(sink, &cmd, "unknown-sub", format!("no SUB named `{}`", name.text), Extra::default());
+                    self.problem(sink, &cmd, ProblemKind::UnknownSub, format!("no SUB named `{}`", name.text), Extra::default());
                     sink.done(&cmd, &Outcome { result: "not called".into(), duration: 0.0, ok: false });
                     return Flow::Next;
                 };
@@ -581,7 +579,7 @@ impl<'a> Machine<'a> {
                     self.problem(
                         sink,
                         &cmd,
-                        "recursion",
+                        ProblemKind::Recursion,
                         "subroutine calls nested too deeply".into(),
                         Extra::default(),
                     );
@@ -599,7 +597,7 @@ impl<'a> Machine<'a> {
                 "the dry run stops here: its simulated time {:.2} s is over its limit of {} s (--max-time)",
                 self.t, self.limits.time
             );
-            self.problem(sink, &cmd, "limit", msg, Extra { code: Some(codes::LIMIT), ..Extra::default() });
+            self.problem(sink, &cmd, ProblemKind::Limit, msg, Extra { code: Some(Code::E0526), ..Extra::default() });
             self.summary.limit = Some(LimitHit { limit: "time", line: cmd.line, col: cmd.col });
             flow = Flow::Limit;
         }
@@ -610,7 +608,7 @@ impl<'a> Machine<'a> {
     /// Reports that limit `which` stops the run at `cmd` (not executed).
     fn limit(&mut self, sink: &mut dyn Sink, cmd: &Command, which: &'static str, message: String) {
         self.failed = true;
-        self.problem(sink, cmd, "limit", message, Extra { code: Some(codes::LIMIT), ..Extra::default() });
+        self.problem(sink, cmd, ProblemKind::Limit, message, Extra { code: Some(Code::E0526), ..Extra::default() });
         self.summary.limit = Some(LimitHit { limit: which, line: cmd.line, col: cmd.col });
         sink.done(cmd, &Outcome { result: "not run (limit)".into(), duration: 0.0, ok: false });
     }
@@ -628,13 +626,13 @@ impl<'a> Machine<'a> {
         let (message, code, at) = match evaluate(e, &lookup) {
             Ok(Some(v)) => match q.fault(v) {
                 None => return Some(v),
-                Some(fault) => (format!("{fault}: {}", q.valid()), codes::BAD_VALUE, e.span.start),
+                Some(fault) => (format!("{fault}: {}", q.valid()), Code::E0524, e.span.start),
             },
             // Unknown names are refused by the checks before any run.
-            Ok(None) => (format!("{} has no value here", q.what), codes::NOT_FINITE, e.span.start),
-            Err(err) => (format!("{}: {}", err.message(), q.valid()), codes::NOT_FINITE, err.span().start),
+            Ok(None) => (format!("{} has no value here", q.what), Code::E0525, e.span.start),
+            Err(err) => (format!("{}: {}", err.message(), q.valid()), Code::E0525, err.span().start),
         };
-        self.problem(sink, cmd, "bad-value", message, Extra { code: Some(code), at: Some(at), ..Extra::default() });
+        self.problem(sink, cmd, ProblemKind::BadValue, message, Extra { code: Some(code), at: Some(at), ..Extra::default() });
         None
     }
 
@@ -647,7 +645,7 @@ impl<'a> Machine<'a> {
                     self.problem(
                         sink,
                         cmd,
-                        "bad-value",
+                        ProblemKind::BadValue,
                         format!("J() needs {} values", self.chain.dof()),
                         Extra::default(),
                     );
@@ -662,7 +660,7 @@ impl<'a> Machine<'a> {
                     .map(|(i, e)| self.value(e, if i < 3 { &numbers::POSITION } else { &numbers::ANGLE }, cmd, sink))
                     .collect::<Option<_>>()?;
                 if v.len() != 6 {
-                    self.problem(sink, cmd, "bad-value", "W() needs 6 values".into(), Extra::default());
+                    self.problem(sink, cmd, ProblemKind::BadValue, "W() needs 6 values".into(), Extra::default());
                     return None;
                 }
                 Some(Goal::Pose(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }.to_iso()))
@@ -680,8 +678,8 @@ impl<'a> Machine<'a> {
                         let msg =
                             format!("{}: an index of {} is a whole number in 1..={size}", err.message(), decl.text);
                         let ex =
-                            Extra { code: Some(codes::NOT_FINITE), at: Some(err.span().start), ..Extra::default() };
-                        self.problem(sink, cmd, "bad-value", msg, ex);
+                            Extra { code: Some(Code::E0525), at: Some(err.span().start), ..Extra::default() };
+                        self.problem(sink, cmd, ProblemKind::BadValue, msg, ex);
                         return None;
                     }
                     // No index, or unknown names: refused by the checks.
@@ -691,7 +689,7 @@ impl<'a> Machine<'a> {
                     self.problem(
                         sink,
                         cmd,
-                        "index-out-of-range",
+                        ProblemKind::IndexOutOfRange,
                         format!("index {i} is outside {}[1..{size}]", decl.text),
                         Extra::default(),
                     );
@@ -702,7 +700,7 @@ impl<'a> Machine<'a> {
                     self.problem(
                         sink,
                         cmd,
-                        "not-taught",
+                        ProblemKind::NotTaught,
                         format!("{}[{i}] has not been taught yet", decl.text),
                         Extra::default(),
                     );
@@ -733,7 +731,7 @@ impl<'a> Machine<'a> {
                     m.angle_deg,
                     if m.message.is_empty() { String::new() } else { format!(" ({})", m.message) }
                 );
-                self.problem(sink, cmd, "unreachable", msg, Extra::default());
+                self.problem(sink, cmd, ProblemKind::Unreachable, msg, Extra::default());
                 None
             }
         }
@@ -743,7 +741,7 @@ impl<'a> Machine<'a> {
         self.problem(
             sink,
             cmd,
-            "unsupported",
+            ProblemKind::Unsupported,
             "world-pose targets and straight lines need the Cartesian solver, which this build lacks".into(),
             Extra::default(),
         );
@@ -784,7 +782,7 @@ impl<'a> Machine<'a> {
                 self.problem(
                     sink,
                     cmd,
-                    "joint-limit",
+                    ProblemKind::JointLimit,
                     msg,
                     Extra { joint: Some(i), modules: vec![j.module], fraction, ..Extra::default() },
                 );
@@ -815,7 +813,7 @@ impl<'a> Machine<'a> {
                 self.problem(
                     sink,
                     cmd,
-                    "collision",
+                    ProblemKind::Collision,
                     msg,
                     Extra { modules: c.modules(), fraction: c.fraction, time: Some(time), ..Extra::default() },
                 );
@@ -841,7 +839,7 @@ impl<'a> Machine<'a> {
                 "the move ends close to a singularity (smallest singular value {sigma:.1e}): \
                  straight moves from here may not be followable"
             );
-            self.problem(sink, cmd, "singular", msg, Extra { fraction: 1.0, ..Extra::default() });
+            self.problem(sink, cmd, ProblemKind::Singular, msg, Extra { fraction: 1.0, ..Extra::default() });
         }
         self.q = goal;
         format!("ok {:.2} s", profile.duration)
@@ -899,7 +897,7 @@ impl<'a> Machine<'a> {
                     time: Some(self.t + seg_t),
                     ..Extra::default()
                 };
-                self.problem(sink, cmd, "joint-limit", msg, ex);
+                self.problem(sink, cmd, ProblemKind::JointLimit, msg, ex);
                 stopped_at = Some(fraction);
                 break;
             }
@@ -921,7 +919,7 @@ impl<'a> Machine<'a> {
                             time: Some(self.t + seg_t * c.fraction),
                             ..Extra::default()
                         };
-                        self.problem(sink, cmd, "collision", msg, ex);
+                        self.problem(sink, cmd, ProblemKind::Collision, msg, ex);
                     }
                 }
             }
@@ -940,7 +938,7 @@ impl<'a> Machine<'a> {
                 ..Extra::default()
             };
             let msg = match fail.joint {
-                Some(j) if fail.kind == "joint-limit" => format!(
+                Some(j) if fail.kind == ProblemKind::JointLimit => format!(
                     "J{} (module {}) reaches its limit at {:.0}% of the straight line: {}",
                     j + 1,
                     chain.joints[j].module,
@@ -973,7 +971,7 @@ struct Extra {
     modules: Vec<usize>,
     fraction: f64,
     time: Option<f64>,
-    code: Option<&'static str>,
+    code: Option<Code>,
     /// Where in the text (byte offset), when not at the command's start.
     at: Option<usize>,
 }

@@ -4,7 +4,7 @@
 
 use crate::diag::Diagnostic;
 
-use super::codes;
+use crate::codes::Code;
 use super::token::{Token, TokenKind};
 
 /// Splits `text` into tokens (always ending with `Eof`) and the lexical
@@ -46,7 +46,7 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                     None => {
                         let end = i + 1 + line_end;
                         diags.push(
-                            Diagnostic::error(codes::UNTERMINATED_STRING, "unterminated string")
+                            Diagnostic::error(Code::E0502, "unterminated string")
                                 .at(start..end)
                                 .label("this string has no closing `\"`")
                                 .help("strings end on the line they start: add a `\"`"),
@@ -77,7 +77,7 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                         e += 1;
                     }
                     diags.push(
-                        Diagnostic::error(codes::BAD_NUMBER, format!("`{}`: numbers have no exponent", &text[i..e]))
+                        Diagnostic::error(Code::E0521, format!("`{}`: numbers have no exponent", &text[i..e]))
                             .at(start..e)
                             .label("exponent")
                             .help("write the number in full, e.g. 1000 or 0.001"),
@@ -91,7 +91,7 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                     Ok(v) if v.is_finite() => Some((TokenKind::Number(v), end)),
                     _ => {
                         diags.push(
-                            Diagnostic::error(codes::BAD_NUMBER, format!("`{word}` is not a number"))
+                            Diagnostic::error(Code::E0521, format!("`{word}` is not a number"))
                                 .at(start..end)
                                 .label("not a number")
                                 .help("numbers are written like 12, -3.5 or .25"),
@@ -110,7 +110,7 @@ pub fn lex(text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
             other => {
                 let end = i + other.len_utf8();
                 diags.push(
-                    Diagnostic::error(codes::BAD_CHAR, format!("unexpected character {other:?}"))
+                    Diagnostic::error(Code::E0501, format!("unexpected character {other:?}"))
                         .at(start..end)
                         .label("not part of the language")
                         .help("comments start with `;`, strings are in double quotes"),
@@ -149,7 +149,7 @@ mod tests {
     fn exponents_are_malformed_numbers() {
         let (t, d) = lex("DELAY 1e38\nDELAY 2.5E-3 ; x\n");
         assert_eq!(d.len(), 2, "{d:?}");
-        assert_eq!((d[0].code, d[0].span.clone()), (codes::BAD_NUMBER, Some(6..10)));
+        assert_eq!((d[0].code, d[0].span.clone()), (Code::E0521, Some(6..10)));
         assert_eq!(d[1].span, Some(17..23));
         assert!(matches!(t[1].kind, TokenKind::Number(_)) && t[2].kind == TokenKind::Newline);
     }

@@ -12,7 +12,7 @@ use crate::diag::Diagnostic;
 
 use super::ast::*;
 use super::checks::const_eval;
-use super::codes;
+use crate::codes::Code;
 use super::numbers::{self, Quantity};
 
 /// The bounds of one dry run.
@@ -205,7 +205,7 @@ impl<'p> Walker<'p> {
             self.commands_reported = true;
             self.diags.push(
                 Diagnostic::error(
-                    codes::LIMIT,
+                    Code::E0526,
                     format!(
                         "{what} would execute at least {} commands, over the dry run's limit of {}",
                         count(after.commands),
@@ -225,7 +225,7 @@ impl<'p> Walker<'p> {
             self.time_reported = true;
             self.diags.push(
                 Diagnostic::error(
-                    codes::LIMIT,
+                    Code::E0526,
                     format!(
                         "{what} would take at least {} s of simulated time, over the dry run's limit of {} s",
                         count(after.time),
@@ -272,7 +272,7 @@ mod tests {
     fn constant_loops_over_the_limit_are_found_at_the_loop() {
         let d = diags("DELAY 0\nFOR i = 1 TO 20000000\n  DELAY 0\nEND\n", Limits::default());
         assert_eq!(d.len(), 1, "{d:?}");
-        assert_eq!(d[0].code, codes::LIMIT);
+        assert_eq!(d[0].code, Code::E0526);
         assert_eq!(d[0].span, Some(8..29));
         // Nested: neither loop alone is over, their product is.
         let d = diags("LOOP 10000\n LOOP 10000\n  DELAY 0\n END\nEND\n", Limits::default());

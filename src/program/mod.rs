@@ -4,7 +4,6 @@
 
 pub mod ast;
 pub mod checks;
-pub mod codes;
 pub mod inputs;
 pub mod interp;
 

@@ -9,7 +9,7 @@
 use crate::diag::Diagnostic;
 
 use super::ast::*;
-use super::codes;
+use crate::codes::Code;
 use super::lexer::lex;
 use super::suggest::did_you_mean;
 use super::token::{Span, Token, TokenKind};
@@ -85,7 +85,7 @@ pub fn parse(text: &str) -> (Program, Vec<Diagnostic>) {
         if !matches!(b.kind, BlockKind::Broken) {
             let what = b.kind.keyword();
             diags.push(
-                Diagnostic::error(codes::MISSING_END, format!("this {what} block is never closed"))
+                Diagnostic::error(Code::E0506, format!("this {what} block is never closed"))
                     .at(b.span.clone())
                     .label("opened here")
                     .help(format!("add `END` after the last command of the {what} block")),
@@ -178,7 +178,7 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
         Line::Stmt(kind) => {
             if matches!(kind, StmtKind::Point { .. } | StmtKind::Coord { .. }) && !stack.is_empty() {
                 diags.push(
-                    Diagnostic::error(codes::MISPLACED, "POINT and COORD declare names for the whole program")
+                    Diagnostic::error(Code::E0516, "POINT and COORD declare names for the whole program")
                         .at(span.clone())
                         .label("inside a block")
                         .help("move this declaration to the top level, outside FOR/LOOP/IF/SUB"),
@@ -188,7 +188,7 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
         }
         Line::Open(_) if stack.len() >= MAX_DEPTH => {
             diags.push(
-                Diagnostic::error(codes::MISPLACED, format!("blocks nested deeper than {MAX_DEPTH}"))
+                Diagnostic::error(Code::E0516, format!("blocks nested deeper than {MAX_DEPTH}"))
                     .at(span.clone())
                     .label("too deep")
                     .help("split the program into subroutines"),
@@ -198,7 +198,7 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
         Line::Open(kind) => {
             if matches!(kind, BlockKind::Sub { .. }) && !stack.is_empty() {
                 diags.push(
-                    Diagnostic::error(codes::MISPLACED, "a SUB cannot be defined inside another block")
+                    Diagnostic::error(Code::E0516, "a SUB cannot be defined inside another block")
                         .at(span.clone())
                         .label("nested SUB")
                         .help("define subroutines at the top level and CALL them"),
@@ -212,13 +212,13 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
             }
             Some(b) if matches!(b.kind, BlockKind::Broken) => {}
             Some(b) if matches!(b.kind, BlockKind::If { .. }) => diags.push(
-                Diagnostic::error(codes::MISPLACED, "a second ELSE in the same IF")
+                Diagnostic::error(Code::E0516, "a second ELSE in the same IF")
                     .at(span)
                     .label("second ELSE")
                     .help("an IF has one THEN part and at most one ELSE part"),
             ),
             _ => diags.push(
-                Diagnostic::error(codes::MISPLACED, "ELSE outside an IF block")
+                Diagnostic::error(Code::E0516, "ELSE outside an IF block")
                     .at(span)
                     .label("no IF is open here")
                     .help("ELSE belongs between `IF IN n ON THEN` and its END"),
@@ -227,7 +227,7 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
         Line::End => match stack.pop() {
             Some(b) => close(b, stack, program),
             None => diags.push(
-                Diagnostic::error(codes::UNBALANCED_END, "END without an open block")
+                Diagnostic::error(Code::E0505, "END without an open block")
                     .at(span)
                     .label("nothing to close")
                     .help("END closes FOR, LOOP, IF or SUB; remove this END or open a block above it"),
@@ -236,13 +236,13 @@ fn apply(l: Line, span: Span, stack: &mut Vec<Block>, program: &mut Program, dia
         Line::Uses(file) => {
             if !stack.is_empty() {
                 diags.push(
-                    Diagnostic::error(codes::MISPLACED, "USES belongs at the top level")
+                    Diagnostic::error(Code::E0516, "USES belongs at the top level")
                         .at(span)
                         .help("name the positions file once, outside any block"),
                 );
             } else if let Some((_, first)) = &program.uses {
                 diags.push(
-                    Diagnostic::error(codes::DUPLICATE, "a second USES")
+                    Diagnostic::error(Code::E0514, "a second USES")
                         .at(span)
                         .label("second positions file")
                         .help(format!("the positions file is already named at byte {}; keep one USES", first.start)),
@@ -285,7 +285,7 @@ impl LineParser<'_> {
     }
 
     fn error(&self, expected: &str, help: &str) -> Diagnostic {
-        Diagnostic::error(codes::EXPECTED, format!("expected {expected}, found {}", self.found()))
+        Diagnostic::error(Code::E0504, format!("expected {expected}, found {}", self.found()))
             .at(self.here())
             .label(format!("expected {expected}"))
             .help(help.to_string())
@@ -324,7 +324,7 @@ impl LineParser<'_> {
                     self.pos += 1;
                     return Ok(k);
                 }
-                let mut d = Diagnostic::error(codes::EXPECTED, format!("expected {want}, found `{s}`"))
+                let mut d = Diagnostic::error(Code::E0504, format!("expected {want}, found `{s}`"))
                     .at(span.clone())
                     .label(format!("expected {want}"));
                 d = match did_you_mean(s, kws.iter().copied()) {
@@ -369,7 +369,7 @@ impl LineParser<'_> {
     fn line(&mut self) -> PResult<Line> {
         let first = self.peek().expect("non-empty line").clone();
         let TokenKind::Ident(word) = &first.kind else {
-            return Err(Diagnostic::error(codes::UNKNOWN_COMMAND, format!("expected a command, found {}", first.kind.describe()))
+            return Err(Diagnostic::error(Code::E0503, format!("expected a command, found {}", first.kind.describe()))
                 .at(first.span.clone())
                 .label("a line starts with a command")
                 .help("commands: MOVEJ, MOVEL, MOVE, APPRO, DEPART, HOME, SPEED, DELAY, OUT, WAIT, GRIP, PRINT, FOR, LOOP, IF, SUB, CALL, ..."));
@@ -384,7 +384,7 @@ impl LineParser<'_> {
                 self.expect(TokenKind::Eq, "write `POINT name = J(...)` or `POINT name = W(...)`")?;
                 let value = self.target()?;
                 if matches!(value, Target::Named { .. }) {
-                    return Err(Diagnostic::error(codes::EXPECTED, "a POINT is given as `J(...)` or `W(...)`")
+                    return Err(Diagnostic::error(Code::E0504, "a POINT is given as `J(...)` or `W(...)`")
                         .at(value.span())
                         .label("not a J() or W() literal")
                         .help("joint values: `J(0, 30, -45, ...)` (deg/mm); world pose: `W(x, y, z, rx, ry, rz)` (mm/deg)"));
@@ -481,7 +481,7 @@ impl LineParser<'_> {
             "END" => Ok(Line::End),
             "CALL" => stmt(StmtKind::Call(self.ident("a subroutine name", "write `CALL name`")?)),
             _ => {
-                let mut d = Diagnostic::error(codes::UNKNOWN_COMMAND, format!("unknown command `{word}`"))
+                let mut d = Diagnostic::error(Code::E0503, format!("unknown command `{word}`"))
                     .at(first.span.clone())
                     .label("not a command");
                 d = match did_you_mean(word, COMMANDS.iter().copied()) {
@@ -505,7 +505,7 @@ impl LineParser<'_> {
                     break;
                 }
                 let joint = joint_number(s).ok_or_else(|| {
-                    Diagnostic::error(codes::EXPECTED, format!("expected a joint `J1`..`J8`, found `{s}`"))
+                    Diagnostic::error(Code::E0504, format!("expected a joint `J1`..`J8`, found `{s}`"))
                         .at(span.clone())
                         .label("not a joint name")
                         .help("write the joint and its step, e.g. `MOVE JOINT J2 +10 J3 -5` (deg / mm)")
@@ -513,7 +513,7 @@ impl LineParser<'_> {
                 let joint_span = span.clone();
                 self.pos += 1;
                 if steps.iter().any(|s| s.joint == joint) {
-                    return Err(Diagnostic::error(codes::DUPLICATE, format!("J{joint} is given twice"))
+                    return Err(Diagnostic::error(Code::E0514, format!("J{joint} is given twice"))
                         .at(joint_span)
                         .label("again here")
                         .help("give each joint at most once per MOVE JOINT"));
@@ -533,7 +533,7 @@ impl LineParser<'_> {
             let k = self.keyword(&AXES, "write axis steps like `DX 10 DZ -5 RZ 90` (mm / deg)")?;
             let axis = AXES.iter().position(|a| *a == k).expect("axis in table");
             if steps.iter().any(|s| s.axis == axis) {
-                return Err(Diagnostic::error(codes::DUPLICATE, format!("{k} is given twice"))
+                return Err(Diagnostic::error(Code::E0514, format!("{k} is given twice"))
                     .at(span)
                     .label("again here")
                     .help("give each axis at most once per MOVE"));
@@ -585,7 +585,7 @@ impl LineParser<'_> {
         }
         match SPEEDS.iter().find(|s| (value - **s).abs() < 1e-9) {
             Some(s) => Ok(Speed { fraction: *s, span }),
-            None => Err(Diagnostic::error(codes::BAD_SPEED, "speed must be 1/4, 1/2, 3/4 or 1")
+            None => Err(Diagnostic::error(Code::E0512, "speed must be 1/4, 1/2, 3/4 or 1")
                 .at(span)
                 .label("not one of the pendant's speed steps")
                 .help(help)),
@@ -630,7 +630,7 @@ impl LineParser<'_> {
     fn operator(&mut self) -> PResult<()> {
         self.operators += 1;
         if self.operators > MAX_OPERATORS {
-            return Err(Diagnostic::error(codes::EXPECTED, "expression too long")
+            return Err(Diagnostic::error(Code::E0504, "expression too long")
                 .at(self.here())
                 .label(format!("operator {}", self.operators))
                 .help(format!("at most {MAX_OPERATORS} operators on a line; split the computation")));
@@ -673,7 +673,7 @@ impl LineParser<'_> {
     fn factor(&mut self, depth: usize) -> PResult<Expr> {
         // Bounded so a line of 100k `(` or `-` cannot overflow the stack.
         if depth > 64 {
-            return Err(Diagnostic::error(codes::EXPECTED, "expression nested too deeply")
+            return Err(Diagnostic::error(Code::E0504, "expression nested too deeply")
                 .at(self.here())
                 .help("at most 64 levels"));
         }

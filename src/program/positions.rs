@@ -5,6 +5,7 @@
 //! in the program text. Written atomically: the teach pendant rewrites it
 //! after every HOLD.
 
+use crate::codes::Code;
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
@@ -17,15 +18,6 @@ use crate::kinematics::{Chain, Pose};
 use crate::ron_tree::{self, Kind, Node};
 use crate::scheme::validate::{in_range, MAX_LENGTH};
 use crate::scheme::{matrix::Matrix, Scheme};
-
-/// Stable codes of positions-file content (syntax and types are E01xx,
-/// like every RON file).
-pub mod codes {
-    /// An element's joint count differs from the scheme it was taught on.
-    pub const JOINT_COUNT: &str = "E0401";
-    /// A joint value or world coordinate is not finite or not physical.
-    pub const BAD_NUMBER: &str = "E0402";
-}
 
 /// Largest joint value (deg or mm) a positions file may hold.
 pub const MAX_JOINT: f64 = MAX_LENGTH;
@@ -131,7 +123,7 @@ impl Positions {
                 if let Some(dof) = dof.filter(|d| *d != t.joints.len()) {
                     items.push(
                         Diagnostic::error(
-                            codes::JOINT_COUNT,
+                            Code::E0401,
                             format!("{element} has {} joint values, the scheme has {dof} joints", t.joints.len()),
                         )
                         .at(at(Some("joints"), None))
@@ -142,7 +134,7 @@ impl Positions {
                 for (k, v) in t.joints.iter().enumerate() {
                     if !in_range(*v, -MAX_JOINT, MAX_JOINT) {
                         items.push(
-                            Diagnostic::error(codes::BAD_NUMBER, format!("{element}: joint J{} is {}", k + 1, Num(*v)))
+                            Diagnostic::error(Code::E0402, format!("{element}: joint J{} is {}", k + 1, Num(*v)))
                                 .at(at(Some("joints"), Some(k)))
                                 .label(format!("{element}.joints[{k}]"))
                                 .help(format!("joint values are finite deg / mm in -{MAX_JOINT}..{MAX_JOINT}")),
@@ -155,7 +147,7 @@ impl Positions {
                         let axis = ["x", "y", "z", "rx", "ry", "rz"][k];
                         items.push(
                             Diagnostic::error(
-                                codes::BAD_NUMBER,
+                                Code::E0402,
                                 format!("{element}: world {axis} is {} {unit}", Num(*v)),
                             )
                             .at(at(Some("world"), Some(k)))

@@ -2,6 +2,7 @@
 //! typed reading with located errors, then every realisability rule, each
 //! problem pointed at its text.
 
+use crate::codes::Code;
 use serde::Deserialize;
 
 use crate::catalog::Catalog;
@@ -46,7 +47,7 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
     let modules = match (file.modules, file.matrix) {
         (Some(m), None) => m,
         (None, Some(rows)) if rows.len() != 3 => {
-            let d = Diagnostic::error("E0202", format!("a scheme matrix has 3 rows, found {}", rows.len()))
+            let d = Diagnostic::error(Code::E0202, format!("a scheme matrix has 3 rows, found {}", rows.len()))
                 .at(at(&FieldPath::field("matrix")))
                 .label("here")
                 .help("write `matrix: [[types], [places], [orientations]]`");
@@ -56,7 +57,7 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
             let (types, places, orients) = (&rows[0], &rows[1], &rows[2]);
             if types.len() != places.len() || types.len() != orients.len() {
                 let d = Diagnostic::error(
-                    "E0203",
+                    Code::E0203,
                     format!("matrix rows have {}, {} and {} entries", types.len(), places.len(), orients.len()),
                 )
                 .at(at(&FieldPath::field("matrix")))
@@ -67,14 +68,14 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
             (0..types.len()).map(|c| ModuleRef { kind: types[c], place: places[c], orientation: orients[c] }).collect()
         }
         (Some(_), Some(_)) => {
-            let d = Diagnostic::error("E0107", "both `modules` and `matrix` are given")
+            let d = Diagnostic::error(Code::E0107, "both `modules` and `matrix` are given")
                 .at(at(&FieldPath::field("matrix")))
                 .label("second description of the modules")
                 .help("describe the modules once: as `modules: [...]` or as `matrix: [[types], [places], [orientations]]`");
             return Err(Report::new(source.clone(), vec![d]));
         }
         (None, None) => {
-            let d = Diagnostic::error("E0103", "missing field `modules`")
+            let d = Diagnostic::error(Code::E0103, "missing field `modules`")
                 .at(0..source.text.len().min(1))
                 .help("add `modules: [(type: 1, place: 1, orientation: 1), ...]` or `matrix: [[..], [..], [..]]`");
             return Err(Report::new(source.clone(), vec![d]));

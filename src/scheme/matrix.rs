@@ -1,6 +1,7 @@
 //! The scheme as the paper's 3-row integer matrix: row 1 module types,
 //! row 2 attachment places, row 3 orientations; one column per module.
 
+use crate::codes::Code;
 use std::fmt;
 
 use super::{ModuleRef, Scheme};
@@ -9,7 +10,7 @@ use super::{ModuleRef, Scheme};
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{message}")]
 pub struct MatrixError {
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     /// 1-based line of the offending text (0 = the whole text).
     pub line: usize,
@@ -83,7 +84,7 @@ impl Matrix {
                 match tok.parse::<u8>() {
                     Ok(v) => row.push(v),
                     Err(_) => errors.push(MatrixError {
-                        code: "E0201",
+                        code: Code::E0201,
                         message: format!("`{tok}` is not a module number"),
                         line: i + 1,
                         col,
@@ -100,7 +101,7 @@ impl Matrix {
                 None => last_line,
             };
             errors.push(MatrixError {
-                code: "E0202",
+                code: Code::E0202,
                 message: format!("a scheme matrix has 3 rows, found {}", rows.len()),
                 line,
                 col: 1,
@@ -112,7 +113,7 @@ impl Matrix {
             for (line, row) in &rows[1..] {
                 if row.len() != n && errors.is_empty() {
                     errors.push(MatrixError {
-                        code: "E0203",
+                        code: Code::E0203,
                         message: format!("row {line} has {} entries, row 1 has {n}", row.len()),
                         line: *line,
                         col: 1,
@@ -123,7 +124,7 @@ impl Matrix {
             }
             if n == 0 && errors.is_empty() {
                 errors.push(MatrixError {
-                    code: "E0204",
+                    code: Code::E0204,
                     message: "the matrix has no modules".into(),
                     line: rows[0].0,
                     col: 1,
@@ -200,13 +201,13 @@ mod tests {
     fn reports_every_bad_entry_with_its_column() {
         let errs = Matrix::parse("1 x 2\n1 2 -1\n1 1 3\n").unwrap_err();
         assert_eq!(errs.len(), 2);
-        assert_eq!((errs[0].line, errs[0].col, errs[0].code), (1, 3, "E0201"));
+        assert_eq!((errs[0].line, errs[0].col, errs[0].code), (1, 3, Code::E0201));
         assert_eq!((errs[1].line, errs[1].col), (2, 5));
     }
 
     #[test]
     fn wrong_row_count_and_ragged_rows() {
-        assert_eq!(Matrix::parse("1 1\n1 1\n").unwrap_err()[0].code, "E0202");
-        assert_eq!(Matrix::parse("1 1\n1\n1 1\n").unwrap_err()[0].code, "E0203");
+        assert_eq!(Matrix::parse("1 1\n1 1\n").unwrap_err()[0].code, Code::E0202);
+        assert_eq!(Matrix::parse("1 1\n1\n1 1\n").unwrap_err()[0].code, Code::E0203);
     }
 }

@@ -2,6 +2,7 @@
 //! if"). Every violation is collected, each tied to the field path it is
 //! about, so the loader can point at it in the file.
 
+use crate::codes::Code;
 use crate::catalog::{Catalog, ModuleType, Shape};
 use crate::diag::Num;
 
@@ -33,7 +34,7 @@ pub fn in_range(v: f64, lo: f64, hi: f64) -> bool {
 /// at `at[k]`, `message(axis, value)`, `help`) for every one that is not.
 pub fn coordinates(
     out: &mut Vec<Problem>,
-    (code, at): (&'static str, &FieldPath),
+    (code, at): (Code, &FieldPath),
     (p, axes, limit): (&[f64; 3], [&str; 3], f64),
     message: impl Fn(&str, Num) -> String,
     help: &str,
@@ -88,14 +89,14 @@ impl std::fmt::Display for FieldPath {
 /// One violated rule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     pub path: FieldPath,
     /// What would be valid.
     pub help: String,
 }
 
-pub fn problem(code: &'static str, path: FieldPath, message: String, help: String) -> Problem {
+pub fn problem(code: Code, path: FieldPath, message: String, help: String) -> Problem {
     Problem { code, message, path, help }
 }
 
@@ -110,7 +111,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     let modules = FieldPath::field("modules");
     if scheme.modules.is_empty() {
         out.push(problem(
-            "E0314",
+            Code::E0314,
             modules.clone(),
             "the scheme has no modules".into(),
             "list at least one module, e.g. `(type: 1, place: 1, orientation: 1)`".into(),
@@ -127,7 +128,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let ty = catalog.modules.iter().find(|t| t.id == m.kind);
         match ty {
             None => out.push(problem(
-                "E0301",
+                Code::E0301,
                 at.clone().f("type"),
                 format!("module {}: unknown module type {}", i + 1, m.kind),
                 format!(
@@ -138,7 +139,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             Some(t) => {
                 if t.first_only && i > 0 {
                     out.push(problem(
-                        "E0304",
+                        Code::E0304,
                         at.clone().f("type"),
                         format!("module {}: a {} module may only be the first module", i + 1, t.name),
                         "move it to the base (module 1) or remove it".into(),
@@ -153,7 +154,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             if p.place(m.place).is_none() {
                 let parent_name = if i == 0 { "the base".to_string() } else { format!("module {} ({})", i, p.name) };
                 out.push(problem(
-                    "E0302",
+                    Code::E0302,
                     at.clone().f("place"),
                     format!("module {}: {parent_name} has no place {}", i + 1, m.place),
                     format!("valid places on {parent_name}: {}", list(&p.place_ids())),
@@ -162,7 +163,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
         if !(1..=4).contains(&m.orientation) {
             out.push(problem(
-                "E0303",
+                Code::E0303,
                 at.clone().f("orientation"),
                 format!("module {}: orientation {} is not one of the 4 directions", i + 1, m.orientation),
                 "orientation is 1, 2, 3 or 4 (a turn of 0, 90, 180 or 270 deg about the place normal)".into(),
@@ -174,7 +175,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     if actuated.len() > MAX_ACTUATED {
         let (i, _) = actuated[MAX_ACTUATED];
         out.push(problem(
-            "E0305",
+            Code::E0305,
             modules.clone().i(i).f("type"),
             format!("{} actuated modules, but one bus drives at most {MAX_ACTUATED}", actuated.len()),
             format!(
@@ -194,7 +195,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let at = joints.clone().i(k);
         if o.joint < 1 || o.joint > dof {
             out.push(problem(
-                "E0306",
+                Code::E0306,
                 at.clone().f("joint"),
                 format!("joint {} does not exist", o.joint),
                 format!("the scheme has joints 1..{dof}"),
@@ -203,7 +204,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         }
         if seen_joints.contains(&o.joint) {
             out.push(problem(
-                "E0318",
+                Code::E0318,
                 at.clone().f("joint"),
                 format!("joint {} is overridden twice", o.joint),
                 "merge the two entries".into(),
@@ -221,7 +222,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             if !(min >= j.min && min <= j.max) {
                 let min = Num(min);
                 out.push(problem(
-                    "E0309",
+                    Code::E0309,
                     at.clone().f("min"),
                     format!("joint {}: min {min} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
                     format!("choose a value in {range}"),
@@ -232,7 +233,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             if !(max >= j.min && max <= j.max) {
                 let max = Num(max);
                 out.push(problem(
-                    "E0309",
+                    Code::E0309,
                     at.clone().f("max"),
                     format!("joint {}: max {max} {unit} is outside the {} module's limits {range}", o.joint, ty.name),
                     format!("choose a value in {range}"),
@@ -242,7 +243,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         let (min, max) = (o.min.unwrap_or(j.min), o.max.unwrap_or(j.max));
         if min.partial_cmp(&max) != Some(std::cmp::Ordering::Less) {
             out.push(problem(
-                "E0310",
+                Code::E0310,
                 at.clone().f(if o.max.is_some() { "max" } else { "min" }),
                 format!("joint {}: limits {min}..{max} {unit} are empty", o.joint),
                 "min must be below max".into(),
@@ -251,7 +252,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         if let Some(a) = o.address {
             if !(1..=8).contains(&a) {
                 out.push(problem(
-                    "E0307",
+                    Code::E0307,
                     at.clone().f("address"),
                     format!("joint {}: bus address {a} is not in 1..8", o.joint),
                     "TMCL drives on the bus use addresses 1..8".into(),
@@ -268,7 +269,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         };
         if let Some((_, other, _)) = addresses.iter().find(|(a, _, _)| *a == addr) {
             out.push(problem(
-                "E0308",
+                Code::E0308,
                 path.clone(),
                 format!("joints {other} and {jn} both use bus address {addr}"),
                 format!("give every joint its own address 1..8 (joint {jn} defaults to address {jn})"),
@@ -283,7 +284,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     if !scheme.home.is_empty() {
         if scheme.home.len() != dof {
             out.push(problem(
-                "E0311",
+                Code::E0311,
                 FieldPath::field("home"),
                 format!("home has {} values, the scheme has {dof} joints", scheme.home.len()),
                 format!("give {dof} values (deg for rotation, mm for linear modules), or leave home out for all zeros"),
@@ -294,7 +295,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
                     if !(*v >= min && *v <= max) {
                         let v = Num(*v);
                         out.push(problem(
-                            "E0312",
+                            Code::E0312,
                             FieldPath::field("home").i(jn0),
                             format!("home of joint {} is {v} {unit}, outside its limits {min}..{max} {unit}", jn0 + 1),
                             format!("choose a value in {min}..{max} {unit}"),
@@ -308,7 +309,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
             if let Some((min, max, unit)) = limits(scheme, &actuated, jn0) {
                 if !(0.0 >= min && 0.0 <= max) {
                     out.push(problem(
-                        "E0312",
+                        Code::E0312,
                         modules.clone().i(actuated[jn0].0),
                         format!(
                             "joint {} has no home value and 0 {unit} is outside its limits {min}..{max} {unit}",
@@ -325,7 +326,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     if let Some(last) = last_type {
         if last.place(scheme.tool.place).is_none() {
             out.push(problem(
-                "E0313",
+                Code::E0313,
                 FieldPath::field("tool").f("place"),
                 format!("the last module ({}) has no place {} for the tool", last.name, scheme.tool.place),
                 format!("valid places: {}", list(&last.place_ids())),
@@ -337,14 +338,14 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     let tool = FieldPath::field("tool");
     coordinates(
         &mut out,
-        ("E0325", &tool.clone().f("offset")),
+        (Code::E0325, &tool.clone().f("offset")),
         (&scheme.tool.offset, ["x", "y", "z"], MAX_LENGTH),
         |axis, v| format!("tool offset {axis} is {v} mm"),
         &format!("a tool offset is a finite length in -{MAX_LENGTH}..{MAX_LENGTH} mm"),
     );
     coordinates(
         &mut out,
-        ("E0325", &tool.clone().f("rpy")),
+        (Code::E0325, &tool.clone().f("rpy")),
         (&scheme.tool.rpy, ["rx", "ry", "rz"], MAX_ANGLE),
         |axis, v| format!("tool rotation {axis} is {v} deg"),
         &format!("a tool rotation is a finite angle in -{MAX_ANGLE}..{MAX_ANGLE} deg"),
@@ -359,7 +360,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
         if !in_range(v, 0.0, MAX_CLEARANCE) {
             let v = Num(v);
             out.push(problem(
-                "E0317",
+                Code::E0317,
                 col.clone().f(field),
                 format!("{field} is {v} mm"),
                 format!("a distance in 0..{MAX_CLEARANCE} mm, e.g. {example}"),
@@ -370,7 +371,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     for (k, (a, b)) in scheme.collision.allowed.iter().enumerate() {
         if *a > n || *b > n || a == b {
             out.push(problem(
-                "E0319",
+                Code::E0319,
                 col.clone().f("allowed").i(k),
                 format!("allowed pair ({a}, {b}) does not name two modules"),
                 format!("module numbers are 0 (base) ..{n}"),
@@ -379,10 +380,10 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     }
     for (k, o) in scheme.obstacles.iter().enumerate() {
         let at = FieldPath::field("obstacles").i(k).f("shape");
-        let bad = shape_numbers(&o.shape, &format!("obstacle `{}`", o.name), at.clone(), "E0325", &mut out);
+        let bad = shape_numbers(&o.shape, &format!("obstacle `{}`", o.name), at.clone(), Code::E0325, &mut out);
         if let Some(path) = shape_flaw(&o.shape, at).filter(|_| !bad) {
             out.push(problem(
-                "E0320",
+                Code::E0320,
                 path,
                 format!("obstacle `{}` has a non-positive size or radius, or no length", o.name),
                 "sizes and radii are positive mm; a cylinder's `from` and `to` differ".into(),
@@ -407,7 +408,7 @@ fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Opt
 /// Every number of a shape (`what`, e.g. "obstacle `table`") finite and
 /// within [`MAX_LENGTH`] (`code`, at the exact coordinate); true when one
 /// is not.
-pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: &'static str, out: &mut Vec<Problem>) -> bool {
+pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: Code, out: &mut Vec<Problem>) -> bool {
     let before = out.len();
     let point = |field: &'static str, p: &[f64; 3], out: &mut Vec<Problem>| {
         coordinates(
@@ -484,7 +485,7 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
             let at = io.clone().f(field).i(k);
             if !IO_NUMBERS.contains(&p.n) {
                 out.push(problem(
-                    "E0326",
+                    Code::E0326,
                     at.clone().f("n"),
                     format!("{what} number {} is not in 1..64", p.n),
                     format!("programs use {what}s 1..64 (`OUT n`, `IN n`)"),
@@ -492,7 +493,7 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
             }
             if !bus.contains(&p.drive) {
                 out.push(problem(
-                    "E0321",
+                    Code::E0321,
                     at.clone().f("drive"),
                     format!("{what} {}: no drive at bus address {}", p.n, p.drive),
                     format!("the scheme's drives are at addresses {}", list(&bus)),
@@ -500,7 +501,7 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
             }
             if p.port > 7 {
                 out.push(problem(
-                    "E0322",
+                    Code::E0322,
                     at.clone().f("port"),
                     format!("{what} {}: port {} is not in 0..7", p.n, p.port),
                     "TMCL digital ports are numbered 0..7".into(),
@@ -508,7 +509,7 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
             }
             if seen.contains(&p.n) {
                 out.push(problem(
-                    "E0323",
+                    Code::E0323,
                     at.clone().f("n"),
                     format!("{what} {} is mapped twice", p.n),
                     format!("give every {what} number one entry"),
@@ -521,7 +522,7 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
         if scheme.io.output(g.output).is_none() {
             let mapped: Vec<String> = scheme.io.outputs.iter().map(|p| p.n.to_string()).collect();
             out.push(problem(
-                "E0324",
+                Code::E0324,
                 io.clone().f("grip").f("output"),
                 format!("the gripper uses output {}, which is not in `io.outputs`", g.output),
                 if mapped.is_empty() {

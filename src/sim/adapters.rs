@@ -4,6 +4,7 @@
 //! conservative advancement).
 
 use crate::catalog::Catalog;
+use crate::codes::ProblemKind;
 use crate::collision::{self, CollisionModel, DEFAULT_RESOLUTION};
 use crate::kinematics::cartesian::{LineOptions, LineStop};
 use crate::kinematics::ik::{IkOptions, Mask, Solver};
@@ -66,7 +67,7 @@ impl Cartesian for KinematicCartesian<'_> {
             fraction: 0.0,
             message: e.to_string(),
             joint: None,
-            kind: "line-not-followable",
+            kind: ProblemKind::LineNotFollowable,
         })?;
         for s in plan.samples.iter().skip(1) {
             out.extend_from_slice(s);
@@ -75,8 +76,8 @@ impl Cartesian for KinematicCartesian<'_> {
             None => Ok(()),
             Some(stop) => {
                 let (joint, kind) = match stop {
-                    LineStop::JointLimit { joint } => (Some(joint), "joint-limit"),
-                    _ => (None, "line-not-followable"),
+                    LineStop::JointLimit { joint } => (Some(joint), ProblemKind::JointLimit),
+                    _ => (None, ProblemKind::LineNotFollowable),
                 };
                 Err(LineFailure { fraction: plan.done, message: stop.to_string(), joint, kind })
             }

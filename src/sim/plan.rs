@@ -3,6 +3,7 @@
 //! solve a world pose from a seed, follow a straight line; (b) collision:
 //! check a swept joint motion. Everything is in internal units (rad / mm).
 
+use crate::codes::ProblemKind;
 use crate::kinematics::Iso;
 
 /// An IK miss: how far the closest pose found is from the target.
@@ -20,9 +21,9 @@ pub struct LineFailure {
     pub message: String,
     /// The joint (0-based) that blocked it, when one did.
     pub joint: Option<usize>,
-    /// Problem kind: "joint-limit" when a joint limit blocks the line,
-    /// "line-not-followable" otherwise (singularity, out of reach).
-    pub kind: &'static str,
+    /// Problem kind: `JointLimit` when a joint limit blocks the line,
+    /// `LineNotFollowable` otherwise (singularity, out of reach).
+    pub kind: ProblemKind,
 }
 
 /// Cartesian motion on the kinematic model.

@@ -53,7 +53,7 @@ pub fn problems(text: &str) -> Vec<(&'static str, usize, usize)> {
         .iter()
         .map(|d| {
             let (l, c) = report.source.line_col(d.span.clone().expect("located").start);
-            (d.code, l, c)
+            (d.code.as_str(), l, c)
         })
         .collect()
 }
