@@ -4,8 +4,8 @@
 
 pub mod bus;
 pub mod catalog;
-pub mod codes;
 pub mod cli;
+pub mod codes;
 pub mod collision;
 pub mod diag;
 pub mod exit;

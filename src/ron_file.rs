@@ -34,7 +34,9 @@ fn diagnostic(source: &Source, e: &ron::error::SpannedError) -> Diagnostic {
         E::NoSuchEnumVariant { expected, found, .. } => {
             (Code::E0105, format!("unknown variant `{found}`"), Some(format!("expected one of {}", list(expected))))
         }
-        E::InvalidValueForType { expected, found } => (Code::E0106, format!("expected {expected}, found {found}"), None),
+        E::InvalidValueForType { expected, found } => {
+            (Code::E0106, format!("expected {expected}, found {found}"), None)
+        }
         E::ExpectedDifferentLength { expected, found } => {
             (Code::E0106, format!("expected {expected}, found {found} elements"), None)
         }

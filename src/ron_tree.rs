@@ -22,12 +22,28 @@ pub enum Kind {
     Atom,
 }
 
+/// One step down the tree: a field or map key by name (names that are
+/// data, such as a positions file's array names, included), or an item.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step<'a> {
+    Key(&'a str),
+    Index(usize),
+}
+
 impl Node {
     /// The node at `path`, or the deepest node on the way to it.
     pub fn locate(&self, path: &FieldPath) -> &Node {
+        self.walk(path.0.iter().map(|seg| match seg {
+            Seg::Field(name) => Step::Key(name),
+            Seg::Index(i) => Step::Index(*i),
+        }))
+    }
+
+    /// The node `steps` lead to, or the deepest node on the way to it.
+    pub fn walk<'a>(&self, steps: impl IntoIterator<Item = Step<'a>>) -> &Node {
         let mut node = self;
-        for seg in &path.0 {
-            match node.child(seg) {
+        for step in steps {
+            match node.child(step) {
                 Some(n) => node = n,
                 None => break,
             }
@@ -43,12 +59,12 @@ impl Node {
         }
     }
 
-    fn child(&self, seg: &Seg) -> Option<&Node> {
-        match (&self.kind, seg) {
-            (Kind::Fields(f), Seg::Field(name)) => f.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v),
-            (Kind::Seq(items), Seg::Index(i)) => items.get(*i),
+    fn child(&self, step: Step) -> Option<&Node> {
+        match (&self.kind, step) {
+            (Kind::Fields(f), Step::Key(name)) => f.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v),
+            (Kind::Seq(items), Step::Index(i)) => items.get(i),
             // `Some(x)` and one-element wrappers are transparent.
-            (Kind::Seq(items), Seg::Field(_)) if items.len() == 1 => items[0].child(seg),
+            (Kind::Seq(items), Step::Key(_)) if items.len() == 1 => items[0].child(step),
             _ => None,
         }
     }

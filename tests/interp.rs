@@ -87,7 +87,10 @@ fn limits_bound_the_run_and_what_it_reports() {
     let s = run("FOR i = 1 TO 10\n DELAY i\nEND\n", Limits { time: 9.5, ..Limits::default() }, &mut rec).unwrap();
     assert_eq!((s.commands, s.cycle_time), (5, 10.0));
     assert_eq!(s.limit.map(|h| (h.limit, h.line)), Some(("time", 2)));
-    assert_eq!(rec.problems.last().map(|p| (p.kind.as_str(), p.code.map(|c| c.as_str()))), Some(("limit", Some("E0526"))));
+    assert_eq!(
+        rec.problems.last().map(|p| (p.kind.as_str(), p.code.map(|c| c.as_str()))),
+        Some(("limit", Some("E0526")))
+    );
     // A constant loop over the limit never starts.
     let err = run("LOOP 100\n DELAY 0\nEND\n", Limits { commands: 50, ..Limits::default() }, &mut Record::default())
         .expect_err("refused statically");

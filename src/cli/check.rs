@@ -6,10 +6,10 @@ use std::io::{BufRead, Write};
 
 use serde_json::json;
 
+use crate::codes::Code;
 use crate::diag::{Diagnostic, Report, Severity};
 use crate::exit;
 use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
-use crate::codes::Code;
 use crate::program::CheckEnv;
 
 use super::args::CheckArgs;

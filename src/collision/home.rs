@@ -4,8 +4,8 @@
 //! nothing is below the floor (E0316). One problem per module pair, the
 //! closest of its body pairs.
 
-use crate::codes::Code;
 use crate::catalog::Catalog;
+use crate::codes::Code;
 use crate::kinematics::pose::fmt_num;
 use crate::scheme::validate::{FieldPath, Problem};
 use crate::scheme::Scheme;

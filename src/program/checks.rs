@@ -7,10 +7,10 @@ use std::collections::HashMap;
 use crate::diag::Diagnostic;
 
 use super::ast::*;
-use crate::codes::Code;
 use super::numbers::{self, evaluate, Quantity};
 use super::positions::Positions;
 use super::suggest::did_you_mean;
+use crate::codes::Code;
 
 /// What the checks know about the world outside the program.
 #[derive(Debug, Clone, Copy, Default)]
@@ -337,26 +337,22 @@ impl Checker<'_, '_> {
                 let Some(v) = const_eval(index) else { return };
                 if v.fract() != 0.0 || v < 1.0 || v > size as f64 {
                     self.diags.push(
-                        Diagnostic::error(
-                            Code::E0508,
-                            format!("index {v} is outside `{}[1..{size}]`", name.text),
-                        )
-                        .at(index.span.clone())
-                        .label("out of range")
-                        .help(format!("`COORD {}[{size}]` has elements 1 to {size}", name.text)),
+                        Diagnostic::error(Code::E0508, format!("index {v} is outside `{}[1..{size}]`", name.text))
+                            .at(index.span.clone())
+                            .label("out of range")
+                            .help(format!("`COORD {}[{size}]` has elements 1 to {size}", name.text)),
                     );
                     return;
                 }
                 if let Some(pos) = self.env.positions {
                     if pos.get(&name.key, v as usize).is_none() {
                         self.diags.push(
-                            Diagnostic::error(
-                                Code::E0509,
-                                format!("`{}[{v}]` has not been taught yet", name.text),
-                            )
-                            .at(span.clone())
-                            .label("no taught position")
-                            .help("teach it with the pendant (HOLD), or check that the right positions file is used"),
+                            Diagnostic::error(Code::E0509, format!("`{}[{v}]` has not been taught yet", name.text))
+                                .at(span.clone())
+                                .label("no taught position")
+                                .help(
+                                    "teach it with the pendant (HOLD), or check that the right positions file is used",
+                                ),
                         );
                     }
                 }

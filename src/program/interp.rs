@@ -15,11 +15,11 @@ use crate::sim::profile::Profile;
 
 use super::ast::*;
 use super::checks::Symbols;
-use crate::codes::{Code, ProblemKind};
 use super::inputs::Inputs;
 use super::limits::Limits;
 use super::numbers::{self, evaluate, Quantity};
 use super::positions::Positions;
+use crate::codes::{Code, ProblemKind};
 
 /// A command about to run or just run.
 #[derive(Debug, Clone, Copy)]
@@ -571,7 +571,13 @@ impl<'a> Machine<'a> {
             }
             StmtKind::Call(name) => {
                 let Some(sub) = self.syms.subs.get(&name.key).copied() else {
-                    self.problem(sink, &cmd, ProblemKind::UnknownSub, format!("no SUB named `{}`", name.text), Extra::default());
+                    self.problem(
+                        sink,
+                        &cmd,
+                        ProblemKind::UnknownSub,
+                        format!("no SUB named `{}`", name.text),
+                        Extra::default(),
+                    );
                     sink.done(&cmd, &Outcome { result: "not called".into(), duration: 0.0, ok: false });
                     return Flow::Next;
                 };
@@ -632,7 +638,13 @@ impl<'a> Machine<'a> {
             Ok(None) => (format!("{} has no value here", q.what), Code::E0525, e.span.start),
             Err(err) => (format!("{}: {}", err.message(), q.valid()), Code::E0525, err.span().start),
         };
-        self.problem(sink, cmd, ProblemKind::BadValue, message, Extra { code: Some(code), at: Some(at), ..Extra::default() });
+        self.problem(
+            sink,
+            cmd,
+            ProblemKind::BadValue,
+            message,
+            Extra { code: Some(code), at: Some(at), ..Extra::default() },
+        );
         None
     }
 
@@ -677,8 +689,7 @@ impl<'a> Machine<'a> {
                     Some(Err(err)) => {
                         let msg =
                             format!("{}: an index of {} is a whole number in 1..={size}", err.message(), decl.text);
-                        let ex =
-                            Extra { code: Some(Code::E0525), at: Some(err.span().start), ..Extra::default() };
+                        let ex = Extra { code: Some(Code::E0525), at: Some(err.span().start), ..Extra::default() };
                         self.problem(sink, cmd, ProblemKind::BadValue, msg, ex);
                         return None;
                     }

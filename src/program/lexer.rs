@@ -4,8 +4,8 @@
 
 use crate::diag::Diagnostic;
 
-use crate::codes::Code;
 use super::token::{Token, TokenKind};
+use crate::codes::Code;
 
 /// Splits `text` into tokens (always ending with `Eof`) and the lexical
 /// errors met on the way.

@@ -12,8 +12,8 @@ use crate::diag::Diagnostic;
 
 use super::ast::*;
 use super::checks::const_eval;
-use crate::codes::Code;
 use super::numbers::{self, Quantity};
+use crate::codes::Code;
 
 /// The bounds of one dry run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,10 +9,10 @@
 use crate::diag::Diagnostic;
 
 use super::ast::*;
-use crate::codes::Code;
 use super::lexer::lex;
 use super::suggest::did_you_mean;
 use super::token::{Span, Token, TokenKind};
+use crate::codes::Code;
 
 /// Every command keyword, for "did you mean".
 pub const COMMANDS: &[&str] = &[

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::diag::Num;
 use crate::diag::{Diagnostic, Report, Source};
 use crate::kinematics::{Chain, Pose};
-use crate::ron_tree::{self, Kind, Node};
+use crate::ron_tree::{self, Node, Step};
 use crate::scheme::validate::{in_range, MAX_LENGTH};
 use crate::scheme::{matrix::Matrix, Scheme};
 
@@ -118,7 +118,7 @@ impl Positions {
         for (name, elements) in &positions.arrays {
             for (i, t) in elements.iter().enumerate() {
                 let Some(t) = t else { continue };
-                let at = |field: Option<&str>, k: Option<usize>| element_span(tree.as_ref(), name, i, field, k);
+                let at = |field: &str, k: Option<usize>| element_span(tree.as_ref(), name, i, field, k);
                 let element = format!("{name}[{}]", i + 1);
                 if let Some(dof) = dof.filter(|d| *d != t.joints.len()) {
                     items.push(
@@ -126,7 +126,7 @@ impl Positions {
                             Code::E0401,
                             format!("{element} has {} joint values, the scheme has {dof} joints", t.joints.len()),
                         )
-                        .at(at(Some("joints"), None))
+                        .at(at("joints", None))
                         .label(format!("{element}.joints"))
                         .help(format!("give {dof} values (deg / mm), or re-teach {element} with the pendant (HOLD)")),
                     );
@@ -135,7 +135,7 @@ impl Positions {
                     if !in_range(*v, -MAX_JOINT, MAX_JOINT) {
                         items.push(
                             Diagnostic::error(Code::E0402, format!("{element}: joint J{} is {}", k + 1, Num(*v)))
-                                .at(at(Some("joints"), Some(k)))
+                                .at(at("joints", Some(k)))
                                 .label(format!("{element}.joints[{k}]"))
                                 .help(format!("joint values are finite deg / mm in -{MAX_JOINT}..{MAX_JOINT}")),
                         );
@@ -146,13 +146,10 @@ impl Positions {
                     if !in_range(*v, -limit, limit) {
                         let axis = ["x", "y", "z", "rx", "ry", "rz"][k];
                         items.push(
-                            Diagnostic::error(
-                                Code::E0402,
-                                format!("{element}: world {axis} is {} {unit}", Num(*v)),
-                            )
-                            .at(at(Some("world"), Some(k)))
-                            .label(format!("{element}.world[{k}]"))
-                            .help(format!("world {axis} is a finite {unit} value in -{limit}..{limit}")),
+                            Diagnostic::error(Code::E0402, format!("{element}: world {axis} is {} {unit}", Num(*v)))
+                                .at(at("world", Some(k)))
+                                .label(format!("{element}.world[{k}]"))
+                                .help(format!("world {axis} is a finite {unit} value in -{limit}..{limit}")),
                         );
                     }
                 }
@@ -206,31 +203,11 @@ impl Positions {
 }
 
 /// The text of `arrays[name][index].field[k]`, or of the nearest
-/// enclosing value the file has (array names are data, not field names,
-/// so this walks the span tree itself).
-fn element_span(tree: Option<&Node>, name: &str, index: usize, field: Option<&str>, k: Option<usize>) -> Range<usize> {
+/// enclosing value the file has.
+fn element_span(tree: Option<&Node>, name: &str, index: usize, field: &str, k: Option<usize>) -> Range<usize> {
     let Some(root) = tree else { return 0..0 };
-    let Some(arrays) = field_of(root, "arrays") else { return root.span.clone() };
-    let Some(list) = field_of(arrays, name) else { return arrays.span.clone() };
-    let Some(element) = item(list, index) else { return list.span.clone() };
-    let Some(value) = field.and_then(|f| field_of(element, f)) else { return element.span.clone() };
-    k.and_then(|k| item(value, k)).unwrap_or(value).span.clone()
-}
-
-fn field_of<'a>(node: &'a Node, key: &str) -> Option<&'a Node> {
-    match &node.kind {
-        Kind::Fields(f) => f.iter().find(|(n, _, _)| n == key).map(|(_, _, v)| v),
-        // `Some(...)` wraps one value.
-        Kind::Seq(items) if items.len() == 1 => field_of(&items[0], key),
-        _ => None,
-    }
-}
-
-fn item(node: &Node, i: usize) -> Option<&Node> {
-    match &node.kind {
-        Kind::Seq(items) => items.get(i),
-        _ => None,
-    }
+    let path = [Step::Key("arrays"), Step::Key(name), Step::Index(index), Step::Key(field)];
+    root.walk(path.into_iter().chain(k.map(Step::Index))).span.clone()
 }
 
 #[cfg(test)]
@@ -249,5 +226,19 @@ mod tests {
         assert!(back.get("Pick", 2).is_some());
         assert!(back.get("PICK", 1).is_none());
         assert!(back.get("PICK", 0).is_none());
+    }
+
+    /// Bad numbers are located at their text, whether an element is
+    /// written bare or as `Some(..)`, under an array name that is data.
+    #[test]
+    fn bad_values_point_at_their_text() {
+        for element in
+            ["(joints: [1, 2], world: (1, 2, 3, 0, 0, inf))", "Some((joints: [1, 2], world: (1, 2, 3, 0, 0, inf)))"]
+        {
+            let text = format!("(\n  arrays: {{\n    \"PICK\": [None,\n      {element},\n    ],\n  }},\n)\n");
+            let col = text.lines().nth(3).unwrap().find("inf").unwrap() + 1;
+            let err = Positions::parse(&text).unwrap_err();
+            assert_eq!(err, format!("4:{col}: [E0402] PICK[2]: world rz is inf deg"), "{text}");
+        }
     }
 }

@@ -2,8 +2,8 @@
 //! if"). Every violation is collected, each tied to the field path it is
 //! about, so the loader can point at it in the file.
 
-use crate::codes::Code;
 use crate::catalog::{Catalog, ModuleType, Shape};
+use crate::codes::Code;
 use crate::diag::Num;
 
 use super::Scheme;
