@@ -4,22 +4,25 @@
 //! line following and collisions. Everything is streamed to a [`Sink`]:
 //! nothing grows with the length of the run.
 
-use nalgebra::{Rotation3, Translation3, Vector3};
 use serde::Serialize;
 
-use crate::diag::Severity;
-use crate::kinematics::{Chain, Iso, Pose};
-use crate::sim::centre::steps;
+use crate::codes::{Code, ProblemKind};
+use crate::diag::{Severity, Source};
+use crate::kinematics::Chain;
 use crate::sim::plan::Planner;
-use crate::sim::profile::Profile;
 
 use super::ast::*;
 use super::checks::Symbols;
 use super::inputs::Inputs;
 use super::limits::Limits;
-use super::numbers::{self, evaluate, Quantity};
+use super::numbers::{evaluate, Quantity};
 use super::positions::Positions;
-use crate::codes::{Code, ProblemKind};
+
+// The statements by kind; this file holds the run, its events and the
+// dispatch of each statement.
+mod flow;
+mod io;
+mod motion;
 
 /// A command about to run or just run.
 #[derive(Debug, Clone, Copy)]
@@ -135,26 +138,6 @@ pub struct LimitHit {
     pub col: usize,
 }
 
-/// Line starts, for O(log n) line:col lookups.
-struct Lines {
-    starts: Vec<usize>,
-}
-
-impl Lines {
-    fn new(text: &str) -> Lines {
-        let mut starts = vec![0];
-        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        Lines { starts }
-    }
-
-    fn line_col(&self, text: &str, offset: usize) -> (usize, usize) {
-        let line = self.starts.partition_point(|s| *s <= offset).max(1);
-        let start = self.starts[line - 1];
-        let col = text.get(start..offset).map_or(1, |s| s.chars().count() + 1);
-        (line, col)
-    }
-}
-
 enum Flow {
     Next,
     Stop,
@@ -163,17 +146,12 @@ enum Flow {
     Limit,
 }
 
-/// Where a motion goes, resolved.
-enum Goal {
-    Joints(Vec<f64>),
-    Pose(Iso),
-}
-
 /// A run in progress.
 pub struct Machine<'a> {
     chain: &'a Chain,
     text: &'a str,
-    lines: Lines,
+    /// The text again, for line:col.
+    source: Source,
     syms: Symbols<'a>,
     positions: Option<&'a Positions>,
     same_scheme: bool,
@@ -215,7 +193,7 @@ impl<'a> Machine<'a> {
         Machine {
             chain: setup.chain,
             text: setup.text,
-            lines: Lines::new(setup.text),
+            source: Source::new(String::new(), setup.text),
             syms,
             positions: setup.positions,
             same_scheme: setup.same_scheme,
@@ -258,7 +236,7 @@ impl<'a> Machine<'a> {
     }
 
     fn command(&self, st: &Stmt) -> Command<'a> {
-        let (line, col) = self.lines.line_col(self.text, st.span.start);
+        let (line, col) = self.source.line_col(st.span.start);
         Command { line, col, text: self.text.get(st.span.clone()).unwrap_or(""), depth: self.depth, time: self.t }
     }
 
@@ -279,7 +257,7 @@ impl<'a> Machine<'a> {
         }
         self.reported += 1;
         let (line, col) = match extra.at {
-            Some(offset) => self.lines.line_col(self.text, offset),
+            Some(offset) => self.source.line_col(offset),
             None => (cmd.line, cmd.col),
         };
         sink.problem(&Problem {
@@ -316,288 +294,35 @@ impl<'a> Machine<'a> {
         self.summary.commands += 1;
         self.failed = false;
         let start = self.t;
-        let mut flow = Flow::Next;
-        let result: String = match &st.kind {
+        let result = match &st.kind {
             StmtKind::Point { .. } | StmtKind::Coord { .. } => String::new(),
-            StmtKind::MoveJ { target, speed } => {
-                let speed = self.speed_of(speed);
-                match self.goal(target, &cmd, sink) {
-                    Some(Goal::Joints(q)) => self.joint_move(q, speed, &cmd, sink),
-                    Some(Goal::Pose(p)) => match self.solve(&p, &cmd, sink) {
-                        Some(q) => self.joint_move(q, speed, &cmd, sink),
-                        None => "not moved".into(),
-                    },
-                    None => "not moved".into(),
-                }
-            }
-            StmtKind::MoveL { target, speed } => {
-                let speed = self.speed_of(speed);
-                match self.goal(target, &cmd, sink) {
-                    Some(Goal::Joints(q)) => {
-                        let p = self.chain.fk_tool(&q);
-                        self.line_move(&p, speed, &cmd, sink)
-                    }
-                    Some(Goal::Pose(p)) => self.line_move(&p, speed, &cmd, sink),
-                    None => "not moved".into(),
-                }
-            }
+            StmtKind::MoveJ { target, speed } => self.move_j(target, speed, &cmd, sink),
+            StmtKind::MoveL { target, speed } => self.move_l(target, speed, &cmd, sink),
             StmtKind::Appro { straight, target, distance, speed } => {
-                let speed = self.speed_of(speed);
-                let d = self.value(distance, &numbers::DISTANCE, &cmd, sink);
-                let pose = match self.goal(target, &cmd, sink) {
-                    Some(Goal::Joints(q)) => Some(self.chain.fk_tool(&q)),
-                    Some(Goal::Pose(p)) => Some(p),
-                    None => None,
-                };
-                match (pose, d) {
-                    (Some(p), Some(d)) => {
-                        let back = p * Translation3::new(0.0, 0.0, -d);
-                        self.cartesian(&back, *straight, speed, &cmd, sink)
-                    }
-                    _ => "not moved".into(),
-                }
+                self.appro(*straight, target, distance, speed, &cmd, sink)
             }
-            StmtKind::Depart { straight, distance, speed } => {
-                let speed = self.speed_of(speed);
-                match self.value(distance, &numbers::DISTANCE, &cmd, sink) {
-                    Some(d) => {
-                        let back = self.chain.fk_tool(&self.q) * Translation3::new(0.0, 0.0, -d);
-                        self.cartesian(&back, *straight, speed, &cmd, sink)
-                    }
-                    None => "not moved".into(),
-                }
-            }
-            StmtKind::MoveJoint { steps, speed } => {
-                let speed = self.speed_of(speed);
-                let mut q = self.q.clone();
-                let mut valid = true;
-                for s in steps {
-                    match self.value(&s.delta, &numbers::JOINT_STEP, &cmd, sink) {
-                        Some(d) => {
-                            if let Some(j) = self.chain.joints.get(s.joint - 1) {
-                                q[s.joint - 1] += j.from_user(d);
-                            }
-                        }
-                        None => valid = false,
-                    }
-                }
-                if valid {
-                    self.joint_move(q, speed, &cmd, sink)
-                } else {
-                    "not moved".into()
-                }
-            }
-            StmtKind::MoveRel { frame, steps, speed } => {
-                let speed = self.speed_of(speed);
-                let mut v = [0.0; 6];
-                let mut valid = true;
-                for s in steps {
-                    let q = if s.axis < 3 { &numbers::SHIFT } else { &numbers::TURN };
-                    match self.value(&s.delta, q, &cmd, sink) {
-                        Some(d) => v[s.axis] = d,
-                        None => valid = false,
-                    }
-                }
-                if !valid {
-                    sink.done(&cmd, &Outcome { result: "not moved".into(), duration: 0.0, ok: false });
-                    return Flow::Next;
-                }
-                let rot = Rotation3::from_euler_angles(v[3].to_radians(), v[4].to_radians(), v[5].to_radians());
-                let cur = self.chain.fk_tool(&self.q);
-                let goal = match frame {
-                    Frame::Tool => cur * Iso::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
-                    Frame::World => Iso::from_parts(
-                        Translation3::from(cur.translation.vector + Vector3::new(v[0], v[1], v[2])),
-                        rot * cur.rotation,
-                    ),
-                };
-                self.line_move(&goal, speed, &cmd, sink)
-            }
-            StmtKind::Home { speed } => {
-                let speed = self.speed_of(speed);
-                self.joint_move(self.chain.home(), speed, &cmd, sink)
-            }
+            StmtKind::Depart { straight, distance, speed } => self.depart(*straight, distance, speed, &cmd, sink),
+            StmtKind::MoveJoint { steps, speed } => self.move_joint(steps, speed, &cmd, sink),
+            StmtKind::MoveRel { frame, steps, speed } => self.move_rel(*frame, steps, speed, &cmd, sink),
+            StmtKind::Home { speed } => self.home(speed, &cmd, sink),
             StmtKind::Speed(s) => {
                 self.speed = s.fraction;
                 format!("speed {}", speed_text(s.fraction))
             }
-            StmtKind::Delay(e) => match self.value(e, &numbers::DELAY, &cmd, sink) {
-                Some(s) => {
-                    self.t += s;
-                    format!("waited {s} s")
-                }
-                None => "not waited".into(),
-            },
-            StmtKind::Out { output, on } => match self.value(output, &numbers::SIGNAL, &cmd, sink) {
-                Some(n) => {
-                    sink.io(&cmd, &IoEvent::Out { n: io_number(n), on: *on });
-                    format!("OUT {n} {}", on_off(*on))
-                }
-                None => "not set".into(),
-            },
-            StmtKind::WaitIn { input, on, timeout } => {
-                let n = self.value(input, &numbers::SIGNAL, &cmd, sink);
-                let to = match timeout {
-                    Some(e) => self.value(e, &numbers::TIMEOUT, &cmd, sink).map(Some),
-                    None => Some(None),
-                };
-                let (Some(n), Some(timeout)) = (n, to) else {
-                    sink.done(&cmd, &Outcome { result: "not waited".into(), duration: 0.0, ok: false });
-                    return Flow::Next;
-                };
-                let n = n as u32;
-                sink.io(&cmd, &IoEvent::WaitIn { n: (n > 0).then_some(n), on: *on, timeout });
-                match (self.inputs.wait(n, *on, self.t), timeout) {
-                    (Some(w), Some(to)) if w > to => {
-                        self.t += to;
-                        self.problem(
-                            sink,
-                            &cmd,
-                            ProblemKind::WaitTimeout,
-                            format!("IN {n} did not turn {} within {to} s", on_off(*on)),
-                            Extra::default(),
-                        );
-                        "timed out".into()
-                    }
-                    (Some(w), _) => {
-                        self.t += w;
-                        let how = if self.inputs.scripted(n) { "scripted" } else { "simulated" };
-                        format!("IN {n} {} ({how})", on_off(*on))
-                    }
-                    (None, Some(to)) => {
-                        self.t += to;
-                        self.problem(
-                            sink,
-                            &cmd,
-                            ProblemKind::WaitTimeout,
-                            format!("IN {n} never turns {} in the input script", on_off(*on)),
-                            Extra::default(),
-                        );
-                        "timed out".into()
-                    }
-                    (None, None) => {
-                        self.problem(
-                            sink,
-                            &cmd,
-                            ProblemKind::WaitForever,
-                            format!(
-                                "IN {n} never turns {} in the input script: the program would hang here",
-                                on_off(*on)
-                            ),
-                            Extra::default(),
-                        );
-                        "would wait forever".into()
-                    }
-                }
-            }
-            StmtKind::Grip { close } => {
-                sink.io(&cmd, &IoEvent::Grip { close: *close });
-                if *close { "GRIP CLOSE" } else { "GRIP OPEN" }.into()
-            }
+            StmtKind::Delay(e) => self.delay(e, &cmd, sink),
+            StmtKind::Out { output, on } => self.out(output, *on, &cmd, sink),
+            StmtKind::WaitIn { input, on, timeout } => self.wait_in(input, *on, timeout.as_ref(), &cmd, sink),
+            StmtKind::Grip { close } => self.grip(*close, &cmd, sink),
             StmtKind::Print(s) => format!("PRINT {s}"),
             StmtKind::Pause(s) => format!("PAUSE {s} (dry run continues)"),
-            StmtKind::Stop => {
-                flow = Flow::Stop;
-                "stop".into()
-            }
-            StmtKind::If { input, on, then, otherwise } => {
-                // An input number without a value reads OFF (and is reported).
-                let n = self.value(input, &numbers::SIGNAL, &cmd, sink);
-                let state = n.is_some_and(|n| self.inputs.state(n as u32, self.t));
-                let taken = state == *on;
-                if let Some(n) = n {
-                    sink.io(&cmd, &IoEvent::IfIn { n: io_number(n), state });
-                }
-                let shown = n.map_or("?".to_string(), |n| n.to_string());
-                sink.done(
-                    &cmd,
-                    &Outcome {
-                        result: format!("IN {shown} is {}: {}", on_off(state), if taken { "THEN" } else { "ELSE" }),
-                        duration: 0.0,
-                        ok: !self.failed,
-                    },
-                );
-                self.depth += 1;
-                let f = self.body(if taken { then } else { otherwise }, sink);
-                self.depth -= 1;
-                return f;
-            }
-            StmtKind::Loop { count, body } => {
-                let Some(n) = self.value(count, &numbers::LOOP_COUNT, &cmd, sink) else {
-                    sink.done(&cmd, &Outcome { result: "not run".into(), duration: 0.0, ok: false });
-                    return Flow::Next;
-                };
-                let n = n as u64;
-                sink.done(&cmd, &Outcome { result: format!("{n} times"), duration: 0.0, ok: true });
-                // An empty body does nothing however often it runs.
-                let n = if body.is_empty() { 0 } else { n };
-                self.depth += 1;
-                for _ in 0..n {
-                    match self.body(body, sink) {
-                        Flow::Next => {}
-                        other => {
-                            self.depth -= 1;
-                            return other;
-                        }
-                    }
-                }
-                self.depth -= 1;
-                return Flow::Next;
-            }
-            StmtKind::For { var, from, to, body } => {
-                let a = self.value(from, &numbers::FOR_BOUND, &cmd, sink);
-                let b = self.value(to, &numbers::FOR_BOUND, &cmd, sink);
-                let (Some(a), Some(b)) = (a, b) else {
-                    sink.done(&cmd, &Outcome { result: "not run".into(), duration: 0.0, ok: false });
-                    return Flow::Next;
-                };
-                let (a, b) = (a as i64, b as i64);
-                sink.done(&cmd, &Outcome { result: format!("{} = {a} to {b}", var.text), duration: 0.0, ok: true });
-                // An empty body does nothing however often it runs.
-                let b = if body.is_empty() { a - 1 } else { b };
-                self.depth += 1;
-                self.vars.push((var.key.clone(), 0.0));
-                let mut f = Flow::Next;
-                for i in a..=b {
-                    self.vars.last_mut().expect("pushed").1 = i as f64;
-                    f = self.body(body, sink);
-                    if !matches!(f, Flow::Next) {
-                        break;
-                    }
-                }
-                self.vars.pop();
-                self.depth -= 1;
-                return f;
-            }
-            StmtKind::Call(name) => {
-                let Some(sub) = self.syms.subs.get(&name.key).copied() else {
-                    self.problem(
-                        sink,
-                        &cmd,
-                        ProblemKind::UnknownSub,
-                        format!("no SUB named `{}`", name.text),
-                        Extra::default(),
-                    );
-                    sink.done(&cmd, &Outcome { result: "not called".into(), duration: 0.0, ok: false });
-                    return Flow::Next;
-                };
-                if self.depth > 200 {
-                    self.problem(
-                        sink,
-                        &cmd,
-                        ProblemKind::Recursion,
-                        "subroutine calls nested too deeply".into(),
-                        Extra::default(),
-                    );
-                    return Flow::Stop;
-                }
-                sink.done(&cmd, &Outcome { result: format!("call {}", sub.name.text), duration: 0.0, ok: true });
-                self.depth += 1;
-                let f = self.body(&sub.body, sink);
-                self.depth -= 1;
-                return f;
-            }
+            StmtKind::Stop => "stop".into(),
+            // Blocks report their own line before their body runs.
+            StmtKind::If { input, on, then, otherwise } => return self.if_in(input, *on, then, otherwise, &cmd, sink),
+            StmtKind::Loop { count, body } => return self.repeat(count, body, &cmd, sink),
+            StmtKind::For { var, from, to, body } => return self.for_loop(var, from, to, body, &cmd, sink),
+            StmtKind::Call(name) => return self.call(name, &cmd, sink),
         };
+        let mut flow = if matches!(st.kind, StmtKind::Stop) { Flow::Stop } else { Flow::Next };
         if self.t > self.limits.time && self.summary.limit.is_none() {
             let msg = format!(
                 "the dry run stops here: its simulated time {:.2} s is over its limit of {} s (--max-time)",
@@ -646,332 +371,6 @@ impl<'a> Machine<'a> {
             Extra { code: Some(code), at: Some(at), ..Extra::default() },
         );
         None
-    }
-
-    fn goal(&mut self, target: &Target, cmd: &Command, sink: &mut dyn Sink) -> Option<Goal> {
-        match target {
-            Target::Joints { values, .. } => {
-                let user: Vec<f64> =
-                    values.iter().map(|e| self.value(e, &numbers::JOINT_VALUE, cmd, sink)).collect::<Option<_>>()?;
-                if user.len() != self.chain.dof() {
-                    self.problem(
-                        sink,
-                        cmd,
-                        ProblemKind::BadValue,
-                        format!("J() needs {} values", self.chain.dof()),
-                        Extra::default(),
-                    );
-                    return None;
-                }
-                Some(Goal::Joints(self.chain.from_user(&user)))
-            }
-            Target::World { values, .. } => {
-                let v: Vec<f64> = values
-                    .iter()
-                    .enumerate()
-                    .map(|(i, e)| self.value(e, if i < 3 { &numbers::POSITION } else { &numbers::ANGLE }, cmd, sink))
-                    .collect::<Option<_>>()?;
-                if v.len() != 6 {
-                    self.problem(sink, cmd, ProblemKind::BadValue, "W() needs 6 values".into(), Extra::default());
-                    return None;
-                }
-                Some(Goal::Pose(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }.to_iso()))
-            }
-            Target::Named { name, index, .. } => {
-                if let Some((_, value)) = self.syms.points.get(&name.key).copied() {
-                    return self.goal(value, cmd, sink);
-                }
-                let (decl, size) = self.syms.arrays.get(&name.key).copied()?;
-                let vars = &self.vars;
-                let lookup = |n: &Name| vars.iter().rev().find(|v| v.0 == n.key).map(|v| v.1);
-                let i = match index.as_ref().map(|e| evaluate(e, &lookup)) {
-                    Some(Ok(Some(i))) => i,
-                    Some(Err(err)) => {
-                        let msg =
-                            format!("{}: an index of {} is a whole number in 1..={size}", err.message(), decl.text);
-                        let ex = Extra { code: Some(Code::E0525), at: Some(err.span().start), ..Extra::default() };
-                        self.problem(sink, cmd, ProblemKind::BadValue, msg, ex);
-                        return None;
-                    }
-                    // No index, or unknown names: refused by the checks.
-                    _ => f64::NAN,
-                };
-                if !(i.fract() == 0.0 && i >= 1.0 && i <= size as f64) {
-                    self.problem(
-                        sink,
-                        cmd,
-                        ProblemKind::IndexOutOfRange,
-                        format!("index {i} is outside {}[1..{size}]", decl.text),
-                        Extra::default(),
-                    );
-                    return None;
-                }
-                let i = i as usize;
-                let Some(taught) = self.positions.and_then(|p| p.get(&name.key, i)) else {
-                    self.problem(
-                        sink,
-                        cmd,
-                        ProblemKind::NotTaught,
-                        format!("{}[{i}] has not been taught yet", decl.text),
-                        Extra::default(),
-                    );
-                    return None;
-                };
-                if self.same_scheme && taught.joints.len() == self.chain.dof() {
-                    Some(Goal::Joints(self.chain.from_user(&taught.joints)))
-                } else {
-                    let w = taught.world;
-                    Some(Goal::Pose(Pose { xyz: [w[0], w[1], w[2]], rpy: [w[3], w[4], w[5]] }.to_iso()))
-                }
-            }
-        }
-    }
-
-    fn solve(&mut self, pose: &Iso, cmd: &Command, sink: &mut dyn Sink) -> Option<Vec<f64>> {
-        let Some(cart) = self.planner.cartesian.as_mut() else {
-            self.unsupported(cmd, sink);
-            return None;
-        };
-        match cart.solve(pose, &self.q) {
-            Ok(q) => Some(q),
-            Err(m) => {
-                let msg = format!(
-                    "target {} is unreachable: closest {:.1} mm / {:.1} deg away{}",
-                    Pose::from_iso(pose),
-                    m.position_mm,
-                    m.angle_deg,
-                    if m.message.is_empty() { String::new() } else { format!(" ({})", m.message) }
-                );
-                self.problem(sink, cmd, ProblemKind::Unreachable, msg, Extra::default());
-                None
-            }
-        }
-    }
-
-    fn unsupported(&mut self, cmd: &Command, sink: &mut dyn Sink) {
-        self.problem(
-            sink,
-            cmd,
-            ProblemKind::Unsupported,
-            "world-pose targets and straight lines need the Cartesian solver, which this build lacks".into(),
-            Extra::default(),
-        );
-    }
-
-    fn cartesian(&mut self, pose: &Iso, straight: bool, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
-        if straight {
-            return self.line_move(pose, speed, cmd, sink);
-        }
-        match self.solve(pose, cmd, sink) {
-            Some(q) => self.joint_move(q, speed, cmd, sink),
-            None => "not moved".into(),
-        }
-    }
-
-    /// Joint-interpolated move to `goal`: limits, timing, sweep.
-    fn joint_move(&mut self, goal: Vec<f64>, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
-        self.summary.motions += 1;
-        let chain = self.chain;
-        let from = std::mem::take(&mut self.q);
-        // A target outside the limits: the drives would stop at the limit.
-        for (i, j) in chain.joints.iter().enumerate() {
-            let g = goal[i];
-            if !(g >= j.min - 1e-9 && g <= j.max + 1e-9) {
-                let lim = if g > j.max { j.max } else { j.min };
-                let fraction =
-                    if (g - from[i]).abs() > 0.0 { ((lim - from[i]) / (g - from[i])).clamp(0.0, 1.0) } else { 0.0 };
-                let msg = format!(
-                    "J{} (module {}) would go to {:.2} {}, outside its limits {:.1}..{:.1} {}",
-                    i + 1,
-                    j.module,
-                    j.to_user(g),
-                    j.unit(),
-                    j.to_user(j.min),
-                    j.to_user(j.max),
-                    j.unit()
-                );
-                self.problem(
-                    sink,
-                    cmd,
-                    ProblemKind::JointLimit,
-                    msg,
-                    Extra { joint: Some(i), modules: vec![j.module], fraction, ..Extra::default() },
-                );
-                self.q = from;
-                return "not moved".into();
-            }
-        }
-        let mut dist = [0.0; 16];
-        let mut vmax = [0.0; 16];
-        let mut amax = [0.0; 16];
-        for (i, j) in chain.joints.iter().enumerate().take(16) {
-            dist[i] = goal[i] - from[i];
-            vmax[i] = j.max_speed * speed;
-            amax[i] = j.max_accel;
-        }
-        let n = chain.dof().min(16);
-        let profile = Profile::sync(&dist[..n], &vmax[..n], &amax[..n]);
-        if let Some(col) = self.planner.collision.as_mut() {
-            if let Some(c) = col.sweep(&from, &goal) {
-                let time = self.t + profile.time_at(c.fraction);
-                let msg = format!(
-                    "collision of {} ({} {:.1} mm, limit {:.1} mm)",
-                    c.describe(),
-                    c.check,
-                    c.distance,
-                    c.limit,
-                );
-                self.problem(
-                    sink,
-                    cmd,
-                    ProblemKind::Collision,
-                    msg,
-                    Extra { modules: c.modules(), fraction: c.fraction, time: Some(time), ..Extra::default() },
-                );
-            }
-        }
-        // Tool path length and trajectory samples.
-        let steps = steps(chain, &from, &goal).min(1000);
-        let mut q = from.clone();
-        let mut prev = chain.fk_tool(&from).translation.vector;
-        for k in 1..=steps {
-            let s = k as f64 / steps as f64;
-            for i in 0..q.len() {
-                q[i] = from[i] + (goal[i] - from[i]) * s;
-            }
-            let p = chain.fk_tool(&q).translation.vector;
-            self.summary.path_length += (p - prev).norm();
-            prev = p;
-            sink.sample(self.t + profile.time_at(s), &q);
-        }
-        self.t += profile.duration;
-        if let Some(sigma) = self.planner.cartesian.as_mut().and_then(|c| c.singularity(&goal)) {
-            let msg = format!(
-                "the move ends close to a singularity (smallest singular value {sigma:.1e}): \
-                 straight moves from here may not be followable"
-            );
-            self.problem(sink, cmd, ProblemKind::Singular, msg, Extra { fraction: 1.0, ..Extra::default() });
-        }
-        self.q = goal;
-        format!("ok {:.2} s", profile.duration)
-    }
-
-    /// Straight line in world coordinates to `goal`.
-    fn line_move(&mut self, goal: &Iso, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
-        self.summary.motions += 1;
-        let chain = self.chain;
-        let dof = chain.dof();
-        let mut buf = std::mem::take(&mut self.buf);
-        buf.clear();
-        let Some(cart) = self.planner.cartesian.as_mut() else {
-            self.buf = buf;
-            self.unsupported(cmd, sink);
-            return "not moved".into();
-        };
-        let followed = cart.line(&self.q, goal, &mut buf);
-        let samples = buf.len() / dof.max(1);
-        let start_t = self.t;
-        let mut prev_q = self.q.clone();
-        let mut prev_p = chain.fk_tool(&prev_q).translation.vector;
-        let mut peak_ramp: f64 = 0.0;
-        let mut hit = false;
-        let mut stopped_at = None;
-        for k in 0..samples {
-            let q = &buf[k * dof..(k + 1) * dof];
-            let fraction = (k + 1) as f64 / samples as f64;
-            let mut seg_t: f64 = 0.0;
-            for (i, j) in chain.joints.iter().enumerate() {
-                let v = j.max_speed * speed;
-                if v > 0.0 {
-                    seg_t = seg_t.max((q[i] - prev_q[i]).abs() / v);
-                }
-                if j.max_accel > 0.0 {
-                    peak_ramp = peak_ramp.max(v / j.max_accel);
-                }
-            }
-            if let Some((i, v)) = chain.out_of_limits(q) {
-                let j = &chain.joints[i];
-                let msg = format!(
-                    "J{} (module {}) reaches {:.2} {} mid-line, outside its limits {:.1}..{:.1} {}",
-                    i + 1,
-                    j.module,
-                    j.to_user(v),
-                    j.unit(),
-                    j.to_user(j.min),
-                    j.to_user(j.max),
-                    j.unit()
-                );
-                let ex = Extra {
-                    joint: Some(i),
-                    modules: vec![j.module],
-                    fraction,
-                    time: Some(self.t + seg_t),
-                    ..Extra::default()
-                };
-                self.problem(sink, cmd, ProblemKind::JointLimit, msg, ex);
-                stopped_at = Some(fraction);
-                break;
-            }
-            if !hit {
-                if let Some(col) = self.planner.collision.as_mut() {
-                    if let Some(c) = col.sweep(&prev_q, q) {
-                        hit = true;
-                        let f = (k as f64 + c.fraction) / samples as f64;
-                        let msg = format!(
-                            "collision of {} ({} {:.1} mm, limit {:.1} mm) on the line",
-                            c.describe(),
-                            c.check,
-                            c.distance,
-                            c.limit,
-                        );
-                        let ex = Extra {
-                            modules: c.modules(),
-                            fraction: f,
-                            time: Some(self.t + seg_t * c.fraction),
-                            ..Extra::default()
-                        };
-                        self.problem(sink, cmd, ProblemKind::Collision, msg, ex);
-                    }
-                }
-            }
-            self.t += seg_t;
-            let p = chain.fk_tool(q).translation.vector;
-            self.summary.path_length += (p - prev_p).norm();
-            prev_p = p;
-            prev_q.copy_from_slice(q);
-            sink.sample(self.t, q);
-        }
-        if let (Err(fail), None) = (&followed, stopped_at) {
-            let ex = Extra {
-                joint: fail.joint,
-                modules: fail.joint.map(|j| vec![chain.joints[j].module]).unwrap_or_default(),
-                fraction: fail.fraction,
-                ..Extra::default()
-            };
-            let msg = match fail.joint {
-                Some(j) if fail.kind == ProblemKind::JointLimit => format!(
-                    "J{} (module {}) reaches its limit at {:.0}% of the straight line: {}",
-                    j + 1,
-                    chain.joints[j].module,
-                    fail.fraction * 100.0,
-                    fail.message
-                ),
-                _ => {
-                    format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message)
-                }
-            };
-            self.problem(sink, cmd, fail.kind, msg, ex);
-        }
-        if samples > 0 {
-            self.t += peak_ramp;
-        }
-        self.q = prev_q;
-        self.buf = buf;
-        let d = self.t - start_t;
-        match (stopped_at, &followed) {
-            (None, Ok(())) => format!("ok {d:.2} s"),
-            _ => format!("stopped after {d:.2} s"),
-        }
     }
 }
 

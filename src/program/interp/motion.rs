@@ -1,0 +1,498 @@
+//! Motion statements of the dry run: where a target is, joint and
+//! straight-line moves, with their limit, reach and collision checks.
+
+use nalgebra::{Rotation3, Translation3, Vector3};
+
+use crate::codes::{Code, ProblemKind};
+use crate::kinematics::{Iso, Pose};
+use crate::sim::centre::steps;
+use crate::sim::profile::Profile;
+
+use super::super::ast::*;
+use super::super::numbers::{self, evaluate};
+use super::{Command, Extra, Machine, Sink};
+
+/// Where a motion goes, resolved.
+enum Goal {
+    Joints(Vec<f64>),
+    Pose(Iso),
+}
+
+impl<'a> Machine<'a> {
+    /// `MOVEJ`: joint-interpolated to the target.
+    pub(super) fn move_j(
+        &mut self,
+        target: &Target,
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        match self.goal(target, cmd, sink) {
+            Some(Goal::Joints(q)) => self.joint_move(q, speed, cmd, sink),
+            Some(Goal::Pose(p)) => match self.solve(&p, cmd, sink) {
+                Some(q) => self.joint_move(q, speed, cmd, sink),
+                None => "not moved".into(),
+            },
+            None => "not moved".into(),
+        }
+    }
+
+    /// `MOVEL`: a straight line to the target.
+    pub(super) fn move_l(
+        &mut self,
+        target: &Target,
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        match self.goal(target, cmd, sink) {
+            Some(Goal::Joints(q)) => {
+                let p = self.chain.fk_tool(&q);
+                self.line_move(&p, speed, cmd, sink)
+            }
+            Some(Goal::Pose(p)) => self.line_move(&p, speed, cmd, sink),
+            None => "not moved".into(),
+        }
+    }
+
+    /// `APPRO[S]`: to `distance` mm behind the target along its tool z.
+    pub(super) fn appro(
+        &mut self,
+        straight: bool,
+        target: &Target,
+        distance: &Expr,
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        let d = self.value(distance, &numbers::DISTANCE, cmd, sink);
+        let pose = match self.goal(target, cmd, sink) {
+            Some(Goal::Joints(q)) => Some(self.chain.fk_tool(&q)),
+            Some(Goal::Pose(p)) => Some(p),
+            None => None,
+        };
+        match (pose, d) {
+            (Some(p), Some(d)) => {
+                let back = p * Translation3::new(0.0, 0.0, -d);
+                self.cartesian(&back, straight, speed, cmd, sink)
+            }
+            _ => "not moved".into(),
+        }
+    }
+
+    /// `DEPART[S]`: `distance` mm back along the tool z.
+    pub(super) fn depart(
+        &mut self,
+        straight: bool,
+        distance: &Expr,
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        match self.value(distance, &numbers::DISTANCE, cmd, sink) {
+            Some(d) => {
+                let back = self.chain.fk_tool(&self.q) * Translation3::new(0.0, 0.0, -d);
+                self.cartesian(&back, straight, speed, cmd, sink)
+            }
+            None => "not moved".into(),
+        }
+    }
+
+    /// `MOVE JOINT`: relative joint steps.
+    pub(super) fn move_joint(
+        &mut self,
+        steps: &[JointStep],
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        let mut q = self.q.clone();
+        let mut valid = true;
+        for s in steps {
+            match self.value(&s.delta, &numbers::JOINT_STEP, cmd, sink) {
+                Some(d) => {
+                    if let Some(j) = self.chain.joints.get(s.joint - 1) {
+                        q[s.joint - 1] += j.from_user(d);
+                    }
+                }
+                None => valid = false,
+            }
+        }
+        if valid {
+            self.joint_move(q, speed, cmd, sink)
+        } else {
+            "not moved".into()
+        }
+    }
+
+    /// `MOVE WORLD|TOOL`: a straight line by steps along world or tool axes.
+    pub(super) fn move_rel(
+        &mut self,
+        frame: Frame,
+        steps: &[AxisStep],
+        speed: &Option<Speed>,
+        cmd: &Command,
+        sink: &mut dyn Sink,
+    ) -> String {
+        let speed = self.speed_of(speed);
+        let mut v = [0.0; 6];
+        let mut valid = true;
+        for s in steps {
+            let q = if s.axis < 3 { &numbers::SHIFT } else { &numbers::TURN };
+            match self.value(&s.delta, q, cmd, sink) {
+                Some(d) => v[s.axis] = d,
+                None => valid = false,
+            }
+        }
+        if !valid {
+            return "not moved".into();
+        }
+        let rot = Rotation3::from_euler_angles(v[3].to_radians(), v[4].to_radians(), v[5].to_radians());
+        let cur = self.chain.fk_tool(&self.q);
+        let goal = match frame {
+            Frame::Tool => cur * Iso::from_parts(Translation3::new(v[0], v[1], v[2]), rot),
+            Frame::World => Iso::from_parts(
+                Translation3::from(cur.translation.vector + Vector3::new(v[0], v[1], v[2])),
+                rot * cur.rotation,
+            ),
+        };
+        self.line_move(&goal, speed, cmd, sink)
+    }
+
+    /// `HOME`: joint-interpolated to the scheme's home pose.
+    pub(super) fn home(&mut self, speed: &Option<Speed>, cmd: &Command, sink: &mut dyn Sink) -> String {
+        let speed = self.speed_of(speed);
+        self.joint_move(self.chain.home(), speed, cmd, sink)
+    }
+
+    fn goal(&mut self, target: &Target, cmd: &Command, sink: &mut dyn Sink) -> Option<Goal> {
+        match target {
+            Target::Joints { values, .. } => {
+                let user: Vec<f64> =
+                    values.iter().map(|e| self.value(e, &numbers::JOINT_VALUE, cmd, sink)).collect::<Option<_>>()?;
+                if user.len() != self.chain.dof() {
+                    self.problem(
+                        sink,
+                        cmd,
+                        ProblemKind::BadValue,
+                        format!("J() needs {} values", self.chain.dof()),
+                        Extra::default(),
+                    );
+                    return None;
+                }
+                Some(Goal::Joints(self.chain.from_user(&user)))
+            }
+            Target::World { values, .. } => {
+                let v: Vec<f64> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| self.value(e, if i < 3 { &numbers::POSITION } else { &numbers::ANGLE }, cmd, sink))
+                    .collect::<Option<_>>()?;
+                if v.len() != 6 {
+                    self.problem(sink, cmd, ProblemKind::BadValue, "W() needs 6 values".into(), Extra::default());
+                    return None;
+                }
+                Some(Goal::Pose(Pose { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }.to_iso()))
+            }
+            Target::Named { name, index, .. } => {
+                if let Some((_, value)) = self.syms.points.get(&name.key).copied() {
+                    return self.goal(value, cmd, sink);
+                }
+                let (decl, size) = self.syms.arrays.get(&name.key).copied()?;
+                let vars = &self.vars;
+                let lookup = |n: &Name| vars.iter().rev().find(|v| v.0 == n.key).map(|v| v.1);
+                let i = match index.as_ref().map(|e| evaluate(e, &lookup)) {
+                    Some(Ok(Some(i))) => i,
+                    Some(Err(err)) => {
+                        let msg =
+                            format!("{}: an index of {} is a whole number in 1..={size}", err.message(), decl.text);
+                        let ex = Extra { code: Some(Code::E0525), at: Some(err.span().start), ..Extra::default() };
+                        self.problem(sink, cmd, ProblemKind::BadValue, msg, ex);
+                        return None;
+                    }
+                    // No index, or unknown names: refused by the checks.
+                    _ => f64::NAN,
+                };
+                if !(i.fract() == 0.0 && i >= 1.0 && i <= size as f64) {
+                    self.problem(
+                        sink,
+                        cmd,
+                        ProblemKind::IndexOutOfRange,
+                        format!("index {i} is outside {}[1..{size}]", decl.text),
+                        Extra::default(),
+                    );
+                    return None;
+                }
+                let i = i as usize;
+                let Some(taught) = self.positions.and_then(|p| p.get(&name.key, i)) else {
+                    self.problem(
+                        sink,
+                        cmd,
+                        ProblemKind::NotTaught,
+                        format!("{}[{i}] has not been taught yet", decl.text),
+                        Extra::default(),
+                    );
+                    return None;
+                };
+                if self.same_scheme && taught.joints.len() == self.chain.dof() {
+                    Some(Goal::Joints(self.chain.from_user(&taught.joints)))
+                } else {
+                    let w = taught.world;
+                    Some(Goal::Pose(Pose { xyz: [w[0], w[1], w[2]], rpy: [w[3], w[4], w[5]] }.to_iso()))
+                }
+            }
+        }
+    }
+
+    fn solve(&mut self, pose: &Iso, cmd: &Command, sink: &mut dyn Sink) -> Option<Vec<f64>> {
+        let Some(cart) = self.planner.cartesian.as_mut() else {
+            self.unsupported(cmd, sink);
+            return None;
+        };
+        match cart.solve(pose, &self.q) {
+            Ok(q) => Some(q),
+            Err(m) => {
+                let msg = format!(
+                    "target {} is unreachable: closest {:.1} mm / {:.1} deg away{}",
+                    Pose::from_iso(pose),
+                    m.position_mm,
+                    m.angle_deg,
+                    if m.message.is_empty() { String::new() } else { format!(" ({})", m.message) }
+                );
+                self.problem(sink, cmd, ProblemKind::Unreachable, msg, Extra::default());
+                None
+            }
+        }
+    }
+
+    fn unsupported(&mut self, cmd: &Command, sink: &mut dyn Sink) {
+        self.problem(
+            sink,
+            cmd,
+            ProblemKind::Unsupported,
+            "world-pose targets and straight lines need the Cartesian solver, which this build lacks".into(),
+            Extra::default(),
+        );
+    }
+
+    fn cartesian(&mut self, pose: &Iso, straight: bool, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
+        if straight {
+            return self.line_move(pose, speed, cmd, sink);
+        }
+        match self.solve(pose, cmd, sink) {
+            Some(q) => self.joint_move(q, speed, cmd, sink),
+            None => "not moved".into(),
+        }
+    }
+
+    /// Joint-interpolated move to `goal`: limits, timing, sweep.
+    fn joint_move(&mut self, goal: Vec<f64>, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
+        self.summary.motions += 1;
+        let chain = self.chain;
+        let from = std::mem::take(&mut self.q);
+        // A target outside the limits: the drives would stop at the limit.
+        for (i, j) in chain.joints.iter().enumerate() {
+            let g = goal[i];
+            if !(g >= j.min - 1e-9 && g <= j.max + 1e-9) {
+                let lim = if g > j.max { j.max } else { j.min };
+                let fraction =
+                    if (g - from[i]).abs() > 0.0 { ((lim - from[i]) / (g - from[i])).clamp(0.0, 1.0) } else { 0.0 };
+                let msg = format!(
+                    "J{} (module {}) would go to {:.2} {}, outside its limits {:.1}..{:.1} {}",
+                    i + 1,
+                    j.module,
+                    j.to_user(g),
+                    j.unit(),
+                    j.to_user(j.min),
+                    j.to_user(j.max),
+                    j.unit()
+                );
+                self.problem(
+                    sink,
+                    cmd,
+                    ProblemKind::JointLimit,
+                    msg,
+                    Extra { joint: Some(i), modules: vec![j.module], fraction, ..Extra::default() },
+                );
+                self.q = from;
+                return "not moved".into();
+            }
+        }
+        let mut dist = [0.0; 16];
+        let mut vmax = [0.0; 16];
+        let mut amax = [0.0; 16];
+        for (i, j) in chain.joints.iter().enumerate().take(16) {
+            dist[i] = goal[i] - from[i];
+            vmax[i] = j.max_speed * speed;
+            amax[i] = j.max_accel;
+        }
+        let n = chain.dof().min(16);
+        let profile = Profile::sync(&dist[..n], &vmax[..n], &amax[..n]);
+        if let Some(col) = self.planner.collision.as_mut() {
+            if let Some(c) = col.sweep(&from, &goal) {
+                let time = self.t + profile.time_at(c.fraction);
+                let msg = format!(
+                    "collision of {} ({} {:.1} mm, limit {:.1} mm)",
+                    c.describe(),
+                    c.check,
+                    c.distance,
+                    c.limit,
+                );
+                self.problem(
+                    sink,
+                    cmd,
+                    ProblemKind::Collision,
+                    msg,
+                    Extra { modules: c.modules(), fraction: c.fraction, time: Some(time), ..Extra::default() },
+                );
+            }
+        }
+        // Tool path length and trajectory samples.
+        let steps = steps(chain, &from, &goal).min(1000);
+        let mut q = from.clone();
+        let mut prev = chain.fk_tool(&from).translation.vector;
+        for k in 1..=steps {
+            let s = k as f64 / steps as f64;
+            for i in 0..q.len() {
+                q[i] = from[i] + (goal[i] - from[i]) * s;
+            }
+            let p = chain.fk_tool(&q).translation.vector;
+            self.summary.path_length += (p - prev).norm();
+            prev = p;
+            sink.sample(self.t + profile.time_at(s), &q);
+        }
+        self.t += profile.duration;
+        if let Some(sigma) = self.planner.cartesian.as_mut().and_then(|c| c.singularity(&goal)) {
+            let msg = format!(
+                "the move ends close to a singularity (smallest singular value {sigma:.1e}): \
+                 straight moves from here may not be followable"
+            );
+            self.problem(sink, cmd, ProblemKind::Singular, msg, Extra { fraction: 1.0, ..Extra::default() });
+        }
+        self.q = goal;
+        format!("ok {:.2} s", profile.duration)
+    }
+
+    /// Straight line in world coordinates to `goal`.
+    fn line_move(&mut self, goal: &Iso, speed: f64, cmd: &Command, sink: &mut dyn Sink) -> String {
+        self.summary.motions += 1;
+        let chain = self.chain;
+        let dof = chain.dof();
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        let Some(cart) = self.planner.cartesian.as_mut() else {
+            self.buf = buf;
+            self.unsupported(cmd, sink);
+            return "not moved".into();
+        };
+        let followed = cart.line(&self.q, goal, &mut buf);
+        let samples = buf.len() / dof.max(1);
+        let start_t = self.t;
+        let mut prev_q = self.q.clone();
+        let mut prev_p = chain.fk_tool(&prev_q).translation.vector;
+        let mut peak_ramp: f64 = 0.0;
+        let mut hit = false;
+        let mut stopped_at = None;
+        for k in 0..samples {
+            let q = &buf[k * dof..(k + 1) * dof];
+            let fraction = (k + 1) as f64 / samples as f64;
+            let mut seg_t: f64 = 0.0;
+            for (i, j) in chain.joints.iter().enumerate() {
+                let v = j.max_speed * speed;
+                if v > 0.0 {
+                    seg_t = seg_t.max((q[i] - prev_q[i]).abs() / v);
+                }
+                if j.max_accel > 0.0 {
+                    peak_ramp = peak_ramp.max(v / j.max_accel);
+                }
+            }
+            if let Some((i, v)) = chain.out_of_limits(q) {
+                let j = &chain.joints[i];
+                let msg = format!(
+                    "J{} (module {}) reaches {:.2} {} mid-line, outside its limits {:.1}..{:.1} {}",
+                    i + 1,
+                    j.module,
+                    j.to_user(v),
+                    j.unit(),
+                    j.to_user(j.min),
+                    j.to_user(j.max),
+                    j.unit()
+                );
+                let ex = Extra {
+                    joint: Some(i),
+                    modules: vec![j.module],
+                    fraction,
+                    time: Some(self.t + seg_t),
+                    ..Extra::default()
+                };
+                self.problem(sink, cmd, ProblemKind::JointLimit, msg, ex);
+                stopped_at = Some(fraction);
+                break;
+            }
+            if !hit {
+                if let Some(col) = self.planner.collision.as_mut() {
+                    if let Some(c) = col.sweep(&prev_q, q) {
+                        hit = true;
+                        let f = (k as f64 + c.fraction) / samples as f64;
+                        let msg = format!(
+                            "collision of {} ({} {:.1} mm, limit {:.1} mm) on the line",
+                            c.describe(),
+                            c.check,
+                            c.distance,
+                            c.limit,
+                        );
+                        let ex = Extra {
+                            modules: c.modules(),
+                            fraction: f,
+                            time: Some(self.t + seg_t * c.fraction),
+                            ..Extra::default()
+                        };
+                        self.problem(sink, cmd, ProblemKind::Collision, msg, ex);
+                    }
+                }
+            }
+            self.t += seg_t;
+            let p = chain.fk_tool(q).translation.vector;
+            self.summary.path_length += (p - prev_p).norm();
+            prev_p = p;
+            prev_q.copy_from_slice(q);
+            sink.sample(self.t, q);
+        }
+        if let (Err(fail), None) = (&followed, stopped_at) {
+            let ex = Extra {
+                joint: fail.joint,
+                modules: fail.joint.map(|j| vec![chain.joints[j].module]).unwrap_or_default(),
+                fraction: fail.fraction,
+                ..Extra::default()
+            };
+            let msg = match fail.joint {
+                Some(j) if fail.kind == ProblemKind::JointLimit => format!(
+                    "J{} (module {}) reaches its limit at {:.0}% of the straight line: {}",
+                    j + 1,
+                    chain.joints[j].module,
+                    fail.fraction * 100.0,
+                    fail.message
+                ),
+                _ => {
+                    format!("the straight line cannot be followed past {:.0}%: {}", fail.fraction * 100.0, fail.message)
+                }
+            };
+            self.problem(sink, cmd, fail.kind, msg, ex);
+        }
+        if samples > 0 {
+            self.t += peak_ramp;
+        }
+        self.q = prev_q;
+        self.buf = buf;
+        let d = self.t - start_t;
+        match (stopped_at, &followed) {
+            (None, Ok(())) => format!("ok {d:.2} s"),
+            _ => format!("stopped after {d:.2} s"),
+        }
+    }
+}
