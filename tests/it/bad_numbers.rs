@@ -4,9 +4,8 @@
 //! a code) or, on the command line, a usage error naming the valid range;
 //! nothing panics.
 
-mod common;
-
-use common::{modarm, root};
+use crate::common;
+use crate::common::{modarm, root};
 
 struct Out {
     code: i32,

@@ -5,7 +5,7 @@
 use std::io::{BufRead, BufReader, Write};
 use std::process::Stdio;
 
-use assert_cmd::Command;
+use crate::common::modarm;
 use modarm::catalog::default_catalog;
 use modarm::diag::Source;
 use modarm::kinematics::ik::rotation_log;
@@ -17,12 +17,6 @@ use serde_json::Value;
 /// A well-conditioned pose of arm6 (its home has the wrist aligned, close
 /// to a singularity, where Cartesian jogs are rightly refused).
 const START: &str = "20 40 80 60 50 30";
-
-fn modarm() -> Command {
-    let mut c = Command::cargo_bin("modarm").expect("binary");
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
 
 fn arm6() -> Chain {
     let catalog = default_catalog();

@@ -4,9 +4,7 @@
 //! like `check`, non-UTF-8 is located wherever it is read, and a wrong
 //! count of command-line joint values is a usage error.
 
-mod common;
-
-use common::{modarm, root};
+use crate::common::{modarm, root};
 
 struct Out {
     code: i32,

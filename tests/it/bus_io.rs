@@ -4,18 +4,12 @@
 use std::process::{Command as Std, Stdio};
 use std::time::{Duration, Instant};
 
-use assert_cmd::Command;
 use serde_json::Value;
 
 const SCHEME: &str = "tests/data/bus3_io.ron";
 
-mod common;
-
-use common::emulator::Emulator;
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").unwrap()
-}
+use crate::common::emulator::Emulator;
+use crate::common::modarm;
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

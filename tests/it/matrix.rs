@@ -1,7 +1,6 @@
 //! The 3-row matrix: decode(encode(s)) == s over generated schemes.
 
-mod common;
-
+use crate::common;
 use modarm::catalog::default_catalog;
 use modarm::kinematics::Chain;
 use modarm::scheme::matrix::Matrix;

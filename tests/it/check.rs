@@ -1,15 +1,9 @@
 //! `modarm check`, the dry run, on the real binary: the shipped examples,
 //! syntax errors, teaching, collisions, JSON output.
 
-use assert_cmd::Command;
+use crate::common::modarm;
 use predicates::prelude::*;
 use serde_json::Value;
-
-fn modarm() -> Command {
-    let mut c = Command::cargo_bin("modarm").expect("binary");
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
 
 fn json_lines(out: &[u8]) -> Vec<Value> {
     String::from_utf8_lossy(out).lines().map(|l| serde_json::from_str(l).expect("every line is JSON")).collect()

@@ -6,18 +6,12 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-mod common;
-
-use common::emulator::Emulator;
+use crate::common::emulator::Emulator;
+use crate::common::modarm;
 
 const SCHEME: &str = "tests/data/bus3.ron";
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").unwrap()
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

@@ -1,8 +1,7 @@
 //! The URDF export loads in a standard URDF tool (the `k` crate, built on
 //! urdf-rs) and gives the same FK as modarm.
 
-mod common;
-
+use crate::common;
 use modarm::kinematics::Chain;
 
 fn random_q(chain: &Chain, k: usize) -> Vec<f64> {

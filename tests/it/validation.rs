@@ -1,9 +1,8 @@
 //! Every validation rule, each with a failing example, reported with its
 //! code and the place of the offending text.
 
-mod common;
-
-use common::{load_text, problems};
+use crate::common;
+use crate::common::{load_text, problems};
 
 fn codes(text: &str) -> Vec<&'static str> {
     problems(text).into_iter().map(|p| p.0).collect()

@@ -3,13 +3,11 @@
 //! computed ones at their line), and no program can make `check`, `run`
 //! or `render --program` run for ever or flood the output.
 
-mod common;
-
 use std::time::Duration;
 
 use serde_json::Value;
 
-use common::modarm;
+use crate::common::modarm;
 
 /// Generous against a loaded machine; a dry run that never ends fails.
 const QUICK: Duration = Duration::from_secs(60);

@@ -2,11 +2,11 @@
 //! GIF frames, and the `modarm render` command's errors and exit codes.
 //!
 //! Golden images are regenerated only on purpose:
-//! `MODARM_UPDATE_GOLDEN=1 cargo test --test render`.
+//! `MODARM_UPDATE_GOLDEN=1 cargo test --test it render::`.
 
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
+use crate::common::modarm;
 use modarm::catalog::{default_catalog, Catalog};
 use modarm::diag::Source;
 use modarm::kinematics::Chain;
@@ -204,10 +204,6 @@ fn the_assembly_sheet_has_a_panel_per_module() {
 }
 
 // --- the command line ---
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").unwrap()
-}
 
 fn scheme(name: &str) -> String {
     root().join("schemes").join(format!("{name}.ron")).display().to_string()

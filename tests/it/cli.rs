@@ -1,8 +1,7 @@
 //! The foundation's command line, end to end through the real binary.
 
-mod common;
-
-use common::modarm;
+use crate::common;
+use crate::common::modarm;
 use predicates::prelude::*;
 
 #[test]

@@ -1,8 +1,6 @@
 //! The scheme's `io` section: each rule with a failing example, located.
 
-mod common;
-
-use common::{load_text, problems};
+use crate::common::{load_text, problems};
 
 const MODULES: &str =
     "(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)";

@@ -4,14 +4,8 @@
 
 use std::time::Instant;
 
-use assert_cmd::Command;
+use crate::common::modarm;
 use serde_json::Value;
-
-fn modarm() -> Command {
-    let mut c = Command::cargo_bin("modarm").expect("binary");
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
 
 fn write(dir: &tempfile::TempDir, name: &str, bytes: &[u8]) -> String {
     let p = dir.path().join(name);

@@ -4,11 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use assert_cmd::Command;
 use nalgebra::Vector3;
 use predicates::prelude::*;
 use proptest::prelude::*;
 
+use crate::common::modarm;
 use modarm::catalog::default_catalog;
 use modarm::diag::Source;
 use modarm::kinematics::cartesian::{deviation, LineOptions};
@@ -164,10 +164,6 @@ fn a_line_out_of_reach_stops_with_its_fraction() {
 }
 
 // ---- the command line ----
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").unwrap()
-}
 
 fn scheme_arg(name: &str) -> String {
     schemes_dir().join(format!("{name}.ron")).display().to_string()

@@ -5,18 +5,12 @@ use std::path::Path;
 use std::process::{Command as Std, Stdio};
 use std::time::Duration;
 
-use assert_cmd::Command;
 use serde_json::Value;
 
 const SCHEME: &str = "tests/data/bus3.ron";
 
-mod common;
-
-use common::emulator::Emulator;
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").unwrap()
-}
+use crate::common::emulator::Emulator;
+use crate::common::modarm;
 
 /// `bus status --format json` of the drives 1..=3 that answer.
 fn status(port: &str) -> Vec<Value> {

@@ -1,7 +1,6 @@
 //! Forward kinematics against poses computed by hand.
 
-mod common;
-
+use crate::common;
 use modarm::catalog::default_catalog;
 use modarm::kinematics::{Chain, Frames, Pose};
 use modarm::scheme::{ModuleRef, Scheme};

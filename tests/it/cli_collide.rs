@@ -1,14 +1,10 @@
 //! `modarm collide` end to end: exit codes, text, JSON parsed back.
 
-use assert_cmd::Command;
+use crate::common::modarm;
 use predicates::prelude::*;
 
 fn scheme(file: &str) -> String {
     format!("{}/schemes/{file}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn modarm() -> Command {
-    Command::cargo_bin("modarm").expect("binary")
 }
 
 #[test]

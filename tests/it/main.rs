@@ -1,0 +1,28 @@
+//! The integration tests: one binary (one link, one run), one module per
+//! area, shared helpers in `common`.
+
+mod common;
+
+mod bad_input;
+mod bad_numbers;
+mod bus;
+mod bus_io;
+mod bus_safety;
+mod check;
+mod check_limits;
+mod cli;
+mod cli_collide;
+mod collision_distance;
+mod collision_model;
+mod diagnostics;
+mod fk;
+mod ik;
+mod interp;
+mod io_scheme;
+mod matrix;
+mod mutation;
+mod program_props;
+mod render;
+mod teach;
+mod urdf;
+mod validation;
