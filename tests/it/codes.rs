@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 
 use modarm::codes::{Code, ProblemKind};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::common::root;
 
 const BEGIN: &str = "<!-- codes:begin -->\n";
 const END: &str = "<!-- codes:end -->";
