@@ -11,7 +11,7 @@ use clap::Args;
 use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::teach::drives::BusDrives;
-use crate::teach::pendant::{program_arrays, Pendant};
+use crate::teach::{program_arrays, Pendant};
 
 use super::{Context, Failure};
 

@@ -10,7 +10,7 @@ use serde_json::json;
 
 use crate::kinematics::pose::fmt_num;
 
-use super::pendant::{JogAxis, JogOutcome, Mode, Pendant, Speed, State, TeachError};
+use super::{JogAxis, JogOutcome, Mode, Pendant, Speed, State, TeachError};
 
 /// The commands, for help and errors.
 pub const COMMANDS: &str =

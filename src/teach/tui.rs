@@ -21,7 +21,7 @@ use ratatui::Frame;
 use crate::exit;
 use crate::kinematics::pose::fmt_num;
 
-use super::pendant::{JogAxis, Mode, Pendant, State};
+use super::{JogAxis, Mode, Pendant, State};
 
 /// Step sizes (deg / mm) offered by `i`.
 const STEPS: [f64; 4] = [0.1, 1.0, 5.0, 10.0];
