@@ -1,129 +1,19 @@
-//! Inverse kinematics for any scheme: Levenberg-Marquardt iterations of the
-//! paper's resolved-rate step (the geometric Jacobian), within joint
-//! limits, seeded from the current pose so the nearest solution wins, with
-//! random restarts inside a time budget.
-//!
-//! Errors are position in mm and orientation in rad. Inside the solver the
-//! position error is divided by a characteristic length (default 200 mm) so
-//! that both parts weigh alike; the tolerances are checked separately, on a
-//! fresh FK of the answer. A miss is an answer too: the closest joints found
-//! and how far they are from the target.
+//! The Levenberg-Marquardt solver: settings, answers and the reusable,
+//! allocation-free [`Solver`].
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 use crate::catalog::JointKind;
+use crate::kinematics::chain::Chain;
+use crate::kinematics::pose::Iso;
 
-use super::chain::Chain;
-use super::pose::Iso;
-
-/// Axes in which a twist or a mask is expressed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Axes {
-    /// The world frame (z up).
-    #[default]
-    World,
-    /// The tool frame (of the target pose, for IK masks; of the current
-    /// pose, for differential steps).
-    Tool,
-}
-
-/// Which pose components must be matched: `[x, y, z, rx, ry, rz]`, the
-/// rotation components being those of the rotation vector (axis x angle)
-/// of the remaining error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Mask {
-    pub components: [bool; 6],
-    pub axes: Axes,
-}
-
-impl Default for Mask {
-    fn default() -> Self {
-        Mask::FULL
-    }
-}
-
-impl Mask {
-    /// The full pose.
-    pub const FULL: Mask = Mask { components: [true; 6], axes: Axes::World };
-    /// Position only (any orientation).
-    pub const POSITION: Mask = Mask { components: [true, true, true, false, false, false], axes: Axes::World };
-
-    /// Parses six 0/1 flags `x y z rx ry rz` (spaces or commas).
-    pub fn parse(text: &str, axes: Axes) -> Result<Mask, String> {
-        let flags: Vec<&str> = text.split(|c: char| c.is_whitespace() || c == ',').filter(|t| !t.is_empty()).collect();
-        if flags.len() != 6 {
-            return Err(format!("a mask has 6 flags `x y z rx ry rz` (0 or 1), found {}", flags.len()));
-        }
-        let mut components = [false; 6];
-        for (c, f) in components.iter_mut().zip(&flags) {
-            *c = match *f {
-                "1" => true,
-                "0" => false,
-                other => return Err(format!("mask flag `{other}` is not 0 or 1")),
-            };
-        }
-        if !components.iter().any(|c| *c) {
-            return Err("the mask selects no component; set at least one flag to 1".into());
-        }
-        Ok(Mask { components, axes })
-    }
-
-    /// True when any rotation component is constrained.
-    pub fn has_rotation(&self) -> bool {
-        self.components[3..].iter().any(|c| *c)
-    }
-
-    /// True when any position component is constrained.
-    pub fn has_position(&self) -> bool {
-        self.components[..3].iter().any(|c| *c)
-    }
-}
-
-/// The clock a solve's time budget runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum BudgetClock {
-    /// Wall-clock time: a latency cap for real-time callers.
-    #[default]
-    Wall,
-    /// CPU time of the calling thread: the solver's own work, unaffected
-    /// by other processes on a loaded machine (benchmarks).
-    Thread,
-}
-
-/// CPU time used by the calling thread so far.
-pub fn thread_cpu_time() -> Duration {
-    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
-    Duration::new(t.tv_sec.max(0) as u64, t.tv_nsec.clamp(0, 999_999_999) as u32)
-}
-
-/// Elapsed time on a [`BudgetClock`].
-#[derive(Debug, Clone, Copy)]
-struct Stopwatch {
-    clock: BudgetClock,
-    wall: Instant,
-    cpu: Duration,
-}
-
-impl Stopwatch {
-    fn start(clock: BudgetClock) -> Stopwatch {
-        let cpu = if clock == BudgetClock::Thread { thread_cpu_time() } else { Duration::ZERO };
-        Stopwatch { clock, wall: Instant::now(), cpu }
-    }
-
-    /// True once `budget` has run out. CPU time never exceeds wall time,
-    /// so the (costly) thread clock is read only after the wall clock says
-    /// the budget may be spent.
-    fn spent(&self, budget: Duration) -> bool {
-        let wall = self.wall.elapsed();
-        match self.clock {
-            BudgetClock::Wall => wall >= budget,
-            BudgetClock::Thread => wall >= budget && thread_cpu_time().saturating_sub(self.cpu) >= budget,
-        }
-    }
-}
+use super::budget::{BudgetClock, Stopwatch};
+use super::error::{masked_error, pose_error};
+use super::linalg::solve_spd6;
+use super::mask::{Axes, Mask};
 
 /// Iterations per solve, restarts included, when nothing else is said:
 /// about 30 ms for an unreachable arm8 target on this project's machine.
@@ -226,106 +116,6 @@ pub struct Solver<'c> {
     q: Vec<f64>,
     trial: Vec<f64>,
     best: Vec<f64>,
-}
-
-/// The rotation vector (axis x angle, |angle| <= pi) of rotation matrix `r`.
-pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
-    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let s = v.norm();
-    let theta = s.atan2(c);
-    if c > -0.9 {
-        if s < 1e-300 {
-            return Vector3::zeros();
-        }
-        return v * (theta / s);
-    }
-    // Near a half turn sin(theta) loses the axis; read it off the
-    // symmetric part (R + R^T)/2 - cI = (1 - c) a a^T.
-    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-    let k = (0..3).max_by(|i, j| b[(*i, *i)].total_cmp(&b[(*j, *j)])).unwrap_or(0);
-    let mut a = b.column(k).into_owned();
-    let n = a.norm();
-    if n < 1e-300 {
-        return Vector3::zeros();
-    }
-    a /= n;
-    if a.dot(&v) < 0.0 {
-        a = -a;
-    }
-    a * theta
-}
-
-/// Solves `A x = b` for a symmetric positive definite 6x6 `A` given by its
-/// lower triangle (Cholesky; about 10x faster here than the generic
-/// decomposition). `None` when `A` is not positive definite.
-#[inline]
-#[allow(clippy::needless_range_loop)] // triangular index arithmetic reads best as loops
-fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<f64>> {
-    let mut l = [[0.0f64; 6]; 6];
-    for j in 0..6 {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        let d = d.sqrt();
-        l[j][j] = d;
-        let inv = 1.0 / d;
-        for i in (j + 1)..6 {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
-            l[i][j] = s * inv;
-        }
-    }
-    let mut y = [0.0f64; 6];
-    for i in 0..6 {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * y[k];
-        }
-        y[i] = s / l[i][i];
-    }
-    let mut x = [0.0f64; 6];
-    for i in (0..6).rev() {
-        let mut s = y[i];
-        for k in (i + 1)..6 {
-            s -= l[k][i] * x[k];
-        }
-        x[i] = s / l[i][i];
-    }
-    Some(Vector6::from(x))
-}
-
-/// Position (mm) and orientation (rad) error of pose `t` against `target`,
-/// over the components of `mask`.
-pub fn pose_error(t: &Iso, target: &Iso, mask: &Mask) -> (f64, f64) {
-    let r = masked_error(t, target, mask);
-    (Vector3::new(r[0], r[1], r[2]).norm(), Vector3::new(r[3], r[4], r[5]).norm())
-}
-
-/// Target minus current: (translation mm; rotation vector rad), in the
-/// mask's axes, unselected components zeroed.
-#[inline]
-fn masked_error(t: &Iso, target: &Iso, mask: &Mask) -> Vector6<f64> {
-    let mut dp = target.translation.vector - t.translation.vector;
-    let mut w = rotation_log(&(target.rotation.matrix() * t.rotation.matrix().transpose()));
-    if mask.axes == Axes::Tool {
-        let rt = target.rotation.matrix().transpose();
-        dp = rt * dp;
-        w = rt * w;
-    }
-    let mut e = Vector6::new(dp.x, dp.y, dp.z, w.x, w.y, w.z);
-    for (k, on) in mask.components.iter().enumerate() {
-        if !on {
-            e[k] = 0.0;
-        }
-    }
-    e
 }
 
 impl<'c> Solver<'c> {
@@ -538,24 +328,6 @@ mod tests {
     use super::*;
     use crate::catalog::default_catalog;
     use crate::kinematics::testing::{random_q, test_schemes};
-    use nalgebra::Rotation3;
-
-    #[test]
-    fn log_handles_small_and_half_turns() {
-        for (axis, angle) in [
-            (Vector3::new(1.0, 2.0, 3.0).normalize(), 1e-9),
-            (Vector3::new(1.0, 2.0, 3.0).normalize(), 1.0),
-            (Vector3::new(-1.0, 0.5, 0.2).normalize(), 3.0),
-            (Vector3::new(0.0, 0.0, 1.0), std::f64::consts::PI),
-            (Vector3::new(0.3, -0.9, 0.1).normalize(), std::f64::consts::PI - 1e-7),
-        ] {
-            let r = Rotation3::from_scaled_axis(axis * angle);
-            let w = rotation_log(r.matrix());
-            let back = Rotation3::from_scaled_axis(w);
-            assert!((back.matrix() - r.matrix()).norm() < 1e-9, "{axis} {angle}");
-            assert!((w.norm() - angle).abs() < 1e-9);
-        }
-    }
 
     #[test]
     fn round_trips_within_tolerance_and_limits() {
@@ -618,25 +390,5 @@ mod tests {
         let z1 = t.rotation * Vector3::z();
         let z2 = target.rotation * Vector3::z();
         assert!((z1 - z2).norm() < 1e-4);
-    }
-
-    #[test]
-    fn spd_solve_matches_nalgebra() {
-        let m = nalgebra::Matrix6::<f64>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1);
-        let a = m * m.transpose() + nalgebra::Matrix6::identity() * 0.5;
-        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, 0.0, 1.5);
-        let lower: [[f64; 6]; 6] =
-            std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { a[(i, j)] } else { 0.0 }));
-        let x = solve_spd6(&lower, &b).unwrap();
-        assert!((a * x - b).norm() < 1e-10);
-        assert!(solve_spd6(&[[0.0; 6]; 6], &b).is_none());
-    }
-
-    #[test]
-    fn mask_parse() {
-        assert_eq!(Mask::parse("1 1 1 0 0 0", Axes::World).unwrap(), Mask::POSITION);
-        assert!(Mask::parse("1 1 1", Axes::World).is_err());
-        assert!(Mask::parse("1 1 1 0 0 2", Axes::World).is_err());
-        assert!(Mask::parse("0,0,0,0,0,0", Axes::World).is_err());
     }
 }
