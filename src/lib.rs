@@ -8,6 +8,8 @@ pub mod cli;
 pub mod collision;
 pub mod diag;
 pub mod exit;
+pub mod export;
+pub mod field_path;
 pub mod fsutil;
 pub mod kinematics;
 pub mod program;

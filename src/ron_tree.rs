@@ -5,7 +5,7 @@
 
 use std::ops::Range;
 
-use crate::scheme::validate::{FieldPath, Seg};
+use crate::field_path::{FieldPath, Seg};
 
 #[derive(Debug, Clone)]
 pub struct Node {

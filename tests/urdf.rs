@@ -19,7 +19,7 @@ fn urdf_fk_matches_modarm_fk() {
     for path in common::example_schemes() {
         let name = path.file_name().expect("name").to_string_lossy().to_string();
         let (catalog, scheme, chain) = common::load_example(&name);
-        let text = modarm::scheme::urdf::export(&catalog, &scheme, &chain);
+        let text = modarm::export::urdf::export(&catalog, &scheme, &chain);
         let dir = tempfile::tempdir().expect("tmp");
         let file = dir.path().join("arm.urdf");
         std::fs::write(&file, &text).expect("write");

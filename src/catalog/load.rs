@@ -7,9 +7,8 @@ use nalgebra::Vector3;
 
 use crate::diag::Num;
 use crate::diag::{Report, Source};
-use crate::scheme::validate::{
-    coordinates, in_range, problem, shape_flaw, shape_numbers, FieldPath, Problem, MAX_LENGTH,
-};
+use crate::field_path::FieldPath;
+use crate::scheme::validate::{coordinates, in_range, problem, shape_flaw, shape_numbers, Problem, MAX_LENGTH};
 
 use super::{Catalog, JointKind, ModuleType, DEFAULT_NAME, DEFAULT_RON};
 

@@ -37,7 +37,7 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
         SchemeCommand::Show { file } => show(ctx, file),
         SchemeCommand::Urdf { file, output } => {
             let (catalog, scheme, chain) = ctx.scheme(file)?;
-            let text = crate::scheme::urdf::export(&catalog, &scheme, &chain);
+            let text = crate::export::urdf::export(&catalog, &scheme, &chain);
             match output {
                 Some(path) => crate::fsutil::write_atomic(path, text.as_bytes())
                     .map_err(|e| Failure::Usage(format!("cannot write {}: {e}", path.display())))?,

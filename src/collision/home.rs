@@ -5,8 +5,9 @@
 //! closest of its body pairs.
 
 use crate::catalog::Catalog;
+use crate::field_path::FieldPath;
 use crate::kinematics::pose::fmt_num;
-use crate::scheme::validate::{FieldPath, Problem};
+use crate::scheme::validate::Problem;
 use crate::scheme::Scheme;
 
 use super::model::CollisionModel;

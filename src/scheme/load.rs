@@ -9,8 +9,9 @@ use crate::diag::{Diagnostic, Report, Source};
 use crate::ron_tree;
 
 use super::matrix::Matrix;
-use super::validate::{self, FieldPath, Seg};
+use super::validate;
 use super::{CollisionSettings, Io, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
+use crate::field_path::{FieldPath, Seg};
 
 /// The file form: `modules` or `matrix` (exactly one of them).
 #[derive(Debug, Deserialize)]

@@ -3,7 +3,6 @@
 mod load;
 pub mod matrix;
 mod model;
-pub mod urdf;
 pub mod validate;
 
 pub use load::{decode, decode_checked, load, locate, located, parse, to_ron};

@@ -9,7 +9,7 @@ use nalgebra::{Rotation3, Vector3};
 use crate::catalog::{Catalog, JointKind, Part, Shape};
 use crate::kinematics::{Chain, Iso};
 
-use super::Scheme;
+use crate::scheme::Scheme;
 
 const MM: f64 = 1e-3;
 

@@ -1,0 +1,5 @@
+//! Exporters: a scheme written out in formats other tools read. Each sits
+//! on the scheme, the catalogue and the compiled chain and adds nothing to
+//! them; pictures (PNG, GIF) stay with the renderer.
+
+pub mod urdf;
