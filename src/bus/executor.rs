@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
+use crate::sim::profile::trapezoid;
 
 use super::driver::{BusError, Driver, Stats};
 use super::mapping::Mapping;
@@ -461,17 +462,9 @@ impl<'a, T: Transport> Executor<'a, T> {
             k = k.max(d / self.mapping.rate(i, j.max_speed * speed) as f64);
             ka = ka.max(d / self.mapping.rate(i, j.max_accel) as f64);
         }
-        let time = |k: f64| {
-            if k <= 0.0 {
-                return 0.0;
-            }
-            let (vmax, amax) = (1.0 / k, 1.0 / ka.max(1e-12));
-            if vmax * vmax / amax <= 1.0 {
-                1.0 / vmax + vmax / amax
-            } else {
-                2.0 / amax.sqrt()
-            }
-        };
+        // The time of the normalised distance 1 at cruise 1/k: the dry
+        // run's trapezoid.
+        let time = |k: f64| if k <= 0.0 { 0.0 } else { trapezoid(1.0, 1.0 / k, 1.0 / ka.max(1e-12)).0 };
         // A slower plan (the program's SPEED) slows the cruise to match.
         if k > 0.0 && planned > time(k) {
             let (mut lo, mut hi) = (k, k * 1e3);

@@ -6,8 +6,6 @@
 
 use nalgebra::{Translation3, UnitQuaternion};
 
-use crate::catalog::JointKind;
-
 use super::chain::Chain;
 use super::ik::{pose_error, rotation_log, Axes, IkError, IkOptions, Mask, Solver};
 use super::pose::Iso;
@@ -183,27 +181,6 @@ impl Chain {
             ),
         };
         self.line(q0, &to, opts)
-    }
-
-    /// Smallest singular value of the weighted, masked Jacobian at `q`.
-    pub fn sigma_min(&self, q: &[f64], mask: &Mask, length_scale: f64) -> f64 {
-        let mut j = self.jacobian(q);
-        for (c, joint) in self.joints.iter().enumerate() {
-            let s = if joint.kind == JointKind::Prismatic { length_scale } else { 1.0 };
-            for r in 0..6 {
-                let w = if r < 3 { s / length_scale } else { s };
-                j[(r, c)] *= if mask.components[r] { w } else { 0.0 };
-            }
-        }
-        let rows = mask.components.iter().filter(|c| **c).count();
-        if self.dof() < rows {
-            return 0.0;
-        }
-        let sv = j.singular_values();
-        // The masked-out rows add exact zeros; keep the `rows` largest.
-        let mut v: Vec<f64> = sv.iter().copied().collect();
-        v.sort_by(|a, b| b.total_cmp(a));
-        v.get(rows.saturating_sub(1)).copied().unwrap_or(0.0)
     }
 
     fn why_not(&self, last: &[f64], closest: &[f64], mm: f64, rad: f64, opts: &LineOptions, l: f64) -> LineStop {

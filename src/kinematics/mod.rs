@@ -10,6 +10,7 @@ pub mod cartesian;
 pub mod ik;
 pub mod ik_stats;
 pub mod jacobian;
+pub mod singular;
 pub mod step;
 #[cfg(test)]
 pub(crate) mod testing;

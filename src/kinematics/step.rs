@@ -15,6 +15,7 @@ use crate::catalog::JointKind;
 
 use super::chain::Chain;
 use super::ik::Axes;
+use super::singular::sigma_at_rank;
 
 /// A small tool motion: the tool point's translation (mm) and the tool's
 /// rotation vector (rad), both in `axes`.
@@ -110,7 +111,7 @@ impl Chain {
             twist.angular.z,
         ];
         let mut v = DVector::from_iterator(k, rows.iter().map(|r| full_v[*r]));
-        let sigma_min = if k == 0 || n < k { 0.0 } else { jw.clone().singular_values().min() };
+        let sigma_min = if k == 0 || n < k { 0.0 } else { sigma_at_rank(jw.clone().singular_values().as_slice(), k) };
         let damping = if sigma_min < opts.singular_threshold {
             let x = sigma_min / opts.singular_threshold;
             opts.max_damping * (1.0 - x * x).sqrt()

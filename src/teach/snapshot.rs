@@ -5,7 +5,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::catalog::JointKind;
+use crate::kinematics::ik::Mask;
+use crate::kinematics::singular::sigma_at_rank;
 use crate::kinematics::step::StepOptions;
 use crate::kinematics::{Chain, Pose};
 
@@ -70,22 +71,6 @@ impl Default for WarnAt {
 }
 
 impl Pendant {
-    /// Singular values of the weighted Jacobian at `q` (tool point motion
-    /// in units of `length_scale` mm per rad), largest first.
-    fn singular_values(chain: &Chain, q: &[f64]) -> Vec<f64> {
-        let l = StepOptions::default().length_scale;
-        let mut j = chain.jacobian(q);
-        for (c, joint) in chain.joints.iter().enumerate() {
-            let s = if joint.kind == JointKind::Prismatic { l } else { 1.0 };
-            for r in 0..6 {
-                j[(r, c)] *= if r < 3 { s / l } else { s };
-            }
-        }
-        let mut v: Vec<f64> = j.singular_values().iter().copied().collect();
-        v.sort_by(|a, b| b.total_cmp(a));
-        v
-    }
-
     /// The rank the Jacobian has away from singularities (6 for a full
     /// arm; 3 for a planar one, whatever its joint count): the largest rank
     /// over a few spread-out poses.
@@ -99,7 +84,11 @@ impl Pendant {
                     .enumerate()
                     .map(|(i, j)| j.min + (j.max - j.min) * fracs[(i + 3 * k) % fracs.len()])
                     .collect();
-                Self::singular_values(chain, &q).iter().filter(|s| **s > 1e-6).count()
+                chain
+                    .singular_values(&q, &Mask::FULL, StepOptions::default().length_scale)
+                    .iter()
+                    .filter(|s| **s > 1e-6)
+                    .count()
             })
             .max()
             .unwrap_or(0)
@@ -109,10 +98,7 @@ impl Pendant {
     /// pose away from singularities has (see `generic_rank`): 0 at a
     /// singularity.
     pub fn sigma_min(&self) -> f64 {
-        if self.rank == 0 {
-            return 0.0;
-        }
-        Self::singular_values(&self.chain, &self.q).get(self.rank - 1).copied().unwrap_or(0.0)
+        sigma_at_rank(&self.chain.singular_values(&self.q, &Mask::FULL, StepOptions::default().length_scale), self.rank)
     }
 
     /// Everything a front end shows.

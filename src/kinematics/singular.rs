@@ -1,0 +1,97 @@
+//! How close a pose is to a singularity: the singular values of the
+//! Jacobian weighted as the solvers and jogs weigh it, and the one smallest
+//! singular value every caller (Cartesian lines, differential steps, the
+//! pendant's warning, the dry run) reads.
+
+use nalgebra::Matrix6xX;
+
+use crate::catalog::JointKind;
+
+use super::chain::Chain;
+use super::ik::Mask;
+
+/// The `rank`-th largest of `singular_values`: the smallest of the ones a
+/// pose of that rank has, so 0 at a singularity (or when there are fewer
+/// than `rank` values, or `rank` is 0).
+pub fn sigma_at_rank(singular_values: &[f64], rank: usize) -> f64 {
+    if rank == 0 {
+        return 0.0;
+    }
+    let mut v = singular_values.to_vec();
+    v.sort_by(|a, b| b.total_cmp(a));
+    v.get(rank - 1).copied().unwrap_or(0.0)
+}
+
+impl Chain {
+    /// The Jacobian at `q` weighted so that 1 rad and `length_scale` mm
+    /// weigh alike (position rows divided by it, prismatic columns
+    /// multiplied by it), rows outside `mask` zeroed.
+    pub fn weighted_jacobian(&self, q: &[f64], mask: &Mask, length_scale: f64) -> Matrix6xX<f64> {
+        let mut j = self.jacobian(q);
+        for (c, joint) in self.joints.iter().enumerate() {
+            let s = if joint.kind == JointKind::Prismatic { length_scale } else { 1.0 };
+            for r in 0..6 {
+                let w = if r < 3 { s / length_scale } else { s };
+                j[(r, c)] *= if mask.components[r] { w } else { 0.0 };
+            }
+        }
+        j
+    }
+
+    /// Singular values of the weighted, masked Jacobian at `q`, largest
+    /// first (the masked-out rows add exact zeros at the end).
+    pub fn singular_values(&self, q: &[f64], mask: &Mask, length_scale: f64) -> Vec<f64> {
+        let sv = self.weighted_jacobian(q, mask, length_scale).singular_values();
+        let mut v: Vec<f64> = sv.iter().copied().collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    }
+
+    /// Smallest singular value of the weighted, masked Jacobian at `q`: 0
+    /// at a singularity, or when the scheme has fewer joints than `mask`
+    /// constrains.
+    pub fn sigma_min(&self, q: &[f64], mask: &Mask, length_scale: f64) -> f64 {
+        let rows = mask.components.iter().filter(|c| **c).count();
+        if self.dof() < rows {
+            return 0.0;
+        }
+        sigma_at_rank(&self.singular_values(q, mask, length_scale), rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::default_catalog;
+    use crate::kinematics::testing::example_schemes;
+
+    #[test]
+    fn the_rank_th_value_is_read_largest_first() {
+        assert_eq!(sigma_at_rank(&[0.5, 3.0, 0.0, 2.0], 3), 0.5);
+        assert_eq!(sigma_at_rank(&[0.5, 3.0], 3), 0.0);
+        assert_eq!(sigma_at_rank(&[0.5, 3.0], 0), 0.0);
+    }
+
+    #[test]
+    fn a_stretched_arm_is_singular_and_a_bent_one_is_not() {
+        let catalog = default_catalog();
+        let chain = |name: &str| {
+            let scheme = example_schemes().into_iter().find(|s| s.name == name).unwrap();
+            Chain::build(&catalog, &scheme).unwrap()
+        };
+        let arm6 = chain("arm6");
+        let bent = arm6.from_user(&[20.0, 40.0, 80.0, 60.0, 50.0, 30.0]);
+        let s = arm6.sigma_min(&bent, &Mask::FULL, 200.0);
+        assert!(s > 1e-3, "{s}");
+        let sv = arm6.singular_values(&bent, &Mask::FULL, 200.0);
+        assert_eq!(sv.len(), 6);
+        assert!(sv.windows(2).all(|w| w[0] >= w[1]));
+        assert_eq!(s, sv[5]);
+        // All joints at zero: the arm stands straight, a direction is lost.
+        assert!(arm6.sigma_min(&vec![0.0; 6], &Mask::FULL, 200.0) < 1e-9);
+        // Five joints cannot hold a full pose; they can hold a position.
+        let arm5 = chain("arm5");
+        assert_eq!(arm5.sigma_min(&arm5.home(), &Mask::FULL, 200.0), 0.0);
+        assert!(arm5.sigma_min(&arm5.home(), &Mask::POSITION, 200.0) > 1e-3);
+    }
+}
