@@ -88,7 +88,7 @@ mod tests {
         assert!(sv.windows(2).all(|w| w[0] >= w[1]));
         assert_eq!(s, sv[5]);
         // All joints at zero: the arm stands straight, a direction is lost.
-        assert!(arm6.sigma_min(&vec![0.0; 6], &Mask::FULL, 200.0) < 1e-9);
+        assert!(arm6.sigma_min(&[0.0; 6], &Mask::FULL, 200.0) < 1e-9);
         // Five joints cannot hold a full pose; they can hold a position.
         let arm5 = chain("arm5");
         assert_eq!(arm5.sigma_min(&arm5.home(), &Mask::FULL, 200.0), 0.0);
