@@ -6,7 +6,13 @@
 
 use serde::Serialize;
 
-use crate::diag::Severity;
+/// How bad a diagnostic or problem is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+}
 
 /// Declares [`Code`] and its table from one list, so a code cannot exist
 /// without its meaning.

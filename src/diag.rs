@@ -153,12 +153,8 @@ impl LineIndex {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Severity {
-    Error,
-    Warning,
-}
+/// Defined beside the registry, whose problem kinds carry one.
+pub use crate::codes::Severity;
 
 /// One problem found in a source.
 #[derive(Debug, Clone, PartialEq)]

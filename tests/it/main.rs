@@ -20,6 +20,7 @@ mod fk;
 mod ik;
 mod interp;
 mod io_scheme;
+mod layers;
 mod matrix;
 mod mutation;
 mod program_props;
