@@ -233,7 +233,7 @@ pub struct DiagnosticJson {
     pub col: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub place: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Always present (null without one), as in every error record.
     pub help: Option<String>,
 }
 

@@ -9,6 +9,7 @@ pub mod collision;
 pub mod diag;
 pub mod exit;
 pub mod fsutil;
+pub mod json;
 pub mod kinematics;
 pub mod program;
 pub mod render;

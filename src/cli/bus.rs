@@ -131,7 +131,7 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
         BusCommand::Scan { port, scheme, up_to } => scan(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Status { port, scheme, up_to } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
-        BusCommand::Emulate { drives, link, faults, inputs } => emulate(*drives, link.as_ref(), faults, inputs),
+        BusCommand::Emulate { drives, link, faults, inputs } => emulate(ctx, *drives, link.as_ref(), faults, inputs),
     }
 }
 
@@ -203,7 +203,7 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
         .unwrap_or_default();
     if ctx.json() {
         let drives: Vec<_> = found.iter().map(|(a, f)| serde_json::json!({"address": a, "firmware": f})).collect();
-        let mut out = serde_json::json!({"port": p.port, "baud": p.baud, "drives": drives});
+        let mut out = serde_json::json!({"ok": missing.is_empty(), "port": p.port, "baud": p.baud, "drives": drives});
         if let Some(c) = &chain {
             out["joints"] = c
                 .joints
@@ -213,7 +213,7 @@ fn scan(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> Res
                 .collect();
             out["missing"] = missing.iter().map(|(j, a)| serde_json::json!({"joint": j, "address": a})).collect();
         }
-        println!("{}", serde_json::to_string_pretty(&out).expect("json"));
+        println!("{}", crate::json::record("bus_scan", out));
     } else if let Some(c) = &chain {
         println!("joint  module  address  firmware");
         for (i, j) in c.joints.iter().enumerate() {
@@ -293,11 +293,12 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
             .iter()
             .zip(&outputs)
             .map(|((i, a, v), on)| {
-                serde_json::json!({"address": a, "actual": v[0], "target": v[1], "speed": v[2], "reached": v[3] != 0,
-                    "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0]), "outputs_on": on})
+                serde_json::json!({"address": a, "actual_counts": v[0], "target_counts": v[1], "speed_counts": v[2],
+                    "reached": v[3] != 0, "joint": chain.as_ref().map(|_| i + 1), "value": joint(*i, v[0]),
+                    "outputs_on": on})
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"drives": list})).expect("json"));
+        println!("{}", crate::json::record("bus_status", serde_json::json!({"ok": true, "drives": list})));
     } else {
         println!("address  actual      target      speed     reached{}", if chain.is_some() { "  joint" } else { "" });
         for (i, a, v) in &rows {
@@ -378,17 +379,18 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
                 "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "error": w})).collect::<Vec<_>>()})
         });
         let out = serde_json::json!({
+            "ok": r.stop.is_none(),
             "outcome": if r.stop.is_none() { "done" } else if r.exit_code() == exit::BUS { "bus fault" } else { "safety stop" },
             "reason": r.stop.as_ref().map(|s| s.to_string()),
             "line": r.segment.map(|(_, l)| l),
             "joints": user,
             "polls": r.polls,
-            "seconds": r.elapsed,
+            "elapsed_s": r.elapsed,
             "bus": {"transactions": r.bus.transactions, "retries": r.bus.retries,
                 "timeouts": r.bus.timeouts, "bad_replies": r.bus.bad_replies},
             "halt": halt,
         });
-        println!("{}", serde_json::to_string_pretty(&out).expect("json"));
+        println!("{}", crate::json::record("run", out));
         return;
     }
     match &r.stop {
@@ -432,7 +434,7 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
     }
 }
 
-fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String], inputs: &[String]) -> Result<u8, Failure> {
+fn emulate(ctx: &Context, drives: u8, link: Option<&PathBuf>, faults: &[String], inputs: &[String]) -> Result<u8, Failure> {
     let faults: Vec<Fault> =
         faults.iter().map(|s| Fault::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let inputs: Vec<InputChange> =
@@ -440,7 +442,11 @@ fn emulate(drives: u8, link: Option<&PathBuf>, faults: &[String], inputs: &[Stri
     let stop = catch_signals()?;
     let bank = Bank::new(drives, &faults).with_inputs(&inputs);
     let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
-        println!("{path}");
+        if ctx.json() {
+            println!("{}", crate::json::record("emulator", serde_json::json!({"ok": true, "port": path, "drives": drives})));
+        } else {
+            println!("{path}");
+        }
         let _ = std::io::stdout().flush();
         eprintln!(
             "emulating {drives} TMCL drive(s), addresses 1..{drives}, on {path}{}",

@@ -5,7 +5,7 @@ use super::{Context, Failure};
 pub fn run(ctx: &Context) -> Result<u8, Failure> {
     let catalog = ctx.catalog()?;
     if ctx.json() {
-        println!("{}", serde_json::to_string_pretty(&catalog).expect("catalogue serializes"));
+        println!("{}", crate::json::document("catalog", serde_json::json!({ "ok": true, "catalog": &catalog })));
     } else {
         let config = ron::ser::PrettyConfig::new().struct_names(true);
         println!("{}", ron::ser::to_string_pretty(&catalog, config).expect("catalogue serializes"));

@@ -56,9 +56,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     let errors = diags.len() as u64 - warnings;
     let report = Report::new(source.clone(), diags);
     if ctx.json() {
-        for d in report.to_json() {
-            let mut v = serde_json::to_value(&d).expect("json");
-            v["type"] = json!("diagnostic");
+        for v in crate::json::diagnostics(&report) {
             let _ = writeln!(out, "{v}");
         }
     } else if !report.items.is_empty() {
@@ -80,7 +78,8 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         limits,
     };
     let mut summary = {
-        let mut sink = Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new() };
+        let mut sink =
+            Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new(), file: &source.name };
         Machine::new(&program, setup).run(&program, &mut sink)
     };
     summary.warnings += warnings;
@@ -90,11 +89,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
 
 fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
     if ctx.json() {
-        let mut v = serde_json::to_value(s).expect("json");
-        v["type"] = json!("summary");
-        v["ran"] = json!(ran);
-        v["clean"] = json!(s.problems == 0 && !s.aborted);
-        let _ = writeln!(out, "{v}");
+        let _ = writeln!(out, "{}", summary_record(s, ran));
     } else {
         if s.unreported > 0 {
             let _ = writeln!(
@@ -134,19 +129,65 @@ fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
     let _ = out.flush();
 }
 
-/// One `{"type":"command",...}` JSON line.
+/// The `summary` record: the interpreter's totals with their units named,
+/// `ok` when the run was clean.
+fn summary_record(s: &Summary, ran: bool) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).expect("json");
+    if let Some(o) = v.as_object_mut() {
+        for (old, new) in [("cycle_time", "cycle_time_s"), ("path_length", "path_length_mm")] {
+            if let Some(x) = o.remove(old) {
+                o.insert(new.into(), x);
+            }
+        }
+    }
+    v["ran"] = json!(ran);
+    v["ok"] = json!(s.problems == 0 && !s.aborted);
+    crate::json::record("summary", v)
+}
+
+/// One `command` record: written straight from a borrowed struct, so the
+/// line of every executed command (up to --max-commands) needs no tree.
 #[derive(serde::Serialize)]
 struct CommandLine<'a> {
+    schema: u32,
     #[serde(rename = "type")]
     kind: &'static str,
     line: usize,
     col: usize,
     text: &'a str,
     depth: usize,
-    time: f64,
-    duration: f64,
-    result: &'a str,
+    time_s: f64,
+    duration_s: f64,
+    outcome: &'a str,
     ok: bool,
+}
+
+/// A run-time problem of the dry run as a `problem` record: the error shape
+/// (`code` is the problem's E-code, or its kind when it has none) and where
+/// in the run it happened.
+pub(crate) fn problem_record(p: &Problem, file: &str) -> serde_json::Value {
+    let kind = json!(p.kind);
+    let code = p.code.map_or(kind.clone(), |c| json!(c));
+    let mut v = json!({
+        "code": code,
+        "severity": p.severity,
+        "message": p.message,
+        "file": file,
+        "line": p.line,
+        "col": p.col,
+        "help": null,
+        "kind": kind,
+        "command": p.command,
+        "time_s": p.time,
+        "fraction": p.fraction,
+    });
+    if let Some(j) = p.joint {
+        v["joint"] = json!(j);
+    }
+    if !p.modules.is_empty() {
+        v["modules"] = json!(p.modules);
+    }
+    crate::json::record("problem", v)
 }
 
 /// Prints the run as it happens.
@@ -156,6 +197,8 @@ struct Printer<'w, W: Write> {
     out: &'w mut W,
     /// Problems of the running command, printed after its line.
     pending: Vec<Problem>,
+    /// The program's name, the `file` of problem records.
+    file: &'w str,
 }
 
 impl<W: Write> Sink for Printer<'_, W> {
@@ -179,31 +222,31 @@ impl<W: Write> Sink for Printer<'_, W> {
 
     fn done(&mut self, cmd: &Command, o: &Outcome) {
         let pending = std::mem::take(&mut self.pending);
+        // A failed command says so in words too, never "ok ..." beside ok: false.
+        let result = if o.ok {
+            o.result.clone()
+        } else {
+            let mut kinds: Vec<&str> = pending.iter().map(|p| p.kind).collect();
+            kinds.dedup();
+            format!("FAILED ({})", kinds.join(", "))
+        };
         if self.json {
-            // Written straight from a borrowed struct: the line of every
-            // executed command, up to --max-commands of them, without a tree.
             let line = CommandLine {
+                schema: crate::json::SCHEMA,
                 kind: "command",
                 line: cmd.line,
                 col: cmd.col,
                 text: cmd.text,
                 depth: cmd.depth,
-                time: round3(cmd.time),
-                duration: round3(o.duration),
-                result: &o.result,
+                time_s: crate::json::round(cmd.time, 3),
+                duration_s: crate::json::round(o.duration, 3),
+                outcome: &result,
                 ok: o.ok,
             };
             if serde_json::to_writer(&mut *self.out, &line).is_ok() {
                 let _ = writeln!(self.out);
             }
         } else {
-            let result = if o.ok {
-                o.result.clone()
-            } else {
-                let mut kinds: Vec<&str> = pending.iter().map(|p| p.kind).collect();
-                kinds.dedup();
-                format!("FAILED ({})", kinds.join(", "))
-            };
             let indent = "  ".repeat(cmd.depth.min(20));
             let text = format!("{indent}{}", cmd.text);
             let _ = writeln!(self.out, "{:>5}  {:<44} {:<28} t={:.2} s", cmd.line, text, result, cmd.time + o.duration);
@@ -217,11 +260,7 @@ impl<W: Write> Sink for Printer<'_, W> {
 impl<W: Write> Printer<'_, W> {
     fn print_problem(&mut self, p: &Problem) {
         if self.json {
-            let mut v = serde_json::to_value(p).expect("json");
-            v["type"] = json!("problem");
-            v["time"] = json!(round3(p.time));
-            v["fraction"] = json!(round3(p.fraction));
-            let _ = writeln!(self.out, "{v}");
+            let _ = writeln!(self.out, "{}", problem_record(p, self.file));
         } else {
             let sev = match p.severity {
                 Severity::Error => "error",
@@ -243,8 +282,4 @@ impl<W: Write> Printer<'_, W> {
             );
         }
     }
-}
-
-fn round3(x: f64) -> f64 {
-    (x * 1000.0).round() / 1000.0
 }

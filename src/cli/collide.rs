@@ -35,7 +35,7 @@ pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
             fraction: sweep.first.as_ref().map(|f| f.fraction),
             first,
         };
-        emit(if ctx.json() { json(&report) } else { report.text() });
+        emit(if ctx.json() { json("sweep", &report, report.collides) } else { report.text() });
         return Ok(if report.collides { exit::INVALID } else { exit::OK });
     }
     let contacts = if a.all { model.all_distances(&q0) } else { model.check(&q0).to_vec() };
@@ -43,14 +43,15 @@ pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
     if a.all {
         report.contacts.sort_by(|x, y| x.distance_mm.total_cmp(&y.distance_mm));
     }
-    emit(if ctx.json() { json(&report) } else { report.text() });
+    emit(if ctx.json() { json("collision", &report, report.collides) } else { report.text() });
     Ok(if report.collides { exit::INVALID } else { exit::OK })
 }
 
-fn json<T: serde::Serialize>(v: &T) -> String {
-    let mut s = serde_json::to_string_pretty(v).expect("reports serialize");
-    s.push('\n');
-    s
+/// The report as one record: `ok` when nothing collides.
+fn json<T: serde::Serialize>(kind: &str, v: &T, collides: bool) -> String {
+    let mut r = crate::json::record(kind, v);
+    r["ok"] = serde_json::Value::Bool(!collides);
+    format!("{r}\n")
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is not an error.

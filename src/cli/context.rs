@@ -77,10 +77,13 @@ impl Context {
         Ok((catalog, scheme, chain))
     }
 
-    /// Prints diagnostics to stderr (human) or as a JSON array (stdout).
+    /// Prints diagnostics to stderr (human) or as `diagnostic` records
+    /// (stdout, one a line).
     pub fn print_report(&self, report: &Report) {
         if self.json() {
-            println!("{}", serde_json::to_string_pretty(&report.to_json()).expect("diagnostics serialize"));
+            for v in crate::json::diagnostics(report) {
+                println!("{v}");
+            }
         } else {
             eprint!("{}", report.render(self.color));
         }
@@ -90,6 +93,9 @@ impl Context {
     pub fn report_failure(&self, f: Failure) -> u8 {
         match f {
             Failure::Usage(m) => {
+                if self.json() {
+                    println!("{}", crate::json::Error::new(crate::json::codes::USAGE, &m).record());
+                }
                 eprintln!("error: {m}");
                 exit::USAGE
             }
@@ -103,7 +109,7 @@ impl Context {
             }
             Failure::Wrong(m) => {
                 if self.json() {
-                    println!("{}", serde_json::json!({ "error": m }));
+                    println!("{}", crate::json::Error::new(crate::json::codes::WRONG, &m).record());
                 }
                 eprintln!("error: {m}");
                 exit::INVALID

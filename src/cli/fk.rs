@@ -26,6 +26,7 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
     };
     if ctx.json() {
         let mut doc = json!({
+            "ok": true,
             "joints": chain.to_user(&q).into_iter().map(clean).collect::<Vec<_>>(),
             "tool": PoseJson::from_iso(&frames.tool),
         });
@@ -38,13 +39,13 @@ pub fn run(ctx: &Context, a: &FkArgs) -> Result<u8, Failure> {
                         "name": name(i),
                         "fixed": PoseJson::from_iso(&frames.fixed[i]),
                         "moving": PoseJson::from_iso(&frames.moving[i]),
-                        "centres": centres(i),
+                        "centres_mm": centres(i),
                     })
                 })
                 .collect();
             doc["modules"] = json!(modules);
         }
-        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+        println!("{}", crate::json::record("fk", doc));
         return Ok(crate::exit::OK);
     }
     if a.all {

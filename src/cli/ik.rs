@@ -63,7 +63,8 @@ pub fn run(ctx: &Context, a: &IkArgs) -> Result<u8, Failure> {
     if ctx.json() {
         let mut doc = answer_json(&chain, &sol.q, r);
         doc["tool"] = json!(PoseJson::from_iso(&chain.fk_tool(&sol.q)));
-        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+        crate::json::round_numbers(&mut doc);
+        println!("{doc}");
     } else {
         if !r.reached {
             println!(
@@ -111,6 +112,7 @@ fn batch(
         }
         // A line that is not UTF-8 is a bad line at its place, like any
         // other; the stream goes on.
+        let mut bad_col = None;
         let parsed = match std::str::from_utf8(&bytes) {
             Ok(line) => {
                 let text = line.trim();
@@ -122,6 +124,7 @@ fn batch(
             Err(e) => {
                 let at = e.valid_up_to();
                 let col = String::from_utf8_lossy(&bytes[..at]).chars().count() + 1;
+                bad_col = Some(col);
                 Err(format!("not UTF-8 text: byte 0x{:02X} at column {col}", bytes[at]))
             }
         };
@@ -129,7 +132,15 @@ fn batch(
             Err(e) => {
                 code = crate::exit::INVALID;
                 if ctx.json() {
-                    writeln!(out, "{}", json!({ "line": number, "error": e }))
+                    let col = bad_col.unwrap_or(1);
+                    let e = crate::json::Error {
+                        file: Some(&name),
+                        line: Some(number),
+                        col: Some(col),
+                        help: Some("give `x y z rx ry rz` (mm, deg) on each line; `#` starts a comment"),
+                        ..crate::json::Error::new(crate::json::codes::BATCH_LINE, &e)
+                    };
+                    writeln!(out, "{}", e.record())
                 } else {
                     writeln!(out, "error {name}:{number}: {e}")
                 }
@@ -179,6 +190,7 @@ fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, m
     if ctx.json() {
         let us = |d: Duration| d.as_secs_f64() * 1e6;
         let doc = json!({
+            "ok": true,
             "scheme": name,
             "dof": chain.dof(),
             "targets": s.targets,
@@ -197,7 +209,7 @@ fn bench(ctx: &Context, name: &str, chain: &Chain, n: usize, opts: &IkOptions, m
             "clock": "thread cpu time (budget and the plain figures); wall_* on the wall clock",
             "mean_iterations": s.mean_iterations,
         });
-        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+        println!("{}", crate::json::record("ik_bench", doc));
     } else {
         print_stats(name, chain, &s, &what, ms);
     }
@@ -240,15 +252,17 @@ fn mask_name(m: &Mask) -> String {
     }
 }
 
+/// An `ik` record; `ok` and `reached` agree (reached within tolerance).
 fn answer_json(chain: &Chain, q: &[f64], r: &IkReport) -> serde_json::Value {
-    json!({
+    crate::json::record("ik", json!({
+        "ok": r.reached,
         "reached": r.reached,
         "joints": chain.to_user(q),
         "error_mm": r.position_error,
         "error_deg": r.orientation_error.to_degrees(),
         "iterations": r.iterations,
         "restarts": r.restarts,
-    })
+    }))
 }
 
 fn user_joints(chain: &Chain, q: &[f64]) -> String {

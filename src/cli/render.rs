@@ -212,7 +212,8 @@ fn report_written(ctx: &Context, written: &[(PathBuf, PathBuf, u32, u32)], frame
                 v
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&json!({ "written": files })).expect("json"));
+        // Failed schemes have their own diagnostic records before this one.
+        println!("{}", crate::json::record("render", json!({ "ok": true, "written": files })));
     } else {
         for (_, o, w, h) in written {
             match frames {

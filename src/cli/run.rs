@@ -91,6 +91,9 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     let errors: Vec<&Problem> = rec.problems.iter().filter(|p| p.severity == Severity::Error).collect();
     if !errors.is_empty() || summary.problems > 0 || summary.aborted {
         for p in &errors {
+            if ctx.json() {
+                println!("{}", super::check::problem_record(p, &source.name));
+            }
             eprintln!("error[{}]: line {}:{} `{}`: {}", p.kind, p.line, p.col, p.command, p.message);
         }
         if summary.unreported > 0 {
@@ -104,6 +107,15 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     }
     if !rec.unmapped.is_empty() {
         for (line, text, why) in &rec.unmapped {
+            if ctx.json() {
+                let message = format!("`{text}`: {why}");
+                let e = crate::json::Error {
+                    file: Some(&source.name),
+                    line: Some(*line),
+                    ..crate::json::Error::new(crate::json::codes::UNMAPPED_IO, &message)
+                };
+                println!("{}", e.record());
+            }
             eprintln!("error: line {line} `{text}`: {why}");
         }
         eprintln!("not started: the program's I/O is not mapped onto the drives (no drive was addressed)");

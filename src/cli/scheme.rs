@@ -16,7 +16,7 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             let (_, scheme, _) = ctx.scheme(file)?;
             let m = Matrix::of(&scheme);
             if ctx.json() {
-                println!("{}", json!({ "name": scheme.name, "matrix": m.rows() }));
+                println!("{}", crate::json::record("matrix", json!({ "ok": true, "name": scheme.name, "matrix": m.rows() })));
             } else {
                 print!("{m}");
             }
@@ -28,7 +28,7 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             let scheme =
                 crate::scheme::decode_checked(&source, &catalog, name).map_err(|r| Failure::Invalid(Box::new(r)))?;
             if ctx.json() {
-                println!("{}", serde_json::to_string_pretty(&scheme).expect("json"));
+                println!("{}", crate::json::document("scheme", json!({ "ok": true, "scheme": &scheme })));
             } else {
                 print!("{}", crate::scheme::to_ron(&scheme));
             }
@@ -51,13 +51,20 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
 fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> {
     let catalog = ctx.catalog()?;
     let mut code = exit::OK;
-    let mut docs = Vec::new();
+    // One `validation` record per file, printed as each file is done.
+    let record = |v: serde_json::Value| {
+        if ctx.json() {
+            println!("{}", crate::json::record("validation", v));
+        }
+    };
     for file in files {
         let source = match ctx.read(file) {
             Ok(s) => s,
             Err(Failure::Usage(m)) => {
                 eprintln!("error: {m}");
-                docs.push(json!({ "file": file.display().to_string(), "ok": false, "error": m }));
+                let name = file.display().to_string();
+                let e = crate::json::Error { file: Some(&name), ..crate::json::Error::new(crate::json::codes::USAGE, &m) };
+                record(json!({ "file": name, "ok": false, "diagnostics": [e.fields()] }));
                 code = code.max(exit::USAGE);
                 continue;
             }
@@ -68,11 +75,11 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 if !ctx.json() {
                     println!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
                 }
-                docs.push(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
+                record(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
             }
             Err(report) => {
                 if ctx.json() {
-                    docs.push(json!({ "file": source.name, "ok": false, "diagnostics": report.to_json() }));
+                    record(json!({ "file": source.name, "ok": false, "diagnostics": report.to_json() }));
                 } else {
                     eprint!("{}", report.render(ctx.color));
                     let n = report.items.len();
@@ -81,9 +88,6 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 code = code.max(exit::INVALID);
             }
         }
-    }
-    if ctx.json() {
-        println!("{}", serde_json::to_string_pretty(&docs).expect("json"));
     }
     Ok(code)
 }
@@ -116,11 +120,11 @@ fn show(ctx: &Context, file: &std::path::Path) -> Result<u8, Failure> {
             })
             .collect();
         let doc = json!({
-            "name": scheme.name, "dof": chain.dof(), "modules": modules,
+            "ok": true, "name": scheme.name, "dof": chain.dof(), "modules": modules,
             "matrix": Matrix::of(&scheme).rows(),
             "io": scheme.io,
         });
-        println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+        println!("{}", crate::json::record("scheme_summary", doc));
         return Ok(exit::OK);
     }
     println!("scheme {} ({} modules, {} joints)", scheme.name, scheme.modules.len(), chain.dof());

@@ -95,6 +95,8 @@ pub struct ContactRecord {
     /// The limit it was compared with (clearance, minimum centre distance,
     /// or 0 for the floor), mm.
     pub limit_mm: f64,
+    /// The closest points (mm), as in [`Contact::points`].
+    #[serde(rename = "points_mm")]
     pub points: [[f64; 3]; 2],
     /// Whether it is a collision (always true in a check's findings;
     /// `--all` lists clean pairs too).

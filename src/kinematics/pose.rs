@@ -92,8 +92,10 @@ pub fn parse_numbers(text: &str) -> Result<Vec<f64>, String> {
 #[derive(Debug, Clone, Serialize)]
 pub struct PoseJson {
     /// mm
+    #[serde(rename = "position_mm")]
     pub position: [f64; 3],
     /// roll, pitch, yaw about fixed x, y, z (deg)
+    #[serde(rename = "rpy_deg")]
     pub rpy: [f64; 3],
     /// w, x, y, z
     pub quaternion: [f64; 4],

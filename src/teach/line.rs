@@ -213,12 +213,13 @@ pub fn run(p: &mut Pendant, input: impl BufRead, out: &mut dyn Write, err: &mut 
     let print_state = |p: &mut Pendant, out: &mut dyn Write, n: usize, cmd: &str, extra: serde_json::Value| {
         let s = p.state();
         if json {
-            let mut v = json!({"type": "state", "line": n, "command": cmd, "ok": true, "state": s});
+            let mut v = crate::json::record("state", json!({"line": n, "command": cmd, "ok": true, "state": s}));
             if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
                 for (k, x) in e {
                     o.insert(k.clone(), x.clone());
                 }
             }
+            crate::json::round_numbers(&mut v);
             let _ = writeln!(out, "{v}");
         } else {
             let _ = write!(out, "{}", state_text(&s));
@@ -245,13 +246,17 @@ pub fn run(p: &mut Pendant, input: impl BufRead, out: &mut dyn Write, err: &mut 
             Ok(Done::Quit) => {
                 summary.quit = true;
                 if json {
-                    let _ = writeln!(out, "{}", json!({"type": "quit", "line": n}));
+                    let _ = writeln!(out, "{}", crate::json::record("quit", json!({"ok": true, "line": n})));
                 }
                 break;
             }
             Ok(Done::Help) => {
                 if json {
-                    let _ = writeln!(out, "{}", json!({"type": "help", "line": n, "commands": COMMANDS}));
+                    let _ = writeln!(
+                        out,
+                        "{}",
+                        crate::json::record("help", json!({"ok": true, "line": n, "commands": COMMANDS}))
+                    );
                 } else {
                     let _ = writeln!(out, "commands: {COMMANDS}");
                 }
@@ -261,7 +266,10 @@ pub fn run(p: &mut Pendant, input: impl BufRead, out: &mut dyn Write, err: &mut 
                     let _ = writeln!(
                         out,
                         "{}",
-                        json!({"type": "list", "line": n, "arrays": p.positions().arrays, "selected": p.coord()})
+                        crate::json::record(
+                            "list",
+                            json!({"ok": true, "line": n, "arrays": p.positions().arrays, "selected": p.coord()})
+                        )
                     );
                 } else {
                     let _ = write!(out, "{t}");
@@ -286,11 +294,16 @@ pub fn run(p: &mut Pendant, input: impl BufRead, out: &mut dyn Write, err: &mut 
                 summary.errors += 1;
                 let _ = writeln!(err, "line {n}: error: {e}");
                 if json {
-                    let _ = writeln!(
-                        out,
-                        "{}",
-                        json!({"type": "error", "line": n, "command": text, "ok": false, "error": e.0})
-                    );
+                    // The error shape of every command, plus the command.
+                    let mut v = crate::json::Error {
+                        file: Some("<stdin>"),
+                        line: Some(n),
+                        col: Some(1),
+                        ..crate::json::Error::new(crate::json::codes::PENDANT_COMMAND, &e.0)
+                    }
+                    .record();
+                    v["command"] = json!(text);
+                    let _ = writeln!(out, "{v}");
                 }
             }
         }
