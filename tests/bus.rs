@@ -32,8 +32,8 @@ fn assert_all_stopped(port: &str) {
     std::thread::sleep(Duration::from_millis(150));
     let b = status(port);
     for (x, y) in a.iter().zip(&b) {
-        assert_eq!(x["speed"], 0, "drive {} still moving: {x}", x["address"]);
-        assert_eq!(x["actual"], y["actual"], "drive {} still moving", x["address"]);
+        assert_eq!(x["speed_counts"], 0, "drive {} still moving: {x}", x["address"]);
+        assert_eq!(x["actual_counts"], y["actual_counts"], "drive {} still moving", x["address"]);
     }
 }
 
@@ -83,7 +83,7 @@ fn a_move_ends_with_every_drive_at_its_target() {
     let counts_per_deg = 7111.111111111111f64;
     for (d, want) in status(emu.port()).iter().zip([1.5, -1.0, 0.5]) {
         assert_eq!(d["reached"], true);
-        assert_eq!(d["actual"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
+        assert_eq!(d["actual_counts"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
     }
 }
 
@@ -131,7 +131,7 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
     let out = mv(emu.port(), "4 4 4", &["--format", "json"]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["outcome"], "safety stop");
+    assert_eq!((v["type"].as_str(), v["outcome"].as_str(), v["ok"].as_bool()), (Some("run"), Some("safety stop"), Some(false)));
     assert!(v["reason"].as_str().unwrap().contains("J2 left the planned path"), "{v}");
     assert_eq!(v["halt"]["stopped"], serde_json::json!([1, 2, 3]));
     assert_all_stopped(emu.port());
@@ -153,7 +153,7 @@ fn signal_during_motion_stops_every_drive(signal: &str) {
     assert_all_stopped(emu.port());
     let target = (40.0 * 7111.111111111111f64).round() as i64;
     for d in status(emu.port()) {
-        let at = d["actual"].as_i64().unwrap().abs();
+        let at = d["actual_counts"].as_i64().unwrap().abs();
         assert!(at > 0 && at < target, "drive {} at {at}: stopped mid-move expected", d["address"]);
     }
 }
@@ -176,7 +176,7 @@ fn missing_drives_stop_the_move_before_any_motion() {
     let err = text(&out.stderr);
     assert!(err.contains("drives not answering: 3") && err.contains("no drive was moved"), "{err}");
     for d in status(emu.port()) {
-        assert_eq!(d["target"], 0, "a drive was sent a target");
+        assert_eq!(d["target_counts"], 0, "a drive was sent a target");
     }
 }
 
@@ -207,7 +207,7 @@ fn run_executes_a_program_and_the_drives_end_at_its_last_point() {
     let counts_per_deg = 7111.111111111111f64;
     for (d, want) in status(emu.port()).iter().zip([-1.0, 2.0, 2.0]) {
         assert_eq!(d["reached"], true);
-        assert_eq!(d["actual"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
+        assert_eq!(d["actual_counts"].as_i64().unwrap(), (want * counts_per_deg).round() as i64);
     }
     // Not at the program's start (home) any more: a second run is refused.
     let out = modarm().args(["run", SCHEME, "tests/data/programs/bus_run.prg", "--port", emu.port()]).output().unwrap();
@@ -230,7 +230,7 @@ fn a_program_whose_dry_run_fails_never_reaches_the_bus() {
     assert!(err.contains("joint-limit") && err.contains("not started"), "{err}");
     assert!(!trace.exists(), "the port was opened");
     for d in status(emu.port()) {
-        assert_eq!(d["target"], 0);
+        assert_eq!(d["target_counts"], 0);
     }
 }
 
@@ -262,6 +262,6 @@ fn a_move_into_an_obstacle_is_refused_before_anything_moves() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("\"wall\""), "{}", text(&out.stderr));
     for d in status(emu.port()) {
-        assert_eq!(d["target"], 0);
+        assert_eq!(d["target_counts"], 0);
     }
 }

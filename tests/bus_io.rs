@@ -52,7 +52,7 @@ fn out_grip_and_wait_in_run_to_the_end_with_the_outputs_set() {
     // OUT 1 = drive 1 port 0; the gripper is OUT 2 = drive 3 port 1.
     assert_eq!(outputs_on(emu.port()), vec![serde_json::json!([0]), serde_json::json!([]), serde_json::json!([1])]);
     let last = status(emu.port());
-    assert_eq!(last[2]["actual"].as_i64().unwrap(), (2.0f64 * 7111.111111111111).round() as i64);
+    assert_eq!(last[2]["actual_counts"].as_i64().unwrap(), (2.0f64 * 7111.111111111111).round() as i64);
 }
 
 #[test]
@@ -67,12 +67,12 @@ fn a_wait_that_never_comes_times_out_exit_4_with_every_drive_stopped() {
     std::thread::sleep(Duration::from_millis(150));
     let b = status(emu.port());
     for (x, y) in a.iter().zip(&b) {
-        assert_eq!(x["speed"], 0);
-        assert_eq!(x["actual"], y["actual"]);
+        assert_eq!(x["speed_counts"], 0);
+        assert_eq!(x["actual_counts"], y["actual_counts"]);
         // The second motion never started: still at the first point.
-        assert_eq!(x["target"], y["target"]);
+        assert_eq!(x["target_counts"], y["target_counts"]);
     }
-    assert_eq!(a[0]["actual"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
+    assert_eq!(a[0]["actual_counts"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
 }
 
 #[test]
@@ -95,7 +95,7 @@ fn io_without_a_mapping_is_refused_before_any_frame() {
     assert!(text(&out.stderr).contains("output 1 is not mapped"), "{}", text(&out.stderr));
     assert!(!trace.exists(), "the port was opened");
     for d in status(emu.port()) {
-        assert_eq!(d["target"], 0);
+        assert_eq!(d["target_counts"], 0);
         assert_eq!(d["outputs_on"], serde_json::json!([]));
     }
 }
@@ -109,7 +109,7 @@ fn an_input_that_differs_from_the_dry_run_stops_before_the_unchecked_branch() {
     let err = text(&out.stderr);
     assert!(err.contains("IN 2 is ON, the dry run assumed OFF") && err.contains("modarm check --inputs"), "{err}");
     for d in status(emu.port()) {
-        assert_eq!(d["target"], 0, "a branch motion was sent");
+        assert_eq!(d["target_counts"], 0, "a branch motion was sent");
     }
     // With an input script saying so, the THEN branch is checked and runs.
     let dir = tempfile::tempdir().unwrap();
@@ -117,7 +117,7 @@ fn an_input_that_differs_from_the_dry_run_stops_before_the_unchecked_branch() {
     std::fs::write(&script, "0 IN 2 ON\n").unwrap();
     let out = run(&emu, "tests/data/programs/bus_io_if.prg", &["--inputs", script.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert_eq!(status(emu.port())[0]["actual"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
+    assert_eq!(status(emu.port())[0]["actual_counts"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
 }
 
 #[test]
@@ -145,5 +145,5 @@ fn sigint_during_a_wait_stops_every_drive_and_names_the_line() {
     assert!(err.contains("interrupted") && err.contains("while running line 4"), "{err}");
     assert!(err.contains("stopped drives: [1, 2, 3]"), "{err}");
     let d = status(emu.port());
-    assert_eq!(d[0]["target"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
+    assert_eq!(d[0]["target_counts"].as_i64().unwrap(), (3.0f64 * 7111.111111111111).round() as i64);
 }

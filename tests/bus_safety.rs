@@ -266,7 +266,7 @@ fn move_recovers(fault: &str) -> Value {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "--fault {fault}: {}\n{}", text(&out.stdout), text(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["outcome"], "done", "{fault}: {v}");
+    assert_eq!((v["outcome"].as_str(), v["ok"].as_bool()), (Some("done"), Some(true)), "{fault}: {v}");
     assert_eq!(v["joints"], serde_json::json!([2.0, -2.0, 1.0]), "{fault}: {v}");
     v["bus"].clone()
 }

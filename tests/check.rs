@@ -164,7 +164,7 @@ fn json_output_is_json_lines_ending_with_a_summary() {
     let commands: Vec<&Value> = lines.iter().filter(|v| v["type"] == "command").collect();
     assert_eq!(commands[0]["text"], "SPEED 1");
     assert_eq!(commands[1]["line"], 5);
-    assert!(commands[1]["duration"].as_f64().unwrap() > 0.0);
+    assert!(commands[1]["duration_s"].as_f64().unwrap() > 0.0);
     let problem = lines.iter().find(|v| v["type"] == "problem").expect("problem");
     assert_eq!(problem["kind"], "collision");
     assert_eq!(problem["line"], 7);
@@ -173,13 +173,13 @@ fn json_output_is_json_lines_ending_with_a_summary() {
     assert!(problem["modules"].as_array().unwrap().len() == 2);
     let f = problem["fraction"].as_f64().unwrap();
     assert!(f > 0.0 && f <= 1.0);
-    assert!(problem["time"].as_f64().unwrap() > 6.0);
+    assert!(problem["time_s"].as_f64().unwrap() > 6.0);
     let summary = lines.last().unwrap();
     assert_eq!(summary["type"], "summary");
-    assert_eq!(summary["clean"], false);
+    assert_eq!(summary["ok"], false);
     assert!(summary["problems"].as_u64().unwrap() >= 1);
-    assert!(summary["cycle_time"].as_f64().unwrap() > 0.0);
-    assert!(summary["path_length"].as_f64().unwrap() > 0.0);
+    assert!(summary["cycle_time_s"].as_f64().unwrap() > 0.0);
+    assert!(summary["path_length_mm"].as_f64().unwrap() > 0.0);
 }
 
 #[test]
@@ -265,7 +265,7 @@ fn joint_limit_hit_mid_line_names_joint_and_fraction() {
     assert_eq!(p["command"], "MOVE WORLD DZ -150");
     let f = p["fraction"].as_f64().unwrap();
     assert!(f > 0.1 && f < 0.99, "mid-line, not at an end: {f}");
-    assert!(p["time"].as_f64().unwrap() > 0.0);
+    assert!(p["time_s"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

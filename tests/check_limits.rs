@@ -189,7 +189,7 @@ fn billions_of_index_errors_at_run_time_report_the_problem_limit_and_one_line_mo
     assert_eq!(summary["unreported"], 19949);
     assert_eq!(summary["limit"]["limit"], "commands");
     assert_eq!((summary["limit"]["line"].as_u64(), summary["limit"]["col"].as_u64()), (Some(4), Some(3)));
-    assert_eq!(summary["clean"], false);
+    assert_eq!(summary["ok"], false);
 }
 
 #[test]

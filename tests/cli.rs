@@ -34,7 +34,10 @@ fn validate_json_is_parseable() {
         .output()
         .expect("runs");
     assert_eq!(out.status.code(), Some(1));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    // One `validation` record a line, one a file.
+    let v = common::json_lines(&out.stdout);
+    assert_eq!(v.len(), 2);
+    assert!(v.iter().all(|r| r["type"] == "validation" && r["schema"] == 1), "{v:?}");
     assert_eq!(v[0]["ok"], true);
     assert_eq!(v[1]["ok"], false);
     let d = &v[1]["diagnostics"][0];
@@ -112,7 +115,8 @@ fn fk_all_and_json() {
         .expect("runs");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let tool = &v["tool"];
-    assert_eq!(tool["position"], serde_json::json!([120.0, 120.0, 800.0]));
+    assert_eq!(tool["position_mm"], serde_json::json!([120.0, 120.0, 800.0]));
+    assert_eq!(tool["rpy_deg"].as_array().map(Vec::len), Some(3));
     assert_eq!(tool["quaternion"].as_array().map(Vec::len), Some(4));
     assert_eq!(tool["matrix"][2][2], 1.0);
     assert_eq!(v["modules"].as_array().map(Vec::len), Some(9));

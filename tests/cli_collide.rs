@@ -51,7 +51,7 @@ fn json_names_pairs_checks_distances_and_points() {
     assert_eq!(shape["a"]["type"], 1);
     assert_eq!(shape["a"]["name"], "rotation");
     assert!(shape["distance_mm"].as_f64().unwrap() < 0.0);
-    assert_eq!(shape["points"].as_array().unwrap().len(), 2);
+    assert_eq!(shape["points_mm"].as_array().unwrap().len(), 2);
     assert!(contacts.iter().any(|c| c["check"] == "centre"));
     // Adjacent modules never appear.
     for c in contacts {

@@ -48,7 +48,7 @@ fn non_utf8_input_is_located_at_its_first_bad_byte() {
     let out = modarm().args(["--format", "json", "scheme", "validate", &scheme]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let v: Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    let d = v.pointer("/0/diagnostics/0").or_else(|| v.pointer("/0")).expect("a diagnostic");
+    let d = v.pointer("/diagnostics/0").expect("a diagnostic");
     assert_eq!((d["code"].as_str(), d["line"].as_u64(), d["col"].as_u64()), (Some("E0100"), Some(1), Some(15)), "{v}");
 }
 

@@ -243,8 +243,11 @@ fn cli_batch_answers_one_line_per_pose() {
     assert_eq!(lines[0]["reached"], true);
     assert_eq!(lines[0]["line"], 2);
     assert_eq!(lines[1]["reached"], false);
-    assert_eq!(lines[2]["line"], 5);
-    assert!(lines[2]["error"].as_str().unwrap().contains("not"));
+    assert_eq!(lines[1]["ok"], false);
+    // A bad line is an error record like any other, at its place.
+    assert_eq!((lines[2]["type"].as_str(), lines[2]["code"].as_str()), (Some("diagnostic"), Some("E0603")));
+    assert_eq!((lines[2]["file"].as_str(), lines[2]["line"].as_u64()), (Some("<stdin>"), Some(5)));
+    assert!(lines[2]["message"].as_str().unwrap().contains("not"));
     let human = modarm()
         .args(["ik", &scheme_arg("arm6"), "--batch", "-", "--budget-ms", "20"])
         .write_stdin(input)

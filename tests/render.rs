@@ -353,7 +353,7 @@ fn cli_program_animation_has_a_frame_per_tick_and_shows_the_collision() {
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .find(|v| v["type"] == "summary")
         .expect("check prints a summary");
-    let cycle = summary["cycle_time"].as_f64().unwrap();
+    let cycle = summary["cycle_time_s"].as_f64().unwrap();
     let out = dir.path().join("run.gif");
     let assert = modarm()
         .args(["--format", "json", "render", &scheme("folding"), "--size", "160x120", "--fps", "2", "--program"])

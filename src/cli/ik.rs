@@ -133,8 +133,9 @@ fn batch(
                 code = crate::exit::INVALID;
                 if ctx.json() {
                     let col = bad_col.unwrap_or(1);
+                    let file = if name == "-" { "<stdin>" } else { name.as_str() };
                     let e = crate::json::Error {
-                        file: Some(&name),
+                        file: Some(file),
                         line: Some(number),
                         col: Some(col),
                         help: Some("give `x y z rx ry rz` (mm, deg) on each line; `#` starts a comment"),

@@ -68,6 +68,17 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 code = code.max(exit::USAGE);
                 continue;
             }
+            Err(Failure::Invalid(report)) => {
+                // Not UTF-8: a file found wrong like any other.
+                if ctx.json() {
+                    record(json!({ "file": report.source.name, "ok": false, "diagnostics": report.to_json() }));
+                } else {
+                    eprint!("{}", report.render(ctx.color));
+                    println!("invalid {} ({} problem)", report.source.name, report.items.len());
+                }
+                code = code.max(exit::INVALID);
+                continue;
+            }
             Err(other) => return Err(other),
         };
         match crate::scheme::load(&source, &catalog) {

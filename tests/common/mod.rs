@@ -38,6 +38,14 @@ pub fn load_example(name: &str) -> (Catalog, Scheme, Chain) {
     (catalog, scheme, chain)
 }
 
+/// Every stdout line of a `--format json` run, parsed: one record a line.
+pub fn json_lines(out: &[u8]) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(out)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not a JSON line ({e}): {l}")))
+        .collect()
+}
+
 pub fn modarm() -> assert_cmd::Command {
     let mut c = assert_cmd::Command::cargo_bin("modarm").expect("binary");
     c.current_dir(root()).env("NO_COLOR", "1");
