@@ -376,7 +376,7 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
     if ctx.json() {
         let halt = r.halt.as_ref().map(|h| {
             serde_json::json!({"stopped": h.stopped,
-                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "error": w})).collect::<Vec<_>>()})
+                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "reason": w})).collect::<Vec<_>>()})
         });
         let out = serde_json::json!({
             "ok": r.stop.is_none(),
