@@ -131,7 +131,10 @@ fn a_drift_beyond_tolerance_triggers_the_emergency_stop() {
     let out = mv(emu.port(), "4 4 4", &["--format", "json"]);
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((v["type"].as_str(), v["outcome"].as_str(), v["ok"].as_bool()), (Some("run"), Some("safety stop"), Some(false)));
+    assert_eq!(
+        (v["type"].as_str(), v["outcome"].as_str(), v["ok"].as_bool()),
+        (Some("run"), Some("safety stop"), Some(false))
+    );
     assert!(v["reason"].as_str().unwrap().contains("J2 left the planned path"), "{v}");
     assert_eq!(v["halt"]["stopped"], serde_json::json!([1, 2, 3]));
     assert_all_stopped(emu.port());

@@ -170,7 +170,9 @@ fn every_command_prints_records_of_the_one_vocabulary() {
         .lines()
         .filter_map(|l| l.strip_prefix("### "))
         // `### `a`, `b` — the commands`: the types are before the dash.
-        .flat_map(|l| l.split('—').next().unwrap().split('`').skip(1).step_by(2).map(str::to_string).collect::<Vec<_>>())
+        .flat_map(|l| {
+            l.split('—').next().unwrap().split('`').skip(1).step_by(2).map(str::to_string).collect::<Vec<_>>()
+        })
         .collect();
     assert_eq!(seen, documented, "record types printed vs documented in docs/JSON.md");
 }
@@ -205,8 +207,14 @@ fn a_batch_line_that_is_not_a_pose_is_an_error_record_at_its_place() {
     assert_eq!(out.status.code(), Some(1));
     let v = records(&["ik", "--batch"], &out.stdout);
     assert_eq!(types(&v), ["ik", "diagnostic"]);
-    assert_eq!((v[0]["line"].as_u64(), v[0]["ok"].as_bool(), v[0]["reached"].as_bool()), (Some(2), Some(true), Some(true)));
-    assert_eq!((v[1]["code"].as_str(), v[1]["file"].as_str(), v[1]["line"].as_u64()), (Some("E0603"), Some("<stdin>"), Some(3)));
+    assert_eq!(
+        (v[0]["line"].as_u64(), v[0]["ok"].as_bool(), v[0]["reached"].as_bool()),
+        (Some(2), Some(true), Some(true))
+    );
+    assert_eq!(
+        (v[1]["code"].as_str(), v[1]["file"].as_str(), v[1]["line"].as_u64()),
+        (Some("E0603"), Some("<stdin>"), Some(3))
+    );
     assert!(v[1]["message"].as_str().unwrap().contains("`x` is not a number"), "{}", v[1]);
 }
 
@@ -215,12 +223,7 @@ fn load_errors_of_check_are_records_not_a_pretty_array() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.ron");
     std::fs::write(&bad, "Scheme(name: \"x\", modules: [(type: 9, place: 1, orientation: 1)])").unwrap();
-    let out = modarm()
-        .args(["--format", "json", "check"])
-        .arg(&bad)
-        .arg("programs/pick_place.prg")
-        .output()
-        .unwrap();
+    let out = modarm().args(["--format", "json", "check"]).arg(&bad).arg("programs/pick_place.prg").output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let v = records(&["check", "bad.ron"], &out.stdout);
     assert!(v.iter().all(|r| r["type"] == "diagnostic" && r["file"] == bad.to_str().unwrap()), "{v:?}");

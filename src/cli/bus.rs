@@ -434,7 +434,13 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
     }
 }
 
-fn emulate(ctx: &Context, drives: u8, link: Option<&PathBuf>, faults: &[String], inputs: &[String]) -> Result<u8, Failure> {
+fn emulate(
+    ctx: &Context,
+    drives: u8,
+    link: Option<&PathBuf>,
+    faults: &[String],
+    inputs: &[String],
+) -> Result<u8, Failure> {
     let faults: Vec<Fault> =
         faults.iter().map(|s| Fault::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let inputs: Vec<InputChange> =
@@ -443,7 +449,10 @@ fn emulate(ctx: &Context, drives: u8, link: Option<&PathBuf>, faults: &[String],
     let bank = Bank::new(drives, &faults).with_inputs(&inputs);
     let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
         if ctx.json() {
-            println!("{}", crate::json::record("emulator", serde_json::json!({"ok": true, "port": path, "drives": drives})));
+            println!(
+                "{}",
+                crate::json::record("emulator", serde_json::json!({"ok": true, "port": path, "drives": drives}))
+            );
         } else {
             println!("{path}");
         }

@@ -255,15 +255,18 @@ fn mask_name(m: &Mask) -> String {
 
 /// An `ik` record; `ok` and `reached` agree (reached within tolerance).
 fn answer_json(chain: &Chain, q: &[f64], r: &IkReport) -> serde_json::Value {
-    crate::json::record("ik", json!({
-        "ok": r.reached,
-        "reached": r.reached,
-        "joints": chain.to_user(q),
-        "error_mm": r.position_error,
-        "error_deg": r.orientation_error.to_degrees(),
-        "iterations": r.iterations,
-        "restarts": r.restarts,
-    }))
+    crate::json::record(
+        "ik",
+        json!({
+            "ok": r.reached,
+            "reached": r.reached,
+            "joints": chain.to_user(q),
+            "error_mm": r.position_error,
+            "error_deg": r.orientation_error.to_degrees(),
+            "iterations": r.iterations,
+            "restarts": r.restarts,
+        }),
+    )
 }
 
 fn user_joints(chain: &Chain, q: &[f64]) -> String {

@@ -16,7 +16,10 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             let (_, scheme, _) = ctx.scheme(file)?;
             let m = Matrix::of(&scheme);
             if ctx.json() {
-                println!("{}", crate::json::record("matrix", json!({ "ok": true, "name": scheme.name, "matrix": m.rows() })));
+                println!(
+                    "{}",
+                    crate::json::record("matrix", json!({ "ok": true, "name": scheme.name, "matrix": m.rows() }))
+                );
             } else {
                 print!("{m}");
             }
@@ -63,7 +66,8 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
             Err(Failure::Usage(m)) => {
                 eprintln!("error: {m}");
                 let name = file.display().to_string();
-                let e = crate::json::Error { file: Some(&name), ..crate::json::Error::new(crate::json::codes::USAGE, &m) };
+                let e =
+                    crate::json::Error { file: Some(&name), ..crate::json::Error::new(crate::json::codes::USAGE, &m) };
                 record(json!({ "file": name, "ok": false, "diagnostics": [e.fields()] }));
                 code = code.max(exit::USAGE);
                 continue;
