@@ -141,6 +141,13 @@ codes! {
         E0525 => "division by zero, or a result too large to be a number",
         E0526 => "over a limit of the dry run (commands, simulated time)",
     }
+    "commands (the `--format json` error records of what is not a file's text)" {
+        E0601 => "a command-line value is wrong, or a file cannot be read (exit 2)",
+        E0602 => "the input was read and is wrong at run time: a joint outside its limits, a chain that cannot be built or solved (exit 1)",
+        E0603 => "a line of an `ik --batch` file is not a pose (exit 1)",
+        E0604 => "a command of the teach pendant's line mode was refused",
+        E0605 => "a program's I/O command has no mapping onto the drives (`run`)",
+    }
 }
 
 impl std::fmt::Display for Code {

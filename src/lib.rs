@@ -12,6 +12,7 @@ pub mod exit;
 pub mod export;
 pub mod field_path;
 pub mod fsutil;
+pub mod json;
 pub mod kinematics;
 pub mod program;
 pub mod render;
