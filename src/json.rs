@@ -143,7 +143,7 @@ mod tests {
 
     #[test]
     fn an_error_has_the_full_shape() {
-        let v = Error::new(codes::USAGE, "bad").record();
+        let v = Error::new(crate::codes::Code::E0601.as_str(), "bad").record();
         for k in ["code", "severity", "message", "file", "line", "col", "help"] {
             assert!(v.get(k).is_some(), "{k} missing in {v}");
         }
