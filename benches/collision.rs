@@ -9,20 +9,20 @@
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{black_box, criterion_group, criterion_main, Criterion, SamplingMode, Throughput};
 use modarm::catalog::{default_catalog, Shape};
-use modarm::collision::{distance, CollisionModel, Posed};
+use modarm::collision::{distance, Checker, Posed};
 use modarm::diag::Source;
 use modarm::kinematics::Iso;
 use nalgebra::{Rotation3, Translation3};
 
-fn model(file: &str) -> CollisionModel {
+fn model(file: &str) -> Checker {
     let path = format!("{}/schemes/{file}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).expect("example scheme");
     let catalog = default_catalog();
     let scheme = modarm::scheme::load(&Source::new(path, text), &catalog).expect("valid example");
-    CollisionModel::build(&catalog, &scheme).expect("compiles")
+    Checker::build(&catalog, &scheme).expect("compiles")
 }
 
-fn user(m: &CollisionModel, v: &[f64]) -> Vec<f64> {
+fn user(m: &Checker, v: &[f64]) -> Vec<f64> {
     m.chain.from_user(v)
 }
 

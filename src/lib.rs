@@ -4,11 +4,13 @@
 
 pub mod bus;
 pub mod catalog;
+pub mod cell;
 pub mod cli;
 pub mod collision;
 pub mod diag;
 pub mod exit;
 pub mod fsutil;
+pub mod job;
 pub mod kinematics;
 pub mod program;
 pub mod render;

@@ -254,6 +254,42 @@ fn an_unreadable_uses_file_is_reported_at_the_uses_line() {
 }
 
 #[test]
+fn a_broken_positions_file_is_the_same_located_error_in_every_command() {
+    // check, run, render --program and teach set the program up the same
+    // way: a positions file that cannot be read (here a directory) is
+    // E0523 at the USES line naming it (exit 2), one whose text is wrong
+    // is located in it (exit 1).
+    let dir = tempfile::tempdir().unwrap();
+    let text = "; header\nUSES \"p.positions.ron\"\nCOORD A[1]\nMOVEJ A[1]\n";
+    let prog = write(&dir, "u.prg", text);
+    let gif = dir.path().join("x.gif").display().to_string();
+    let commands = [
+        vec!["check", "schemes/arm6.ron", prog.as_str()],
+        vec!["run", "schemes/arm6.ron", &prog, "--port", "/nonexistent/port"],
+        vec!["render", "schemes/arm6.ron", "--program", &prog, "-o", &gif],
+        vec!["teach", "schemes/arm6.ron", "--program", &prog, "--line"],
+    ];
+    let positions = dir.path().join("p.positions.ron");
+    std::fs::create_dir(&positions).unwrap();
+    for args in &commands {
+        let o = run(args);
+        assert_eq!(o.code, 2, "{args:?}: {}", o.stderr);
+        let want = format!("error[E0523]: {prog}:2:1: cannot read positions file");
+        assert!(o.stderr.contains(&want), "{args:?}: want {want} in\n{}", o.stderr);
+    }
+    std::fs::remove_dir(&positions).unwrap();
+    std::fs::write(&positions, "Positions(scheme: \"arm6\", matrix: [[1]], arrays: {\n  \"A\": [ (joints: [1, 2, nope]) ],\n})\n")
+        .unwrap();
+    let file = positions.display().to_string();
+    for args in &commands {
+        let o = run(args);
+        assert_eq!(o.code, 1, "{args:?}: {}", o.stderr);
+        let want = format!("error[E0106]: {file}:2:26: wrong type: expected float");
+        assert!(o.stderr.contains(&want), "{args:?}: want {want} in\n{}", o.stderr);
+    }
+}
+
+#[test]
 fn input_script_times_are_finite_bounded_and_located() {
     let dir = tempfile::tempdir().unwrap();
     let prog = write(&dir, "w.prg", "WAIT IN 3 ON\n");

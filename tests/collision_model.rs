@@ -4,7 +4,8 @@
 //! and the floor are.
 
 use modarm::catalog::default_catalog;
-use modarm::collision::{Check, CollisionModel, Other};
+use modarm::cell::{Cell, CellError};
+use modarm::collision::{Check, Checker, Other};
 use modarm::diag::Source;
 use modarm::scheme::{load, Scheme};
 
@@ -16,21 +17,21 @@ fn scheme(text: &str) -> Scheme {
     load(&Source::new("test.ron", text.to_string()), &default_catalog()).expect("valid scheme")
 }
 
-fn model(file: &str) -> CollisionModel {
+fn model(file: &str) -> Checker {
     model_of(&scheme(&scheme_text(file)))
 }
 
-fn model_of(s: &Scheme) -> CollisionModel {
-    CollisionModel::build(&default_catalog(), s).expect("compiles")
+fn model_of(s: &Scheme) -> Checker {
+    Checker::build(&default_catalog(), s).expect("compiles")
 }
 
-fn q(m: &CollisionModel, user: &[f64]) -> Vec<f64> {
+fn q(m: &Checker, user: &[f64]) -> Vec<f64> {
     m.chain.from_user(user)
 }
 
 /// The first colliding fraction of the motion `qa` -> `qb` in a plain
 /// pose-by-pose scan of `steps` steps.
-fn first_dense_contact(m: &mut CollisionModel, qa: &[f64], qb: &[f64], steps: usize) -> Option<f64> {
+fn first_dense_contact(m: &mut Checker, qa: &[f64], qb: &[f64], steps: usize) -> Option<f64> {
     (0..=steps).map(|k| k as f64 / steps as f64).find(|s| {
         let qs: Vec<f64> = qa.iter().zip(qb).map(|(x, y)| x + (y - x) * s).collect();
         m.collides(&qs)
@@ -212,17 +213,23 @@ fn allowed_pairs_are_not_reported() {
 
 #[test]
 fn validation_rejects_overlap_and_floor_at_home() {
+    // The home-pose rules are the cell's: loading the scheme alone builds
+    // no collision geometry and accepts it.
     let catalog = default_catalog();
+    let cell = |name: &str, text: String| Cell::load(&Source::new(name, text), catalog.clone());
+    let invalid = |r: Result<Cell, CellError>| match r {
+        Err(CellError::Invalid(report)) => serde_json::to_string(&report.to_json()).unwrap(),
+        other => panic!("not a located problem: {other:?}"),
+    };
     let folded = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 170, 0]");
-    let report = load(&Source::new("folded.ron", folded), &catalog).expect_err("folded home overlaps");
-    let json = serde_json::to_string(&report.to_json()).unwrap();
+    assert!(load(&Source::new("folded.ron", folded.clone()), &catalog).is_ok());
+    let json = invalid(cell("folded.ron", folded));
     assert!(json.contains("E0315"), "{json}");
     let tipped = scheme_text("folding.ron").replace("home: [0, 0, 0, 0]", "home: [0, 170, 0, 0]");
-    let report = load(&Source::new("tipped.ron", tipped), &catalog).expect_err("below the floor");
-    let json = serde_json::to_string(&report.to_json()).unwrap();
+    let json = invalid(cell("tipped.ron", tipped));
     assert!(json.contains("E0316"), "{json}");
     for file in ["folding.ron", "arm5.ron", "arm6.ron", "arm8.ron", "planar3.ron", "scara4.ron"] {
-        assert!(load(&Source::new(file, scheme_text(file)), &catalog).is_ok(), "{file} is valid at home");
+        assert!(cell(file, scheme_text(file)).is_ok(), "{file} is valid at home");
     }
 }
 
@@ -349,4 +356,40 @@ fn swept_checks_never_miss_what_dense_sampling_finds() {
         }
     }
     assert!(hits > 0 && clear > 0, "{hits} motions with contacts, {clear} clear");
+}
+
+#[test]
+fn one_geometry_is_shared_by_threads_with_the_answers_of_one() {
+    // The geometry is immutable: threads share it (Arc) and each poses
+    // into its own checker; the answers are those of a single thread.
+    fn shareable<T: Send + Sync>() {}
+    shareable::<modarm::collision::Geometry>();
+    use rand::{Rng, SeedableRng};
+    use std::sync::Arc;
+    let geometry = Arc::clone(model("arm8.ron").geometry());
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(17);
+    let poses: Vec<Vec<f64>> =
+        (0..400).map(|_| geometry.chain.joints.iter().map(|j| rng.gen_range(j.min..=j.max)).collect()).collect();
+    let answers = |checker: &mut Checker, poses: &[Vec<f64>]| -> Vec<(Vec<modarm::collision::Contact>, bool)> {
+        poses
+            .iter()
+            .zip(poses.iter().skip(1))
+            .map(|(a, b)| (checker.check(a).to_vec(), checker.sweep(a, b, 2.0).collides()))
+            .collect()
+    };
+    let alone = answers(&mut geometry.checker(), &poses);
+    assert!(alone.iter().any(|a| !a.0.is_empty()) && alone.iter().any(|a| a.0.is_empty()), "both kinds of pose");
+    let shared: Vec<_> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                let g = Arc::clone(&geometry);
+                let poses = &poses;
+                s.spawn(move || answers(&mut Checker::new(g), poses))
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().expect("no panic")).collect()
+    });
+    for got in shared {
+        assert_eq!(got, alone);
+    }
 }

@@ -383,7 +383,7 @@ fn accepted_scheme(catalog: &Catalog, scheme: &Scheme) -> Result<(), String> {
     if !tool.translation.vector.iter().all(|v| v.is_finite()) || !tool.rotation.matrix().iter().all(|v| v.is_finite()) {
         return Err(format!("accepted, but the tool at home is not finite: {:?}", tool.translation.vector));
     }
-    let _ = modarm::collision::CollisionModel::new(catalog, scheme, &chain);
+    let _ = modarm::collision::Geometry::new(catalog, scheme, &chain);
     Ok(())
 }
 
@@ -394,9 +394,11 @@ fn check(world: &World, format: Format, seed: &str, bytes: Vec<u8>) -> Result<()
     };
     let text = &*source.text;
     match format {
-        Format::Scheme => match modarm::scheme::load(&source, &world.catalog) {
-            Err(r) => located(&r),
-            Ok(s) => accepted_scheme(&world.catalog, &s),
+        // As the commands load it: a cell, so the home-pose rules run too.
+        Format::Scheme => match modarm::cell::Cell::load(&source, world.catalog.clone()) {
+            Err(modarm::cell::CellError::Invalid(r)) => located(&r),
+            Err(modarm::cell::CellError::Chain(e)) => Err(format!("accepted, then the chain failed unlocated: {e}")),
+            Ok(cell) => accepted_scheme(&cell.catalog, &cell.scheme),
         },
         Format::Catalog => match modarm::catalog::load(&source) {
             Err(r) => located(&r),

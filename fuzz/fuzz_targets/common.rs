@@ -21,6 +21,6 @@ pub fn accepted(catalog: &modarm::catalog::Catalog, scheme: &modarm::scheme::Sch
     if let Ok(chain) = modarm::kinematics::Chain::build(catalog, scheme) {
         let tool = chain.fk_tool(&chain.home());
         assert!(tool.translation.vector.iter().all(|v| v.is_finite()), "accepted, tool at home not finite");
-        let _ = modarm::collision::CollisionModel::new(catalog, scheme, &chain);
+        let _ = modarm::collision::Geometry::new(catalog, scheme, &chain);
     }
 }

@@ -21,7 +21,6 @@ use super::progress::Progress;
 use super::run::Live;
 use super::{Context, Failure};
 use crate::bus::mapping::Mapping;
-use crate::collision::CollisionModel;
 
 #[derive(Debug, Subcommand)]
 pub enum BusCommand {
@@ -318,17 +317,18 @@ fn status(ctx: &Context, p: &PortArgs, scheme: Option<&PathBuf>, up_to: u8) -> R
 }
 
 fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
-    let target = ctx.joints(&chain, Some(&a.joints))?;
+    let cell = ctx.cell(&a.scheme)?;
+    let chain = &cell.chain;
+    let target = ctx.joints(chain, Some(&a.joints))?;
     let settings = settings(a.tolerance)?;
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
-    let mut collision = CollisionModel::new(&catalog, &scheme, &chain);
+    let mut collision = cell.checker();
     // The motion from where the drives are, checked before it starts (a
     // drive that does not answer is left to the executor's preflight).
     let here: Result<Vec<i32>, BusError> = chain.joints.iter().map(|j| d.actual(j.address)).collect();
     if let Ok(counts) = here {
-        let from = Mapping::from_chain(&chain).to_joints(&counts);
+        let from = Mapping::from_chain(chain).to_joints(&counts);
         let sweep = collision.sweep(&from, &target, crate::collision::DEFAULT_RESOLUTION);
         if let Some(first) = sweep.first {
             let what: Vec<String> = first
@@ -353,12 +353,12 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
         dwell: 0.0,
         io: None,
     };
-    let mut ex = Executor::new(&mut d, &chain, interrupt);
+    let mut ex = Executor::new(&mut d, chain, interrupt);
     ex.settings = settings;
-    let mut live = Live { collision, step: false, progress: Progress::new(1, ctx.json()) };
+    let mut live = Live { collision: cell.watch(), step: false, progress: Progress::new(1, ctx.json()) };
     let report = ex.run(&[seg], &mut live);
     live.progress.finish();
-    print_report(ctx, &chain, &report);
+    print_report(ctx, chain, &report);
     Ok(report.exit_code())
 }
 

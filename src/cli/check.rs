@@ -6,55 +6,23 @@ use std::io::{BufRead, Write};
 
 use serde_json::json;
 
-use crate::diag::{Diagnostic, Report, Severity};
+use crate::diag::Severity;
 use crate::exit;
-use crate::program::interp::{Command, Machine, Outcome, Problem, RunSetup, Sink, Summary};
-use crate::program::{codes, CheckEnv};
+use crate::program::interp::{Command, Outcome, Problem, Sink, Summary};
 
 use super::args::CheckArgs;
 use super::{Context, Failure};
 
 pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
-    let source = ctx.read(&a.program)?;
-    let (program, mut diags) = crate::program::parse(&source.text);
-
-    let positions = super::context::read_positions(
-        a.positions.as_deref(),
-        &source,
-        &a.program,
-        program.uses.as_ref(),
-        &scheme,
-        &chain,
-    )?;
-    let same_scheme = positions.matches(&scheme);
-    if !same_scheme {
-        let mut d = Diagnostic::warning(
-            codes::OTHER_SCHEME,
-            format!("the positions were taught on scheme `{}` with another matrix", positions.scheme),
-        )
-        .help(format!(
-            "taught joint values are ignored; their world poses are used on `{}` (matrix {:?}). Re-teach to be sure",
-            scheme.name,
-            crate::scheme::matrix::Matrix::of(&scheme).rows()
-        ));
-        d = match &program.uses {
-            Some((_, span)) => d.at(span.clone()).label("taught on another scheme"),
-            None => d.place("--positions"),
-        };
-        diags.push(d);
-    }
-    let inputs = super::context::read_inputs(a.inputs.as_deref())?;
-    diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
-    let limits = a.limits.limits();
-    diags.extend(crate::program::limits::check(&program, &limits));
-    diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
+    let cell = ctx.cell(&a.scheme)?;
+    let job = ctx.job(&cell, &a.program, a.positions.as_deref(), a.inputs.as_deref(), a.limits.limits())?;
+    let diags = &job.diagnostics;
 
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let warnings = diags.iter().filter(|d| d.severity == Severity::Warning).count() as u64;
     let errors = diags.len() as u64 - warnings;
-    let report = Report::new(source.clone(), diags);
+    let report = job.report();
     if ctx.json() {
         for d in report.to_json() {
             let mut v = serde_json::to_value(&d).expect("json");
@@ -70,18 +38,9 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         return Ok(exit::INVALID);
     }
 
-    let setup = RunSetup {
-        chain: &chain,
-        text: &source.text,
-        positions: Some(&positions),
-        same_scheme,
-        planner: crate::sim::planner(&catalog, &chain, &scheme),
-        inputs: &inputs,
-        limits,
-    };
     let mut summary = {
         let mut sink = Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new() };
-        Machine::new(&program, setup).run(&program, &mut sink)
+        job.run(&mut sink)
     };
     summary.warnings += warnings;
     finish(ctx, &mut out, &summary, true);

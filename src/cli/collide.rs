@@ -1,7 +1,7 @@
 //! `modarm collide`: the collision check of one pose, or of a straight
 //! joint-space motion with `--to`.
 
-use crate::collision::{CollisionModel, SweepReport};
+use crate::collision::SweepReport;
 use crate::exit;
 
 use super::args::CollideArgs;
@@ -11,8 +11,9 @@ use super::{Context, Failure};
 const RESOLUTION: std::ops::RangeInclusive<f64> = 0.01..=100.0;
 
 pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
-    let q0 = ctx.joints(&chain, a.joints.as_deref())?;
+    let cell = ctx.cell(&a.scheme)?;
+    let chain = &cell.chain;
+    let q0 = ctx.joints(chain, a.joints.as_deref())?;
     // Finer than 0.01 mm a sweep takes millions of poses (1e-300 never ends).
     if !(RESOLUTION.contains(&a.resolution)) {
         return Err(Failure::Usage(format!(
@@ -22,9 +23,9 @@ pub fn run(ctx: &Context, a: &CollideArgs) -> Result<u8, Failure> {
             RESOLUTION.end()
         )));
     }
-    let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+    let mut model = cell.checker();
     if let Some(to) = &a.to {
-        let q1 = super::context::joint_values(&chain, Some(to.as_str()), "--to")?;
+        let q1 = super::context::joint_values(chain, Some(to.as_str()), "--to")?;
         let sweep = model.sweep(&q0, &q1, a.resolution);
         let first = sweep.first.as_ref().map(|f| model.report(&f.joints, &f.contacts));
         let report = SweepReport {

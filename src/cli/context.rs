@@ -5,7 +5,9 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use crate::catalog::{self, Catalog};
+use crate::cell::{Cell, CellError};
 use crate::diag::{Report, Source};
+use crate::job::{Job, JobError};
 use crate::exit;
 use crate::kinematics::Chain;
 use crate::scheme::Scheme;
@@ -68,13 +70,34 @@ impl Context {
         }
     }
 
-    /// Loads and validates a scheme, and compiles it into a chain.
-    pub fn scheme(&self, path: &Path) -> Result<(Catalog, Scheme, Chain), Failure> {
+    /// Loads a scheme into a cell: validated (home pose included),
+    /// compiled, its collision geometry built once.
+    pub fn cell(&self, path: &Path) -> Result<Cell, Failure> {
         let catalog = self.catalog()?;
         let source = self.read(path)?;
-        let scheme = crate::scheme::load(&source, &catalog).map_err(|r| Failure::Invalid(Box::new(r)))?;
-        let chain = Chain::build(&catalog, &scheme).map_err(|e| Failure::Wrong(format!("{}: {e}", source.name)))?;
-        Ok((catalog, scheme, chain))
+        Cell::load(&source, catalog).map_err(|e| cell_failure(&source, e))
+    }
+
+    /// Loads and validates a scheme, and compiles it into a chain (a
+    /// cell's parts, for commands that need no collision checks).
+    pub fn scheme(&self, path: &Path) -> Result<(Catalog, Scheme, Chain), Failure> {
+        let cell = self.cell(path)?;
+        Ok((cell.catalog, cell.scheme, cell.chain))
+    }
+
+    /// A program's job on `cell`: the program read from `program`, its
+    /// positions (`--positions` or its `USES`), the `--inputs` script.
+    pub fn job<'c>(
+        &self,
+        cell: &'c Cell,
+        program: &Path,
+        positions: Option<&Path>,
+        inputs: Option<&Path>,
+        limits: crate::program::Limits,
+    ) -> Result<Job<'c>, Failure> {
+        let source = self.read(program)?;
+        let inputs = read_inputs(inputs)?;
+        Job::new(cell, source, program, positions, inputs, limits).map_err(job_failure)
     }
 
     /// Prints diagnostics to stderr (human) or as a JSON array (stdout).
@@ -172,48 +195,22 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
     Ok(q)
 }
 
-/// The positions file of a program, as every command loads it: `--positions`
-/// when given, else the program's `USES "file"` (relative to the program),
-/// else an empty one for the scheme. Checked against the scheme by the
-/// library's one loader: content errors are located in the positions file
-/// (exit 1); an unreadable file is a usage error (exit 2), located at the
-/// `USES` line when the program names it.
-pub fn read_positions(
-    explicit: Option<&Path>,
-    program: &Source,
-    program_path: &Path,
-    uses: Option<&(String, std::ops::Range<usize>)>,
-    scheme: &Scheme,
-    chain: &Chain,
-) -> Result<crate::program::Positions, Failure> {
-    use crate::program::Positions;
-    let Some(path) = Positions::path_for(explicit, program_path, uses.map(|(f, _)| f.as_str())) else {
-        return Ok(Positions::for_scheme(scheme));
-    };
-    let named_at = uses.filter(|_| explicit.is_none()).map(|(_, span)| (program, span.clone()));
-    load_positions(&path, named_at, scheme, chain)
+/// A cell that could not be built, as a failure of the command.
+pub fn cell_failure(source: &Source, e: CellError) -> Failure {
+    match e {
+        CellError::Invalid(r) => Failure::Invalid(r),
+        CellError::Chain(e) => Failure::Wrong(format!("{}: {e}", source.name)),
+    }
 }
 
-/// Loads and checks the positions file at `path` for `scheme`; `named_at`
-/// is the program text that names it, where an unreadable file is reported.
-pub fn load_positions(
-    path: &Path,
-    named_at: Option<(&Source, std::ops::Range<usize>)>,
-    scheme: &Scheme,
-    chain: &Chain,
-) -> Result<crate::program::Positions, Failure> {
-    use crate::program::positions::LoadError;
-    crate::program::Positions::load_for(path, Some((scheme, chain))).map_err(|e| match (e, named_at) {
-        (LoadError::Invalid(r), _) => Failure::Invalid(r),
-        (LoadError::Unreadable(m), Some((program, span))) => {
-            let d = crate::diag::Diagnostic::error(crate::program::codes::POSITIONS_FILE, m)
-                .at(span)
-                .label("named here")
-                .help("check the file name (relative to the program's directory), or give --positions FILE");
-            Failure::UnreadableAt(Box::new(Report::new(program.clone(), vec![d])))
-        }
-        (LoadError::Unreadable(m), None) => Failure::Usage(m),
-    })
+/// A job that could not be set up: located diagnostics (exit 1), an
+/// unreadable positions file (exit 2, located at the `USES` naming it).
+pub fn job_failure(e: JobError) -> Failure {
+    match e {
+        JobError::Invalid(r) => Failure::Invalid(r),
+        JobError::UnreadableAt(r) => Failure::UnreadableAt(r),
+        JobError::Unreadable(m) => Failure::Usage(m),
+    }
 }
 
 /// Reads `--inputs`; without it every awaited input arrives at once.

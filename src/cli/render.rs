@@ -10,12 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::collision::CollisionModel;
-use crate::diag::{Report, Severity};
 use crate::exit;
-use crate::program::inputs::Inputs;
-use crate::program::interp::{Machine, RunSetup};
-use crate::program::CheckEnv;
 use crate::render::gif::GifWriter;
 use crate::render::program::Recorder;
 use crate::render::{self, Arm, Options, RenderError, Shot, View};
@@ -130,13 +125,13 @@ fn render_failure(e: RenderError) -> Failure {
 
 /// Renders one scheme into `out`; returns the picture size.
 fn one(ctx: &Context, path: &Path, joints: Option<&str>, plan: &Plan, out: &Path) -> Result<(u32, u32), Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(path)?;
-    let q = ctx.joints(&chain, joints)?;
-    let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
+    let cell = ctx.cell(path)?;
+    let q = ctx.joints(&cell.chain, joints)?;
+    let arm = Arm { catalog: &cell.catalog, scheme: &cell.scheme, chain: &cell.chain };
     let pm = if plan.assembly {
         render::render_assembly(arm, &plan.opts)
     } else {
-        let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+        let mut model = cell.checker();
         let contacts = model.check(&q).to_vec();
         let lines = render::collide::describe(&model, &contacts);
         for l in &lines {
@@ -246,36 +241,18 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     if !(1..=50).contains(&a.fps) {
         return Err(Failure::Usage(format!("--fps {}: give 1..=50 frames per second", a.fps)));
     }
-    let (catalog, scheme, chain) = ctx.scheme(&a.schemes[0])?;
-    let source = ctx.read(prog)?;
-    let (program, mut diags) = crate::program::parse(&source.text);
-    let positions =
-        super::context::read_positions(a.positions.as_deref(), &source, prog, program.uses.as_ref(), &scheme, &chain)?;
-    let same_scheme = positions.matches(&scheme);
-    let inputs = Inputs::default();
-    diags.extend(crate::program::check(&program, CheckEnv { dof: Some(chain.dof()), positions: Some(&positions) }));
-    let limits = a.limits.limits();
-    diags.extend(crate::program::limits::check(&program, &limits));
-    diags.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
-    let errors = diags.iter().any(|d| d.severity == Severity::Error);
-    let report = Report::new(source.clone(), diags);
-    if errors {
+    let cell = ctx.cell(&a.schemes[0])?;
+    // No inputs script: a picture runs with every input arriving at once.
+    let job = ctx.job(&cell, prog, a.positions.as_deref(), None, a.limits.limits())?;
+    let (source, report) = (&job.source, job.report());
+    if job.has_errors() {
         return Err(Failure::Invalid(Box::new(report)));
     }
     if !report.items.is_empty() {
         eprint!("{}", report.render(ctx.color));
     }
-    let setup = RunSetup {
-        chain: &chain,
-        text: &source.text,
-        positions: Some(&positions),
-        same_scheme,
-        planner: crate::sim::planner(&catalog, &chain, &scheme),
-        inputs: &inputs,
-        limits,
-    };
     let mut rec = Recorder::default();
-    let summary = Machine::new(&program, setup).run(&program, &mut rec);
+    let summary = job.run(&mut rec);
     for p in rec.problems.iter().filter(|p| p.kind != "limit") {
         eprintln!("warning: {}:{}:{}: {} ({})", source.name, p.line, p.col, p.message, p.kind);
     }
@@ -290,8 +267,8 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
             source.name, hit.line, hit.col, hit.limit
         )));
     }
-    let arm = Arm { catalog: &catalog, scheme: &scheme, chain: &chain };
-    let mut model = CollisionModel::new(&catalog, &scheme, &chain);
+    let arm = Arm { catalog: &cell.catalog, scheme: &cell.scheme, chain: &cell.chain };
+    let mut model = cell.checker();
     if let Some(n) = a.line {
         let Some(q) = rec.line_end.get(&n).cloned() else {
             let mut ran: Vec<usize> = rec.line_end.keys().copied().collect();

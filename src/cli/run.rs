@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::bus::executor::{Executor, IoStep, Monitor, Segment, Waypoint};
-use crate::collision::CollisionModel;
-use crate::diag::{Report, Severity};
+use crate::collision::Watch;
+use crate::diag::Severity;
 use crate::exit;
 use crate::kinematics::{Chain, Frames};
 use crate::program::interp::{Command, IoEvent, Outcome, Problem, Sink};
@@ -53,41 +53,19 @@ pub struct RunArgs {
 const KEEP: f64 = 0.1;
 
 pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let cell = ctx.cell(&a.scheme)?;
     let settings = super::bus::settings(a.tolerance)?;
-    let source = ctx.read(&a.program)?;
-    let (program, _) = crate::program::parse(&source.text);
-    let positions = super::context::read_positions(
-        a.positions.as_deref(),
-        &source,
-        &a.program,
-        program.uses.as_ref(),
-        &scheme,
-        &chain,
-    )?;
-
-    let inputs = super::context::read_inputs(a.inputs.as_deref())?;
+    let job = ctx.job(&cell, &a.program, a.positions.as_deref(), a.inputs.as_deref(), a.limits.limits())?;
+    let chain = &cell.chain;
+    if job.has_errors() {
+        ctx.print_report(&job.report());
+        eprintln!("not started: the program has errors (no drive was addressed)");
+        return Ok(exit::INVALID);
+    }
 
     // The dry run, recorded.
-    let mut rec = Recorder::new(&chain, &scheme.io);
-    let summary = match crate::program::dry_run(
-        &source.text,
-        &catalog,
-        &chain,
-        &scheme,
-        &positions,
-        &inputs,
-        a.limits.limits(),
-        &mut rec,
-    ) {
-        Ok(s) => s,
-        Err(diags) => {
-            let report = Report::new(source.clone(), diags);
-            ctx.print_report(&report);
-            eprintln!("not started: the program has errors (no drive was addressed)");
-            return Ok(exit::INVALID);
-        }
-    };
+    let mut rec = Recorder::new(chain, &cell.scheme.io);
+    let summary = job.run(&mut rec);
     let errors: Vec<&Problem> = rec.problems.iter().filter(|p| p.severity == Severity::Error).collect();
     if !errors.is_empty() || summary.problems > 0 || summary.aborted {
         for p in &errors {
@@ -112,11 +90,11 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
-    let mut ex = Executor::new(&mut d, &chain, interrupt);
+    let mut ex = Executor::new(&mut d, chain, interrupt);
     ex.settings = settings;
     ex.expect_start = rec.start.clone();
     let mut monitor = Live {
-        collision: CollisionModel::new(&catalog, &scheme, &chain),
+        collision: cell.watch(),
         step: a.step,
         progress: Progress::new(rec.segments.len(), a.step || ctx.json()),
     };
@@ -124,14 +102,14 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
     eprintln!("running {} ({motions} motions, planned {:.2} s)", a.program.display(), summary.cycle_time);
     let report = ex.run(&rec.segments, &mut monitor);
     monitor.progress.finish();
-    print_report(ctx, &chain, &report);
+    print_report(ctx, chain, &report);
     Ok(report.exit_code())
 }
 
 /// Watches the run: shapes and centres at every poll, the paper's display
 /// of the running line, step mode.
 pub(crate) struct Live {
-    pub(crate) collision: CollisionModel,
+    pub(crate) collision: Watch,
     pub(crate) step: bool,
     pub(crate) progress: Progress,
 }
@@ -152,9 +130,7 @@ impl Monitor for Live {
     }
 
     fn check(&mut self, q: &[f64], _frames: &Frames) -> Option<String> {
-        let contacts = self.collision.check(q).to_vec();
-        let hit = contacts.into_iter().find(|c| self.collision.is_collision(c));
-        hit.map(|c| format!("collision: {}", self.collision.record(&c).line()))
+        self.collision.collision(q).map(|r| format!("collision: {}", r.line()))
     }
 
     fn progress(&mut self, index: usize, _segment: &Segment, fraction: f64) {

@@ -77,7 +77,8 @@ fn default_positions(a: &TeachArgs, uses: Option<&str>) -> PathBuf {
 }
 
 pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
-    let (catalog, scheme, chain) = ctx.scheme(&a.scheme)?;
+    let cell = ctx.cell(&a.scheme)?;
+    let chain = cell.chain.clone();
     let (declared, uses) = match &a.program {
         None => (Vec::new(), None),
         Some(p) => {
@@ -97,19 +98,20 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
                 // Warnings only: stdout stays the pendant's.
                 eprint!("{}", report.render(ctx.color));
             }
-            (program_arrays(&program), program.uses.map(|(f, _)| f))
+            (program_arrays(&program), program.uses.map(|u| (src, u)))
         }
     };
     if a.program.is_some() && declared.is_empty() {
         eprintln!("note: the program declares no COORD arrays; `coord NAME` creates one");
     }
-    let path = default_positions(a, uses.as_deref());
+    let path = default_positions(a, uses.as_ref().map(|(_, (f, _))| f.as_str()));
     if path.exists() {
-        // The same checks and reports as check, run and render.
-        super::context::load_positions(&path, None, &scheme, &chain)?;
+        // The same checks and reports as check, run and render: an
+        // unreadable file the program names is located at its `USES`.
+        let named_at = uses.as_ref().filter(|_| a.positions.is_none()).map(|(src, (_, span))| (src, span.clone()));
+        crate::job::load_positions(&cell, &path, named_at).map_err(super::context::job_failure)?;
     }
-    let mut pendant =
-        Pendant::new(catalog, scheme, chain.clone(), declared, Some(path.clone())).map_err(|e| Failure::Usage(e.0))?;
+    let mut pendant = Pendant::from_cell(cell, declared, Some(path.clone())).map_err(|e| Failure::Usage(e.0))?;
     if a.joints.is_some() {
         let q = ctx.joints(&chain, a.joints.as_deref())?;
         pendant.set_q(q).map_err(|e| Failure::Wrong(e.0))?;
@@ -132,8 +134,8 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
             trace: None,
         };
         let driver = super::bus::open(&pa)?;
-        let model = crate::collision::CollisionModel::new(&pendant.catalog, &pendant.scheme, &chain);
-        let drives = BusDrives::new(driver, chain, model, port.clone());
+        let watch = crate::collision::Watch::new(pendant.geometry().clone());
+        let drives = BusDrives::new(driver, chain, watch, port.clone());
         if let Err(e) = pendant.attach(Box::new(drives)) {
             eprintln!("error: {e}");
             return Ok(exit::BUS);

@@ -168,18 +168,18 @@ mod tests {
     use super::*;
     use crate::catalog::default_catalog;
     use crate::collision::model::joint_frames;
-    use crate::collision::CollisionModel;
+    use crate::collision::Checker;
     use crate::kinematics::testing::example_schemes;
     use crate::kinematics::Iso;
     use rand::{Rng, SeedableRng};
 
     /// Every point pair the models check (centres, group sphere centres),
     /// with the frames that carry them and the least gap that counts.
-    fn point_pairs(m: &CollisionModel) -> Vec<(Anchored, Anchored, f64)> {
+    fn point_pairs(m: &Checker) -> Vec<(Anchored, Anchored, f64)> {
         let mut out = Vec::new();
         let c = &m.centres;
-        for i in 0..c.x.len() {
-            for j in c.start[i]..c.x.len() {
+        for i in 0..c.len() {
+            for j in c.start[i]..c.len() {
                 out.push((m.centre_local[i], m.centre_local[j], m.min_centre_distance));
             }
         }
@@ -192,7 +192,7 @@ mod tests {
 
     /// Joint values over the whole turn of every revolute joint and the
     /// widened travel of every slide.
-    fn any_q(m: &CollisionModel, rng: &mut impl Rng) -> Vec<f64> {
+    fn any_q(m: &Checker, rng: &mut impl Rng) -> Vec<f64> {
         (0..m.chain.dof())
             .map(|j| match m.chain.kinds[j] {
                 JointKind::Revolute => rng.gen_range(-PI..PI),
@@ -209,7 +209,7 @@ mod tests {
         let mut rng = rand::rngs::SmallRng::seed_from_u64(11);
         let mut proved = [0; MAX_JOINTS + 1];
         for scheme in example_schemes() {
-            let m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let m = Checker::build(&default_catalog(), &scheme).expect("compiles");
             let pairs = point_pairs(&m);
             let mut least = vec![f64::INFINITY; pairs.len()];
             let mut frames = vec![Iso::identity(); m.chain.dof() + 1];
@@ -249,7 +249,7 @@ mod tests {
         // sampled least distance is proved, one just above is not.
         let mut checked = 0;
         for scheme in example_schemes() {
-            let m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let m = Checker::build(&default_catalog(), &scheme).expect("compiles");
             for (pa, pb, _) in point_pairs(&m) {
                 let (a, b) = if pa.0 <= pb.0 { (pa, pb) } else { (pb, pa) };
                 if b.0 != a.0 + 1 {
@@ -279,7 +279,7 @@ mod tests {
 
     #[test]
     fn rigid_pairs_are_apart_when_clear() {
-        let m = CollisionModel::build(&default_catalog(), &example_schemes()[0]).expect("compiles");
+        let m = Checker::build(&default_catalog(), &example_schemes()[0]).expect("compiles");
         let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0));
         assert!(always_apart(&m.chain, (2, a), (2, b), 99.0));
         assert!(!always_apart(&m.chain, (2, a), (2, b), 100.0));

@@ -17,7 +17,7 @@ use nalgebra::Point3;
 use crate::kinematics::Iso;
 use wide::{f32x4, CmpLt};
 
-use super::model::CollisionModel;
+use super::model::Checker;
 use super::report::{Check, Contact, Member, Other};
 
 /// Centres per screening block.
@@ -31,12 +31,10 @@ const LANES: usize = 4;
 /// check finds below the minimum always trips the screen.
 const SCREEN_SLACK: f64 = 1e-5;
 
-/// World coordinates of the centres, structure-of-arrays.
+/// Which centre pairs the paper's check counts and how the screen tiles
+/// them: fixed per scheme, part of the shared geometry.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Centres {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
     /// For centre i, the first later centre of a non-adjacent module.
     pub start: Vec<usize>,
     /// Extra pairs (i < j) the scheme allows.
@@ -44,13 +42,23 @@ pub(crate) struct Centres {
     /// The pairs (i < j) that may come below the minimum: checked, and
     /// not proved apart.
     pub pairs: Vec<(usize, usize)>,
-    /// The screen: single-precision coordinates in blocks of four
-    /// centres, and the block pairs with pairs to screen (see `Tile`).
-    blocks: Vec<Block>,
+    /// The screen: the block pairs with pairs to screen (see `Tile`), and
+    /// the blocks before any pose (centres fixed to the world in place).
     tiles: Vec<Tile>,
+    blocks: Vec<Block>,
     /// The centres a pose moves, by carrying joint frame.
     carriers: Vec<Carrier>,
     carried: Vec<Carried>,
+}
+
+/// A checker's posed centres: world coordinates structure-of-arrays
+/// (exact), and single-precision blocks of four for the screen.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PosedCentres {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    blocks: Vec<Block>,
 }
 
 /// Two blocks `a <= b` screened against each other: the 16 pairs are
@@ -199,9 +207,6 @@ impl Centres {
             }
         }
         Centres {
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            z: vec![0.0; n],
             start,
             allowed,
             pairs,
@@ -212,10 +217,21 @@ impl Centres {
         }
     }
 
-    /// Poses the carried centres for the screen, for joint frames
-    /// `joint`.
+    /// Number of centres.
+    pub(crate) fn len(&self) -> usize {
+        self.start.len()
+    }
+
+    /// Buffers to pose these centres into.
+    pub(crate) fn posed(&self) -> PosedCentres {
+        let n = self.len();
+        PosedCentres { x: vec![0.0; n], y: vec![0.0; n], z: vec![0.0; n], blocks: self.blocks.clone() }
+    }
+
+    /// Poses the carried centres for the screen into `blocks`, for joint
+    /// frames `joint`.
     #[inline]
-    fn screen_centres(&mut self, joint: &[Iso]) {
+    fn screen_centres(&self, joint: &[Iso], blocks: &mut [Block]) {
         for g in &self.carriers {
             // Columns of the rotation (stored column after column), then
             // the translation; the fourth lane is whatever comes next, as
@@ -228,7 +244,7 @@ impl Centres {
             let c3 = lanes(t[0], t[1], t[2], t[2]);
             for c in &self.carried[g.centres.clone()] {
                 let p = c0 * c.at[0] + c1 * c.at[1] + c2 * c.at[2] + c3;
-                screen_at(&mut self.blocks, c.centre, p);
+                screen_at(blocks, c.centre, p);
             }
         }
     }
@@ -236,10 +252,10 @@ impl Centres {
     /// The screen at the posed centres: whether some checked pair may be
     /// closer than the minimum (never false when one is).
     #[inline]
-    fn may_be_below(&self) -> bool {
+    fn may_be_below(&self, blocks: &[Block]) -> bool {
         let mut hits = f32x4::ZERO;
         for t in &self.tiles {
-            let (a, b) = (&self.blocks[t.a], &self.blocks[t.b]);
+            let (a, b) = (&blocks[t.a], &blocks[t.b]);
             let (ax, ay, az) = (f32x4::new(a.x), f32x4::new(a.y), f32x4::new(a.z));
             let (mut bx, mut by, mut bz) = (b.x, b.y, b.z);
             for lim in &t.limits {
@@ -251,14 +267,15 @@ impl Centres {
         hits.any()
     }
 
-    /// How many checked pairs with centre `i` are closer than `sqrt(min2)`.
+    /// How many checked pairs with centre `i` at `at` are closer than
+    /// `sqrt(min2)`.
     #[inline]
-    fn count_below(&self, i: usize, min2: f64) -> usize {
-        let (px, py, pz) = (self.x[i], self.y[i], self.z[i]);
+    fn count_below(&self, at: &PosedCentres, i: usize, min2: f64) -> usize {
+        let (px, py, pz) = (at.x[i], at.y[i], at.z[i]);
         let s = self.start[i];
-        let n = self.x.len();
+        let n = at.x.len();
         // Equal-length slices: no bounds checks, so the loop vectorises.
-        let (xs, ys, zs) = (&self.x[s..n], &self.y[s..n], &self.z[s..n]);
+        let (xs, ys, zs) = (&at.x[s..n], &at.y[s..n], &at.z[s..n]);
         let mut count = 0u64;
         for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
             let (dx, dy, dz) = (x - px, y - py, z - pz);
@@ -268,7 +285,7 @@ impl Centres {
     }
 }
 
-impl CollisionModel {
+impl Checker {
     /// The paper's check alone at joint values `q` (rad / mm): every
     /// checked centre pair closer than the minimum centre distance.
     pub fn centre_check(&mut self, q: &[f64]) -> &[Contact] {
@@ -286,26 +303,26 @@ impl CollisionModel {
             return true;
         }
         self.pose_centres();
-        let c = &self.centres;
-        (0..c.x.len()).all(|i| c.count_below(i, min2) == 0 || self.only_allowed_below(i, min2))
+        let (c, at) = (&self.centres, &self.centre_at);
+        (0..c.len()).all(|i| c.count_below(at, i, min2) == 0 || self.only_allowed_below(i, min2))
     }
 
     fn only_allowed_below(&self, i: usize, min2: f64) -> bool {
         let c = &self.centres;
-        (c.start[i]..c.x.len()).all(|j| self.centre_d2(i, j) >= min2 || c.allowed.contains(&(i, j)))
+        (c.start[i]..c.len()).all(|j| self.centre_d2(i, j) >= min2 || c.allowed.contains(&(i, j)))
     }
 
     #[inline]
     fn centre_d2(&self, i: usize, j: usize) -> f64 {
-        let c = &self.centres;
+        let c = &self.centre_at;
         let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
         dx * dx + dy * dy + dz * dz
     }
 
     /// World positions of the centres for the current frames.
     pub(crate) fn pose_centres(&mut self) {
-        let c = &mut self.centres;
-        for (k, (anchor, at)) in self.centre_local.iter().enumerate() {
+        let c = &mut self.centre_at;
+        for (k, (anchor, at)) in self.geo.centre_local.iter().enumerate() {
             let p = self.joint[*anchor] * at;
             (c.x[k], c.y[k], c.z[k]) = (p.x, p.y, p.z);
         }
@@ -315,14 +332,15 @@ impl CollisionModel {
     /// be closer than the minimum (never false when one is).
     #[inline]
     fn screen(&mut self) -> bool {
-        self.centres.screen_centres(&self.joint);
-        self.centres.may_be_below()
+        let c = &self.geo.centres;
+        c.screen_centres(&self.joint, &mut self.centre_at.blocks);
+        c.may_be_below(&self.centre_at.blocks)
     }
 
     /// World position of centre `k`, exact once `pose_centres` ran: for
     /// a contact just found, or in listings (a clean screen poses none).
     pub(crate) fn centre_point(&self, k: usize) -> [f64; 3] {
-        [self.centres.x[k], self.centres.y[k], self.centres.z[k]]
+        [self.centre_at.x[k], self.centre_at.y[k], self.centre_at.z[k]]
     }
 
     /// Appends the centre contacts for the current frames.
@@ -332,13 +350,14 @@ impl CollisionModel {
             return;
         }
         self.pose_centres();
-        for i in 0..self.centres.x.len() {
-            if self.centres.count_below(i, min2) == 0 {
+        let n = self.geo.centres.len();
+        for i in 0..n {
+            if self.geo.centres.count_below(&self.centre_at, i, min2) == 0 {
                 continue;
             }
-            for j in self.centres.start[i]..self.centres.x.len() {
+            for j in self.geo.centres.start[i]..n {
                 let d2 = self.centre_d2(i, j);
-                if d2 < min2 && !self.centres.allowed.contains(&(i, j)) {
+                if d2 < min2 && !self.geo.centres.allowed.contains(&(i, j)) {
                     let c = self.centre_contact(i, j, d2.sqrt());
                     self.contacts.push(c);
                 }
@@ -360,9 +379,10 @@ impl CollisionModel {
 
     /// Every checked centre pair with its distance (for listings).
     pub(crate) fn all_centre_distances(&self, out: &mut Vec<Contact>) {
-        for i in 0..self.centres.x.len() {
-            for j in self.centres.start[i]..self.centres.x.len() {
-                if !self.centres.allowed.contains(&(i, j)) {
+        let c = &self.centres;
+        for i in 0..c.len() {
+            for j in c.start[i]..c.len() {
+                if !c.allowed.contains(&(i, j)) {
                     out.push(self.centre_contact(i, j, self.centre_d2(i, j).sqrt()));
                 }
             }
@@ -374,7 +394,7 @@ impl CollisionModel {
 mod tests {
     use super::*;
     use crate::catalog::default_catalog;
-    use crate::collision::CollisionModel;
+    use crate::collision::Checker;
     use crate::kinematics::testing::{example_schemes, random_q};
     use crate::kinematics::{Frames, Iso};
     use rand::SeedableRng;
@@ -389,9 +409,10 @@ mod tests {
         let a = Point3::new(100.0, -50.0, 30.0);
         let b = f1 * a + Vector3::new(0.36, -0.48, 0.8) * gap;
         let local = [(1, a), (2, f2.inverse() * b)];
-        let mut c = Centres::new(&[0, 2], &local, &[], &|_, _| false, min, far + 500.0);
-        c.screen_centres(&[Iso::identity(), f1, f2]);
-        c.may_be_below()
+        let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, min, far + 500.0);
+        let mut at = c.posed();
+        c.screen_centres(&[Iso::identity(), f1, f2], &mut at.blocks);
+        c.may_be_below(&at.blocks)
     }
 
     #[test]
@@ -440,17 +461,17 @@ mod tests {
         let local = [(0, a), (0, b)];
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| true, 70.0, 100.0);
         assert!(c.tiles.is_empty() && c.pairs.is_empty());
-        assert!(!c.may_be_below());
+        assert!(!c.may_be_below(&c.blocks));
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, 70.0, 100.0);
         assert_eq!((c.tiles.len(), c.pairs.as_slice()), (1, &[(0, 1)][..]));
-        assert!(c.may_be_below());
+        assert!(c.may_be_below(&c.blocks));
     }
 
     #[test]
     fn no_centre_ever_lies_beyond_the_screens_bound() {
         let mut rng = rand::rngs::SmallRng::seed_from_u64(3);
         for scheme in example_schemes() {
-            let m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let m = Checker::build(&default_catalog(), &scheme).expect("compiles");
             let mut frames = Frames::new(&m.chain);
             for _ in 0..2000 {
                 m.chain.fk_all(&random_q(&m.chain, &mut rng), &mut frames);

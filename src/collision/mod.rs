@@ -5,7 +5,6 @@
 mod apart;
 mod centre;
 pub mod distance;
-pub mod home;
 pub mod shapes;
 
 pub use distance::{distance, distance_lower_bound, distance_within, Separation};
@@ -13,7 +12,9 @@ pub use shapes::Posed;
 pub mod model;
 pub mod report;
 pub mod swept;
+mod watch;
 
-pub use model::{checked_pair, BodyDef, CollisionModel, ObstacleDef, FLOOR_TOLERANCE};
+pub use model::{checked_pair, BodyDef, Checker, Geometry, ObstacleDef, FLOOR_TOLERANCE};
 pub use report::{Check, Contact, ContactRecord, Member, Other, PoseReport, Side, SweepReport};
 pub use swept::{FirstContact, Sweep, DEFAULT_RESOLUTION};
+pub use watch::Watch;

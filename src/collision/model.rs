@@ -7,6 +7,7 @@
 //! computed for body pairs whose spheres come closer than the clearance.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use nalgebra::{Point3, Vector3};
 
@@ -63,9 +64,12 @@ pub struct ObstacleDef {
     pub(crate) bound: (Point3<f64>, f64),
 }
 
-/// The collision model of a scheme. See the module notes.
-#[derive(Debug, Clone)]
-pub struct CollisionModel {
+/// The static collision geometry of a scheme: bodies, pairs, proofs,
+/// bounds and obstacles, built once and never changed, so one geometry is
+/// shared by every checker, thread and tool (`Arc<Geometry>`). See the
+/// module notes.
+#[derive(Debug)]
+pub struct Geometry {
     pub chain: Chain,
     pub bodies: Vec<BodyDef>,
     pub obstacles: Vec<ObstacleDef>,
@@ -83,13 +87,25 @@ pub struct CollisionModel {
     /// Per near pair: the distance between the group centres below which
     /// the bounding spheres come within the clearance.
     pub(crate) near_reach: Vec<f64>,
-    /// The paper's check: centre positions and which pairs count.
+    /// The paper's check: which centre pairs count, and the screen's tiles.
     pub(crate) centres: super::centre::Centres,
     /// Groups checked against the floor (the base stands on it).
     pub(crate) floor_groups: Vec<usize>,
     type_names: Vec<String>,
     /// Centres of the paper's check: carrying joint frame, point in it.
     pub(crate) centre_local: Vec<(usize, Point3<f64>)>,
+    /// Swept-check bounds: per joint the motion of a point per unit of
+    /// joint motion; per group / centre the last joint that moves it.
+    pub(crate) reach: super::swept::Reach,
+}
+
+/// A collision checker: a shared [`Geometry`] and the buffers one user
+/// poses into (checks, sweeps, the centre screen). Cheap to make from a
+/// geometry; one per thread or tool. Reads of the geometry go through
+/// `Deref` (`checker.chain`, `checker.record(..)`).
+#[derive(Debug, Clone)]
+pub struct Checker {
+    pub(crate) geo: Arc<Geometry>,
     // Per-check buffers: the joint frames ([0] the world).
     pub(crate) joint: Vec<Iso>,
     pub(crate) group_c: Vec<Point3<f64>>,
@@ -100,9 +116,8 @@ pub struct CollisionModel {
     pub(crate) posed_gen: Vec<u32>,
     pub(crate) generation: u32,
     pub(crate) contacts: Vec<Contact>,
-    /// Swept-check bounds: per joint the motion of a point per unit of
-    /// joint motion; per group / centre the last joint that moves it.
-    pub(crate) reach: super::swept::Reach,
+    /// The centres posed: exact (f64) and for the screen (f32 blocks).
+    pub(crate) centre_at: super::centre::PosedCentres,
     pub(crate) sweep_pref: Vec<f64>,
     pub(crate) sweep_items: Vec<super::swept::Item>,
     /// Per pose of a sweep: each revolute joint's axis (origin and
@@ -116,6 +131,20 @@ pub struct CollisionModel {
     pub(crate) moving: super::swept::Moving,
 }
 
+// Shared across threads and tools: the geometry must stay `Send + Sync`.
+const _: fn() = || {
+    fn shareable<T: Send + Sync>() {}
+    shareable::<Geometry>();
+};
+
+impl std::ops::Deref for Checker {
+    type Target = Geometry;
+    #[inline]
+    fn deref(&self) -> &Geometry {
+        &self.geo
+    }
+}
+
 /// Whether modules `a` and `b` (module numbers, base 0) are checked
 /// against each other: not the same, not parent and child, not allowed.
 pub fn checked_pair(a: usize, b: usize, allowed: &[(usize, usize)]) -> bool {
@@ -123,10 +152,10 @@ pub fn checked_pair(a: usize, b: usize, allowed: &[(usize, usize)]) -> bool {
     hi > lo + 1 && !allowed.iter().any(|&(x, y)| (x == lo && y == hi) || (x == hi && y == lo))
 }
 
-impl CollisionModel {
-    /// Builds the model of `scheme` (compiled as `chain`) with `catalog`'s
-    /// bodies.
-    pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> CollisionModel {
+impl Geometry {
+    /// Builds the geometry of `scheme` (compiled as `chain`) with
+    /// `catalog`'s bodies.
+    pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> Geometry {
         // Everything rides on the frame of the last joint before it: the
         // constant transform from that frame to the part's is folded into
         // the shapes once, so FK only computes the joint frames.
@@ -214,7 +243,6 @@ impl CollisionModel {
         }
         let centre_modules: Vec<usize> = chain.centres.iter().map(|c| c.module).collect();
         let reach = super::swept::Reach::new(chain, &groups);
-        let (per_joint, items) = (reach.arm.len(), reach.last.len());
         let min = scheme.collision.min_centre_distance;
         let apart = |i: usize, j: usize| always_apart(chain, centre_local[i], centre_local[j], min);
         let centres =
@@ -230,30 +258,13 @@ impl CollisionModel {
                 bound: local_bound(&o.shape),
             })
             .collect();
-        let n = bodies.len();
-        let dummy = Posed::Sphere { c: Point3::origin(), r: 0.0 };
-        CollisionModel {
+        Geometry {
             reach,
-            sweep_pref: Vec::new(),
-            sweep_items: Vec::new(),
-            axes: vec![None; chain.dof()],
-            rate_pref: vec![0.0; per_joint],
-            turn_pref: vec![0.0; per_joint],
-            rate_gen: vec![0; items],
-            moving: Default::default(),
-            joint: vec![Iso::identity(); chain.dof() + 1],
             centre_local,
             chain: chain.clone(),
             obstacles,
             clearance: scheme.collision.clearance,
             min_centre_distance: scheme.collision.min_centre_distance,
-            group_c: vec![Point3::origin(); groups.len()],
-            body_c: vec![Point3::origin(); n],
-            body_c_gen: vec![0; n],
-            posed: vec![dummy; n],
-            posed_gen: vec![0; n],
-            generation: 0,
-            contacts: Vec::with_capacity(16),
             bodies,
             groups,
             group_pairs,
@@ -265,10 +276,10 @@ impl CollisionModel {
         }
     }
 
-    /// Builds the chain and the model from a validated scheme.
-    pub fn build(catalog: &Catalog, scheme: &Scheme) -> Result<CollisionModel, crate::kinematics::BuildError> {
+    /// Builds the chain and the geometry from a validated scheme.
+    pub fn build(catalog: &Catalog, scheme: &Scheme) -> Result<Geometry, crate::kinematics::BuildError> {
         let chain = Chain::build(catalog, scheme)?;
-        Ok(CollisionModel::new(catalog, scheme, &chain))
+        Ok(Geometry::new(catalog, scheme, &chain))
     }
 
     /// Number of module body pairs the shape check covers (those not
@@ -282,6 +293,56 @@ impl CollisionModel {
         self.type_names.get(m).map_or("?", String::as_str)
     }
 
+    pub(crate) fn member(&self, b: usize) -> Member {
+        let m = self.bodies[b].module;
+        Member { module: m, type_id: self.chain.modules[m].type_id, item: b }
+    }
+
+    /// A checker with its own buffers on this geometry.
+    pub fn checker(self: &Arc<Self>) -> Checker {
+        Checker::new(Arc::clone(self))
+    }
+}
+
+impl Checker {
+    /// A checker on `geometry`, with buffers sized for it.
+    pub fn new(geometry: Arc<Geometry>) -> Checker {
+        let g = &geometry;
+        let n = g.bodies.len();
+        let dummy = Posed::Sphere { c: Point3::origin(), r: 0.0 };
+        let (per_joint, items) = (g.reach.arm.len(), g.reach.last.len());
+        Checker {
+            sweep_pref: Vec::new(),
+            sweep_items: Vec::new(),
+            axes: vec![None; g.chain.dof()],
+            rate_pref: vec![0.0; per_joint],
+            turn_pref: vec![0.0; per_joint],
+            rate_gen: vec![0; items],
+            moving: Default::default(),
+            joint: vec![Iso::identity(); g.chain.dof() + 1],
+            group_c: vec![Point3::origin(); g.groups.len()],
+            body_c: vec![Point3::origin(); n],
+            body_c_gen: vec![0; n],
+            posed: vec![dummy; n],
+            posed_gen: vec![0; n],
+            generation: 0,
+            contacts: Vec::with_capacity(16),
+            centre_at: g.centres.posed(),
+            geo: geometry,
+        }
+    }
+
+    /// The chain and a checker on a geometry of its own, from a validated
+    /// scheme (for one-off uses and tests; a cell shares one geometry).
+    pub fn build(catalog: &Catalog, scheme: &Scheme) -> Result<Checker, crate::kinematics::BuildError> {
+        Ok(Checker::new(Arc::new(Geometry::build(catalog, scheme)?)))
+    }
+
+    /// The shared geometry.
+    pub fn geometry(&self) -> &Arc<Geometry> {
+        &self.geo
+    }
+
     /// Every contact at joint values `q` (rad / mm): centre pairs below the
     /// minimum centre distance, body pairs and obstacles closer than the
     /// clearance, bodies below the floor. Empty = clean. Does not allocate
@@ -291,7 +352,7 @@ impl CollisionModel {
         self.check_posed()
     }
 
-    /// Whether `q` collides (same rules as [`CollisionModel::check`]).
+    /// Whether `q` collides (same rules as [`Checker::check`]).
     pub fn collides(&mut self, q: &[f64]) -> bool {
         !self.check(q).is_empty()
     }
@@ -299,7 +360,7 @@ impl CollisionModel {
     /// The joint frames for `q` (rad / mm), nothing else.
     #[inline]
     pub(crate) fn fk(&mut self, q: &[f64]) {
-        joint_frames(&self.chain, q, &mut self.joint);
+        joint_frames(&self.geo.chain, q, &mut self.joint);
     }
 
     /// Starts a new pose: group centres in world coordinates.
@@ -311,7 +372,7 @@ impl CollisionModel {
             self.rate_gen.fill(0);
             self.generation = 1;
         }
-        for (g, grp) in self.groups.iter().enumerate() {
+        for (g, grp) in self.geo.groups.iter().enumerate() {
             self.group_c[g] = self.joint[grp.anchor] * grp.c;
         }
     }
@@ -321,7 +382,7 @@ impl CollisionModel {
     /// come first and need no more.
     #[inline]
     pub(crate) fn pose_pair_centres(&mut self, ga: usize, gb: usize) -> (Range<usize>, Range<usize>) {
-        let (ra, rb) = (self.groups[ga].bodies.clone(), self.groups[gb].bodies.clone());
+        let (ra, rb) = (self.geo.groups[ga].bodies.clone(), self.geo.groups[gb].bodies.clone());
         for b in ra.clone() {
             self.body_centre(b);
         }
@@ -335,7 +396,7 @@ impl CollisionModel {
     #[inline]
     pub(crate) fn body_centre(&mut self, b: usize) -> Point3<f64> {
         if self.body_c_gen[b] != self.generation {
-            let body = &self.bodies[b];
+            let body = &self.geo.bodies[b];
             self.body_c[b] = self.joint[body.anchor] * body.c;
             self.body_c_gen[b] = self.generation;
         }
@@ -346,31 +407,26 @@ impl CollisionModel {
     /// centres are posed.
     #[inline]
     pub(crate) fn posed_body_gap(&self, a: usize, b: usize) -> f64 {
-        (self.body_c[b] - self.body_c[a]).norm() - self.bodies[a].bound.1 - self.bodies[b].bound.1
+        (self.body_c[b] - self.body_c[a]).norm() - self.geo.bodies[a].bound.1 - self.geo.bodies[b].bound.1
     }
 
     /// Poses body `b`'s shape for the current frames once per pose.
     #[inline]
     pub(crate) fn pose_body(&mut self, b: usize) {
         if self.posed_gen[b] != self.generation {
-            let body = &self.bodies[b];
+            let body = &self.geo.bodies[b];
             self.posed[b] = body.local.transformed(&self.joint[body.anchor]);
             self.posed_gen[b] = self.generation;
         }
-    }
-
-    pub(crate) fn member(&self, b: usize) -> Member {
-        let m = self.bodies[b].module;
-        Member { module: m, type_id: self.chain.modules[m].type_id, item: b }
     }
 
     fn check_posed(&mut self) -> &[Contact] {
         self.contacts.clear();
         self.begin();
         self.centre_contacts();
-        let clearance = self.clearance;
-        for p in 0..self.near_pairs.len() {
-            let ((ga, gb), reach) = (self.near_pairs[p], self.near_reach[p]);
+        let clearance = self.geo.clearance;
+        for p in 0..self.geo.near_pairs.len() {
+            let ((ga, gb), reach) = (self.geo.near_pairs[p], self.geo.near_reach[p]);
             // Squared: most pairs are clear and need no square root.
             if (self.group_c[gb] - self.group_c[ga]).norm_squared() >= reach * reach {
                 continue;
@@ -382,23 +438,23 @@ impl CollisionModel {
                 }
             }
         }
-        for i in 0..self.floor_groups.len() {
-            let g = self.floor_groups[i];
-            if self.group_c[g].z - self.groups[g].bound.1 >= -FLOOR_TOLERANCE {
+        for i in 0..self.geo.floor_groups.len() {
+            let g = self.geo.floor_groups[i];
+            if self.group_c[g].z - self.geo.groups[g].bound.1 >= -FLOOR_TOLERANCE {
                 continue;
             }
-            for b in self.groups[g].bodies.clone() {
+            for b in self.geo.groups[g].bodies.clone() {
                 self.floor_body(b);
             }
         }
-        for o in 0..self.obstacles.len() {
-            let (oc, or) = self.obstacles[o].bound;
-            for g in 0..self.groups.len() {
-                let reach = or + self.groups[g].bound.1 + clearance;
+        for o in 0..self.geo.obstacles.len() {
+            let (oc, or) = self.geo.obstacles[o].bound;
+            for g in 0..self.geo.groups.len() {
+                let reach = or + self.geo.groups[g].bound.1 + clearance;
                 if (self.group_c[g] - oc).norm_squared() >= reach * reach {
                     continue;
                 }
-                for b in self.groups[g].bodies.clone() {
+                for b in self.geo.groups[g].bodies.clone() {
                     self.obstacle_body(b, o, clearance);
                 }
             }
@@ -441,12 +497,12 @@ impl CollisionModel {
     }
 
     fn obstacle_body(&mut self, b: usize, o: usize, clearance: f64) {
-        let (oc, or) = self.obstacles[o].bound;
-        if (self.body_centre(b) - oc).norm() - or - self.bodies[b].bound.1 >= clearance {
+        let (oc, or) = self.geo.obstacles[o].bound;
+        if (self.body_centre(b) - oc).norm() - or - self.geo.bodies[b].bound.1 >= clearance {
             return;
         }
         self.pose_body(b);
-        let s = distance_within(&self.posed[b], &self.obstacles[o].posed, clearance);
+        let s = distance_within(&self.posed[b], &self.geo.obstacles[o].posed, clearance);
         if s.distance < clearance {
             let c = Contact {
                 kind: Check::Obstacle,
@@ -460,20 +516,20 @@ impl CollisionModel {
     }
 
     /// Every checked pair with its exact distance at `q` (for listings and
-    /// drawings; slower than [`CollisionModel::check`], allocates).
+    /// drawings; slower than [`Checker::check`], allocates).
     pub fn all_distances(&mut self, q: &[f64]) -> Vec<Contact> {
         self.fk(q);
         self.begin();
         self.pose_centres();
         let mut out = Vec::new();
         self.all_centre_distances(&mut out);
-        for b in 0..self.bodies.len() {
+        for b in 0..self.geo.bodies.len() {
             self.pose_body(b);
         }
-        for p in 0..self.group_pairs.len() {
-            let (ga, gb) = self.group_pairs[p];
-            for ba in self.groups[ga].bodies.clone() {
-                for bb in self.groups[gb].bodies.clone() {
+        for p in 0..self.geo.group_pairs.len() {
+            let (ga, gb) = self.geo.group_pairs[p];
+            for ba in self.geo.groups[ga].bodies.clone() {
+                for bb in self.geo.groups[gb].bodies.clone() {
                     let s = distance(&self.posed[ba], &self.posed[bb]);
                     out.push(Contact {
                         kind: Check::Shape,
@@ -485,8 +541,8 @@ impl CollisionModel {
                 }
             }
         }
-        for &g in &self.floor_groups {
-            for b in self.groups[g].bodies.clone() {
+        for &g in &self.geo.floor_groups {
+            for b in self.geo.groups[g].bodies.clone() {
                 let s = floor_distance(&self.posed[b]);
                 out.push(Contact {
                     kind: Check::Floor,
@@ -497,8 +553,8 @@ impl CollisionModel {
                 });
             }
         }
-        for (o, obs) in self.obstacles.iter().enumerate() {
-            for b in 0..self.bodies.len() {
+        for (o, obs) in self.geo.obstacles.iter().enumerate() {
+            for b in 0..self.geo.bodies.len() {
                 let s = distance(&self.posed[b], &obs.posed);
                 out.push(Contact {
                     kind: Check::Obstacle,
@@ -512,6 +568,9 @@ impl CollisionModel {
         out
     }
 
+}
+
+impl Geometry {
     /// Whether a contact is a collision under this model's limits.
     pub fn is_collision(&self, c: &Contact) -> bool {
         match c.kind {
@@ -626,7 +685,7 @@ mod tests {
             m.bodies.clear();
         }
         for scheme in example_schemes() {
-            let mut m = CollisionModel::build(&catalog, &scheme).expect("compiles");
+            let mut m = Checker::build(&catalog, &scheme).expect("compiles");
             let home = m.chain.home();
             assert!(m.bodies.is_empty());
             let _ = m.check(&home);

@@ -26,7 +26,7 @@ pub struct Member {
     /// Its catalogue type number.
     #[serde(rename = "type")]
     pub type_id: u8,
-    /// Index into [`super::CollisionModel::bodies`] (shape, floor and
+    /// Index into [`super::Geometry::bodies`] (shape, floor and
     /// obstacle checks) or into `Chain::centres` (centre check).
     pub item: usize,
 }

@@ -31,7 +31,7 @@ use crate::kinematics::{Chain, Frames};
 use nalgebra::Point3;
 
 use super::distance::{distance_lower_bound, distance_within};
-use super::model::{CollisionModel, Group, FLOOR_TOLERANCE};
+use super::model::{Checker, Group, FLOOR_TOLERANCE};
 use super::report::Contact;
 use super::shapes::Posed;
 
@@ -232,7 +232,7 @@ impl Rates<'_> {
     }
 }
 
-impl CollisionModel {
+impl Checker {
     /// Checks the straight joint-space motion `q0` -> `q1` (rad / mm, one
     /// value per joint each) with poses at most `resolution` mm of point
     /// motion apart (see the module notes); reports the first contact with
@@ -248,7 +248,7 @@ impl CollisionModel {
         }
         let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
         let mut pref = std::mem::take(&mut self.sweep_pref);
-        self.reach.prefix(&dq, &mut pref);
+        self.geo.reach.prefix(&dq, &mut pref);
         let mut mv = std::mem::take(&mut self.moving);
         let total = self.moving_items(&dq, &pref, &mut mv);
         self.sweep_pref = pref;
@@ -309,38 +309,38 @@ impl CollisionModel {
     /// The items whose distances change along the motion, with how fast
     /// (mm per unit fraction); returns the fastest point motion.
     fn moving_items(&self, dq: &[f64], pref: &[f64], mv: &mut Moving) -> f64 {
-        let rates = Rates { reach: &self.reach, pref, groups: self.groups.len() };
+        let rates = Rates { reach: &self.geo.reach, pref, groups: self.geo.groups.len() };
         mv.clear();
         mv.dq.extend(dq.iter().map(|v| v.abs()));
-        let c = &self.centres;
+        let c = &self.geo.centres;
         for &(i, j) in &c.pairs {
             let r = rates.rel(rates.centre(i), rates.centre(j));
             if r > 0.0 {
                 mv.centres.push((i, j, r));
             }
         }
-        for (&(ga, gb), &reach) in self.near_pairs.iter().zip(&self.near_reach) {
+        for (&(ga, gb), &reach) in self.geo.near_pairs.iter().zip(&self.geo.near_reach) {
             let r = rates.rel(ga, gb);
             if r > 0.0 {
                 mv.pairs.push((ga, gb, r, reach));
             }
         }
-        for &g in &self.floor_groups {
+        for &g in &self.geo.floor_groups {
             // Only height matters for the floor.
-            let r = self.reach.vertical(g, dq);
+            let r = self.geo.reach.vertical(g, dq);
             if r > 0.0 {
                 mv.floor.push((g, r));
             }
         }
-        for o in 0..self.obstacles.len() {
-            for g in 0..self.groups.len() {
+        for o in 0..self.geo.obstacles.len() {
+            for g in 0..self.geo.groups.len() {
                 let r = rates.abs(g);
                 if r > 0.0 {
                     mv.obstacles.push((o, g, r));
                 }
             }
         }
-        (0..self.reach.last.len()).map(|i| rates.abs(i)).fold(0.0f64, f64::max)
+        (0..self.geo.reach.last.len()).map(|i| rates.abs(i)).fold(0.0f64, f64::max)
     }
 
     /// At the pose of the last FK: None if a moving item is in contact,
@@ -357,9 +357,9 @@ impl CollisionModel {
         self.pose_axes();
         let mut best = horizon;
         self.pose_centres();
-        let min = self.min_centre_distance;
+        let min = self.geo.min_centre_distance;
         for &(i, j, r) in &mv.centres {
-            let c = &self.centres;
+            let c = &self.centre_at;
             let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
             let d2 = dx * dx + dy * dy + dz * dz;
             let reach = min + r * best;
@@ -368,13 +368,13 @@ impl CollisionModel {
                 if d < min {
                     return None;
                 }
-                let (gi, gj) = (self.groups.len() + i, self.groups.len() + j);
+                let (gi, gj) = (self.geo.groups.len() + i, self.geo.groups.len() + j);
                 let (pi, pj) = (Point3::new(c.x[i], c.y[i], c.z[i]), Point3::new(c.x[j], c.y[j], c.z[j]));
                 let rate = r.min(self.relative_rate(mv, (gi, pi, 0.0), (gj, pj, 0.0)));
                 best = best.min((d - min) / rate);
             }
         }
-        let clearance = self.clearance;
+        let clearance = self.geo.clearance;
         let mut items = std::mem::take(&mut self.sweep_items);
         items.clear();
         for &(ga, gb, r, reach) in &mv.pairs {
@@ -383,7 +383,7 @@ impl CollisionModel {
             let limit = reach + r * best;
             if d2 < limit * limit {
                 let gap = d2.sqrt() - reach;
-                let (a, b) = (&self.groups[ga], &self.groups[gb]);
+                let (a, b) = (&self.geo.groups[ga], &self.geo.groups[gb]);
                 let rate =
                     r.min(self.relative_rate(mv, (ga, self.group_c[ga], a.bound.1), (gb, self.group_c[gb], b.bound.1)));
                 if gap < rate * best {
@@ -392,19 +392,19 @@ impl CollisionModel {
             }
         }
         for &(g, r) in &mv.floor {
-            let low = self.group_c[g].z - self.groups[g].bound.1 + FLOOR_TOLERANCE;
+            let low = self.group_c[g].z - self.geo.groups[g].bound.1 + FLOOR_TOLERANCE;
             if low < r * best {
-                let rate = r.min(self.floor_rate(mv, (g, self.group_c[g], self.groups[g].bound.1)));
+                let rate = r.min(self.floor_rate(mv, (g, self.group_c[g], self.geo.groups[g].bound.1)));
                 if low < rate * best {
                     items.push(Item { step: low / rate, what: What::Floor(g, rate) });
                 }
             }
         }
         for &(o, g, r) in &mv.obstacles {
-            let (oc, or) = self.obstacles[o].bound;
-            let gap = (self.group_c[g] - oc).norm() - or - self.groups[g].bound.1 - clearance;
+            let (oc, or) = self.geo.obstacles[o].bound;
+            let gap = (self.group_c[g] - oc).norm() - or - self.geo.groups[g].bound.1 - clearance;
             if gap < r * best {
-                let rate = r.min(self.rate(mv, (g, self.group_c[g], self.groups[g].bound.1), None));
+                let rate = r.min(self.rate(mv, (g, self.group_c[g], self.geo.groups[g].bound.1), None));
                 if gap < rate * best {
                     items.push(Item { step: gap / rate, what: What::Obstacle(o, g, rate) });
                 }
@@ -434,7 +434,7 @@ impl CollisionModel {
     /// Body-level step of one item (None: in contact now), not looking
     /// closer at anything that cannot limit below `best`.
     fn refine(&mut self, what: What, mut best: f64) -> Option<f64> {
-        let clearance = self.clearance;
+        let clearance = self.geo.clearance;
         match what {
             What::Pair(ga, gb, r) => {
                 let (ra, rb) = self.pose_pair_centres(ga, gb);
@@ -451,7 +451,7 @@ impl CollisionModel {
                 }
             }
             What::Floor(g, r) => {
-                for b in self.groups[g].bodies.clone() {
+                for b in self.geo.groups[g].bodies.clone() {
                     self.pose_body(b);
                     let low = self.posed[b].min_z() + FLOOR_TOLERANCE;
                     if low < 0.0 {
@@ -461,10 +461,10 @@ impl CollisionModel {
                 }
             }
             What::Obstacle(o, g, r) => {
-                let (oc, or) = self.obstacles[o].bound;
-                let obstacle: Posed = self.obstacles[o].posed;
-                for b in self.groups[g].bodies.clone() {
-                    let gap = (self.body_centre(b) - oc).norm() - or - self.bodies[b].bound.1 - clearance;
+                let (oc, or) = self.geo.obstacles[o].bound;
+                let obstacle: Posed = self.geo.obstacles[o].posed;
+                for b in self.geo.groups[g].bodies.clone() {
+                    let gap = (self.body_centre(b) - oc).norm() - or - self.geo.bodies[b].bound.1 - clearance;
                     if gap >= r * best {
                         continue;
                     }
@@ -480,9 +480,9 @@ impl CollisionModel {
     /// Each revolute joint's axis at the frames of the last FK (origin,
     /// direction): the x axis of the frame after it.
     fn pose_axes(&mut self) {
-        for j in 0..self.reach.n {
+        for j in 0..self.geo.reach.n {
             let f = &self.joint[j + 1];
-            self.axes[j] = (self.chain.kinds[j] == JointKind::Revolute)
+            self.axes[j] = (self.geo.chain.kinds[j] == JointKind::Revolute)
                 .then(|| (f.translation.vector, f.rotation.matrix().column(0).into_owned()));
         }
     }
@@ -491,7 +491,7 @@ impl CollisionModel {
     /// radius) relative to the other: the one farther out, moved by the
     /// joints between (see [`Rates::rel`] and the module notes).
     fn relative_rate(&mut self, mv: &Moving, a: (usize, Point3<f64>, f64), b: (usize, Point3<f64>, f64)) -> f64 {
-        let (ka, kb) = (self.reach.last[a.0], self.reach.last[b.0]);
+        let (ka, kb) = (self.geo.reach.last[a.0], self.geo.reach.last[b.0]);
         if ka <= kb {
             self.rate(mv, b, ka)
         } else {
@@ -506,8 +506,8 @@ impl CollisionModel {
     /// the joints, computed once per item and pose, so that a pair costs
     /// the same whatever the joints between.
     fn rate(&mut self, mv: &Moving, (item, p, radius): (usize, Point3<f64>, f64), after: Option<usize>) -> f64 {
-        let Some(k) = self.reach.last[item] else { return 0.0 };
-        let base = item * self.reach.n;
+        let Some(k) = self.geo.reach.last[item] else { return 0.0 };
+        let base = item * self.geo.reach.n;
         if self.rate_gen[item] != self.generation {
             self.rate_gen[item] = self.generation;
             let (mut acc, mut turns) = (0.0, 0.0);
@@ -522,12 +522,12 @@ impl CollisionModel {
         self.rate_pref[base + k] - below(&self.rate_pref) + radius * (self.turn_pref[base + k] - below(&self.turn_pref))
     }
 
-    /// As [`CollisionModel::rate`] for the height of `item` over every
+    /// As [`Checker::rate`] for the height of `item` over every
     /// joint: the joints that change no height are left out.
     fn floor_rate(&self, mv: &Moving, (item, p, radius): (usize, Point3<f64>, f64)) -> f64 {
-        let Some(k) = self.reach.last[item] else { return 0.0 };
+        let Some(k) = self.geo.reach.last[item] else { return 0.0 };
         (0..=k)
-            .filter(|&j| !self.reach.level[j])
+            .filter(|&j| !self.geo.reach.level[j])
             .map(|j| self.joint_speed(mv, j, &p) + radius * self.turn_speed(mv, j))
             .sum()
     }
@@ -557,7 +557,7 @@ impl CollisionModel {
     /// (within 5 %), or None if they are closer than the clearance.
     #[inline]
     fn bound_or_contact(&self, a: &Posed, b: &Posed, cutoff: f64) -> Option<f64> {
-        let clearance = self.clearance;
+        let clearance = self.geo.clearance;
         let lower = distance_lower_bound(a, b, cutoff, 0.05);
         if lower >= clearance {
             return Some(lower - clearance);
@@ -621,7 +621,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// What changes along the motion `q0` -> `q1`, as a sweep sets it up.
-    fn motion(m: &CollisionModel, q0: &[f64], q1: &[f64]) -> Moving {
+    fn motion(m: &Checker, q0: &[f64], q1: &[f64]) -> Moving {
         let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| b - a).collect();
         let (mut pref, mut mv) = (Vec::new(), Moving::default());
         m.reach.prefix(&dq, &mut pref);
@@ -631,13 +631,13 @@ mod tests {
 
     /// Every centre at fraction `t` of the motion `q0` -> `q1`, with the
     /// model's frames left there.
-    fn centres_at(m: &mut CollisionModel, q0: &[f64], q1: &[f64], t: f64) -> Vec<Point3<f64>> {
+    fn centres_at(m: &mut Checker, q0: &[f64], q1: &[f64], t: f64) -> Vec<Point3<f64>> {
         let mut q = q0.to_vec();
         lerp(q0, q1, t, &mut q);
         m.fk(&q);
         m.begin();
         m.pose_centres();
-        let c = &m.centres;
+        let c = &m.centre_at;
         (0..c.x.len()).map(|k| Point3::new(c.x[k], c.y[k], c.z[k])).collect()
     }
 
@@ -649,7 +649,7 @@ mod tests {
         let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
         let mut checked = 0;
         for scheme in example_schemes() {
-            let mut m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let mut m = Checker::build(&default_catalog(), &scheme).expect("compiles");
             let g = m.groups.len();
             for _ in 0..20 {
                 let (q0, q1) = (random_q(&m.chain, &mut rng), random_q(&m.chain, &mut rng));
@@ -689,10 +689,10 @@ mod tests {
         let mut rng = rand::rngs::SmallRng::seed_from_u64(9);
         let (mut checked, mut tight) = (0, 0);
         for scheme in example_schemes() {
-            let mut m = CollisionModel::build(&default_catalog(), &scheme).expect("compiles");
+            let mut m = Checker::build(&default_catalog(), &scheme).expect("compiles");
             let g = m.groups.len();
             let n = m.chain.dof();
-            for k in 0..m.centres.x.len() {
+            for k in 0..m.centres.len() {
                 let Some(last) = m.reach.last[g + k] else { continue };
                 let turning: Vec<usize> = (0..last).filter(|&j| m.chain.kinds[j] == JointKind::Revolute).collect();
                 for j in turning {

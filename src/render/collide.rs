@@ -4,7 +4,7 @@
 
 use nalgebra::Point3;
 
-use crate::collision::{Check, CollisionModel, Contact, Other};
+use crate::collision::{Check, Checker, Contact, Geometry, Other};
 
 use super::scene::Highlight;
 
@@ -30,13 +30,13 @@ pub fn highlight(contacts: &[Contact]) -> Highlight {
 }
 
 /// Checks `q` (internal units) and returns its marks.
-pub fn check(model: &mut CollisionModel, q: &[f64]) -> Highlight {
+pub fn check(model: &mut Checker, q: &[f64]) -> Highlight {
     highlight(model.check(q))
 }
 
 /// One line per contact, for captions and stderr: `module 3 (rotation) -
 /// module 7 (rotation): shape -1.2 mm`.
-pub fn describe(model: &CollisionModel, contacts: &[Contact]) -> Vec<String> {
+pub fn describe(model: &Geometry, contacts: &[Contact]) -> Vec<String> {
     contacts
         .iter()
         .map(|c| {

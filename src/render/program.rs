@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use crate::collision::CollisionModel;
+use crate::collision::Checker;
 use crate::program::interp::{Command, Outcome, Problem, Sink};
 
 use super::Shot;
@@ -81,7 +81,7 @@ impl Recorder {
     /// Frames at `fps` over the whole run (at most `max_frames`; the frame
     /// times spread evenly when that caps), each captioned with the program
     /// line and time and marked with the collisions `model` finds there.
-    pub fn frames(&self, fps: u32, max_frames: usize, model: &mut CollisionModel) -> Vec<Shot> {
+    pub fn frames(&self, fps: u32, max_frames: usize, model: &mut Checker) -> Vec<Shot> {
         let duration = self.duration();
         let wanted = (duration * f64::from(fps.max(1))).ceil() as usize + 1;
         let n = wanted.clamp(1, max_frames.max(1));

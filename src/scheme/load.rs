@@ -41,8 +41,8 @@ struct SchemeFile {
 /// choice. No realisability rules (see [`load`]).
 pub fn parse(source: &Source) -> Result<Scheme, Report> {
     let file: SchemeFile = crate::ron_file::parse(source)?;
-    let tree = ron_tree::parse(&source.text);
-    let at = |path: &FieldPath| tree.as_ref().map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
+    // The span tree only for an error's place: a valid scheme is parsed once.
+    let at = |path: &FieldPath| ron_tree::parse(&source.text).map(|t| t.locate(path).span.clone()).unwrap_or(0..0);
     let modules = match (file.modules, file.matrix) {
         (Some(m), None) => m,
         (None, Some(rows)) if rows.len() != 3 => {
@@ -94,13 +94,11 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
 }
 
 /// Parses and validates a scheme; every violation is reported at once.
+/// The rules that need the collision geometry (the home pose) are the
+/// cell's: see [`crate::cell::Cell::load`].
 pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
     let scheme = parse(source)?;
-    let mut problems = validate::check(&scheme, catalog);
-    if problems.is_empty() {
-        // Geometry at home (E0315 overlap, E0316 below the floor).
-        problems = crate::collision::home::home_problems(catalog, &scheme);
-    }
+    let problems = validate::check(&scheme, catalog);
     if problems.is_empty() {
         return Ok(scheme);
     }
@@ -109,15 +107,25 @@ pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
 
 /// Turns field-path problems into diagnostics with spans.
 pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
-    let uses_matrix = ron_tree::parse(&source.text).as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
-    locate(source, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
+    let tree = ron_tree::parse(&source.text);
+    let uses_matrix = tree.as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
+    locate_in(source, tree, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
 }
 
 /// Field-path problems of any RON file (scheme, catalogue, positions) as
 /// diagnostics pointing at the text of each field; `map` rewrites a path
 /// into the file's own layout first.
 pub fn locate(source: &Source, problems: Vec<validate::Problem>, map: impl Fn(&FieldPath) -> FieldPath) -> Report {
-    let tree = ron_tree::parse(&source.text);
+    locate_in(source, ron_tree::parse(&source.text), problems, map)
+}
+
+/// As [`locate`], with the span tree of `source` already parsed.
+fn locate_in(
+    source: &Source,
+    tree: Option<ron_tree::Node>,
+    problems: Vec<validate::Problem>,
+    map: impl Fn(&FieldPath) -> FieldPath,
+) -> Report {
     let items = problems
         .into_iter()
         .map(|p| {

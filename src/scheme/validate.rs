@@ -104,7 +104,7 @@ fn list(ids: &[u8]) -> String {
 }
 
 /// Every rule that needs no geometry. Geometric rules (overlap and floor at
-/// home) are checked by the loader once the scheme compiles.
+/// home) are the cell's, checked once the scheme compiles (`cell::home`).
 pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     let mut out = Vec::new();
     let modules = FieldPath::field("modules");

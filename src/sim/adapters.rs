@@ -3,12 +3,12 @@
 //! collision model (shape distances, centres, floor and obstacles, swept by
 //! conservative advancement).
 
-use crate::catalog::Catalog;
-use crate::collision::{self, CollisionModel, DEFAULT_RESOLUTION};
+use std::sync::Arc;
+
+use crate::collision::{self, Checker, Geometry, DEFAULT_RESOLUTION};
 use crate::kinematics::cartesian::{LineOptions, LineStop};
 use crate::kinematics::ik::{IkOptions, Mask, Solver};
 use crate::kinematics::{Chain, Iso};
-use crate::scheme::Scheme;
 
 use super::plan::{Cartesian, Collision, Contact, LineFailure, Miss, Other};
 
@@ -84,22 +84,14 @@ impl Cartesian for KinematicCartesian<'_> {
     }
 }
 
-/// Swept checks through `crate::collision`.
+/// Swept checks through `crate::collision`, on a shared geometry.
 pub struct ModelCollision {
-    model: CollisionModel,
-    obstacles: Vec<String>,
-    min_centre: f64,
-    clearance: f64,
+    model: Checker,
 }
 
 impl ModelCollision {
-    pub fn new(catalog: &Catalog, scheme: &Scheme, chain: &Chain) -> ModelCollision {
-        ModelCollision {
-            model: CollisionModel::new(catalog, scheme, chain),
-            obstacles: scheme.obstacles.iter().map(|o| o.name.clone()).collect(),
-            min_centre: scheme.collision.min_centre_distance,
-            clearance: scheme.collision.clearance,
-        }
+    pub fn new(geometry: Arc<Geometry>) -> ModelCollision {
+        ModelCollision { model: Checker::new(geometry) }
     }
 }
 
@@ -111,13 +103,15 @@ impl Collision for ModelCollision {
         let other = match c.b {
             collision::Other::Module(m) => Other::Module(m.module),
             collision::Other::Floor => Other::Floor,
-            collision::Other::Obstacle(i) => Other::Obstacle(self.obstacles.get(i).cloned().unwrap_or_default()),
+            collision::Other::Obstacle(i) => {
+                Other::Obstacle(self.model.obstacles.get(i).map(|o| o.name.clone()).unwrap_or_default())
+            }
         };
         let (check, limit) = match c.kind {
-            collision::Check::Centre => ("centre-distance", self.min_centre),
-            collision::Check::Shape => ("shape distance", self.clearance),
+            collision::Check::Centre => ("centre-distance", self.model.min_centre_distance),
+            collision::Check::Shape => ("shape distance", self.model.clearance),
             collision::Check::Floor => ("height above the floor", 0.0),
-            collision::Check::Obstacle => ("distance to the obstacle", self.clearance),
+            collision::Check::Obstacle => ("distance to the obstacle", self.model.clearance),
         };
         Some(Contact { fraction: first.fraction, module: c.a.module, other, distance: c.distance, limit, check })
     }

@@ -15,9 +15,14 @@ use crate::scheme::Scheme;
 /// `crate::kinematics`, swept shape, centre, floor and obstacle checks from
 /// `crate::collision`.
 pub fn planner<'a>(catalog: &Catalog, chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
+    planner_on(chain, &std::sync::Arc::new(crate::collision::Geometry::new(catalog, scheme, chain)))
+}
+
+/// As [`planner`], checking on a shared `geometry` of `chain` (a cell's).
+pub fn planner_on<'a>(chain: &'a Chain, geometry: &std::sync::Arc<crate::collision::Geometry>) -> plan::Planner<'a> {
     plan::Planner {
         cartesian: adapters::KinematicCartesian::new(chain).map(|c| Box::new(c) as Box<dyn plan::Cartesian>),
-        collision: Some(Box::new(adapters::ModelCollision::new(catalog, scheme, chain))),
+        collision: Some(Box::new(adapters::ModelCollision::new(std::sync::Arc::clone(geometry)))),
     }
 }
 

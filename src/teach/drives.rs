@@ -12,7 +12,7 @@ use crate::bus::driver::Driver;
 use crate::bus::executor::{Executor, Monitor, Segment, Waypoint};
 use crate::bus::mapping::Mapping;
 use crate::bus::transport::Transport;
-use crate::collision::CollisionModel;
+use crate::collision::Watch;
 use crate::kinematics::{Chain, Frames};
 
 use super::pendant::Drives;
@@ -40,31 +40,26 @@ pub fn catch_signals() -> Result<(), String> {
 pub struct BusDrives<T: Transport> {
     pub driver: Driver<T>,
     chain: Chain,
-    model: CollisionModel,
+    watch: Watch,
     interrupt: &'static AtomicBool,
     name: String,
 }
 
 impl<T: Transport> BusDrives<T> {
-    /// Drives on `driver`, watched with `model`; Ctrl-C as [`catch_signals`] routes it.
-    pub fn new(driver: Driver<T>, chain: Chain, model: CollisionModel, name: String) -> Self {
-        BusDrives { driver, chain, model, interrupt: &INTERRUPT, name }
+    /// Drives on `driver`, watched with `watch`; Ctrl-C as [`catch_signals`] routes it.
+    pub fn new(driver: Driver<T>, chain: Chain, watch: Watch, name: String) -> Self {
+        BusDrives { driver, chain, watch, interrupt: &INTERRUPT, name }
     }
 }
 
 /// Stops the drives when a polled pose collides.
-struct Watch<'a> {
-    model: &'a mut CollisionModel,
+struct Stop<'a> {
+    watch: &'a mut Watch,
 }
 
-impl Monitor for Watch<'_> {
+impl Monitor for Stop<'_> {
     fn check(&mut self, q: &[f64], _frames: &Frames) -> Option<String> {
-        if self.model.collides(q) {
-            let c = self.model.check(q)[0];
-            Some(format!("collision at the actual pose: {}", self.model.record(&c).line().trim()))
-        } else {
-            None
-        }
+        self.watch.collision(q).map(|r| format!("collision at the actual pose: {}", r.line().trim()))
     }
 }
 
@@ -91,7 +86,7 @@ impl<T: Transport> Drives for BusDrives<T> {
         MOVING.store(true, Ordering::SeqCst);
         let report = {
             let mut ex = Executor::new(&mut self.driver, &self.chain, self.interrupt);
-            ex.run(std::slice::from_ref(&seg), &mut Watch { model: &mut self.model })
+            ex.run(std::slice::from_ref(&seg), &mut Stop { watch: &mut self.watch })
         };
         MOVING.store(false, Ordering::SeqCst);
         let actual = self.read().ok().or(report.last_q.clone());

@@ -14,7 +14,8 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::catalog::{Catalog, JointKind};
-use crate::collision::{Check, CollisionModel};
+use crate::cell::Cell;
+use crate::collision::{Check, Checker, Geometry};
 use crate::diag::Num;
 use crate::kinematics::ik::{rotation_log, Axes};
 use crate::kinematics::pose::fmt_num;
@@ -299,7 +300,7 @@ pub struct Pendant {
     pub catalog: Catalog,
     pub scheme: Scheme,
     pub chain: Chain,
-    model: CollisionModel,
+    model: Checker,
     /// Joint values, internal units (rad / mm).
     q: Vec<f64>,
     pub mode: Mode,
@@ -325,6 +326,13 @@ impl Pendant {
         declared: Vec<Declared>,
         path: Option<PathBuf>,
     ) -> Result<Pendant, TeachError> {
+        let geometry = std::sync::Arc::new(Geometry::new(&catalog, &scheme, &chain));
+        Pendant::from_cell(Cell { catalog, scheme, chain, geometry }, declared, path)
+    }
+
+    /// As [`Pendant::new`], checking collisions on the cell's geometry.
+    pub fn from_cell(cell: Cell, declared: Vec<Declared>, path: Option<PathBuf>) -> Result<Pendant, TeachError> {
+        let Cell { catalog, scheme, chain, geometry } = cell;
         if let Some(p) = &path {
             // What a killed session left beside the file (its own temporary
             // file, the positions themselves are whole in either case).
@@ -351,7 +359,7 @@ impl Pendant {
             }
             _ => Positions::for_scheme(&scheme),
         };
-        let model = CollisionModel::new(&catalog, &scheme, &chain);
+        let model = Checker::new(geometry);
         let q = chain.home();
         let mut positions = positions;
         if let Some(d) = declared.iter().find(|d| d.size > MAX_ELEMENTS) {
@@ -413,6 +421,11 @@ impl Pendant {
         }
         self.q = q;
         Ok(())
+    }
+
+    /// The collision geometry the pendant checks on (shared with a bus watch).
+    pub fn geometry(&self) -> &std::sync::Arc<Geometry> {
+        self.model.geometry()
     }
 
     pub fn on_bus(&self) -> bool {

@@ -1,23 +1,18 @@
-//! The geometric realisability rules of a scheme, for validation: at home
+//! The geometric realisability rules of a cell, run when it is built: at home
 //! no two checked modules overlap (E0315: shapes closer than the
 //! clearance, centres closer than the minimum, bodies in an obstacle) and
 //! nothing is below the floor (E0316). One problem per module pair, the
 //! closest of its body pairs.
 
-use crate::catalog::Catalog;
+use std::sync::Arc;
+
+use crate::collision::{Check, Checker, Contact, Geometry, Other};
 use crate::kinematics::pose::fmt_num;
 use crate::scheme::validate::{FieldPath, Problem};
-use crate::scheme::Scheme;
 
-use super::model::CollisionModel;
-use super::report::{Check, Contact, Other};
-
-/// Problems of `scheme`'s home pose; empty when it is clean or when the
-/// scheme does not compile (other rules report that).
-pub fn home_problems(catalog: &Catalog, scheme: &Scheme) -> Vec<Problem> {
-    let Ok(mut model) = CollisionModel::build(catalog, scheme) else {
-        return Vec::new();
-    };
+/// Problems of the home pose on `geometry`; empty when it is clean.
+pub fn problems(geometry: &Arc<Geometry>) -> Vec<Problem> {
+    let mut model = geometry.checker();
     let home = model.chain.home();
     let mut found: Vec<Contact> = Vec::new();
     for c in model.check(&home) {
@@ -38,7 +33,7 @@ pub fn home_problems(catalog: &Catalog, scheme: &Scheme) -> Vec<Problem> {
     found.iter().map(|c| problem(&model, c)).collect()
 }
 
-fn problem(model: &CollisionModel, c: &Contact) -> Problem {
+fn problem(model: &Checker, c: &Contact) -> Problem {
     let r = model.record(c);
     let module_path = |m: usize| FieldPath::field("modules").i(m.saturating_sub(1));
     let name = |m: usize| format!("module {m} ({})", model.type_name(m));
