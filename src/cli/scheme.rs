@@ -63,14 +63,15 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
             }
             Err(other) => return Err(other),
         };
-        match crate::scheme::load(&source, &catalog) {
-            Ok(scheme) => {
+        // A cell, so the home-pose rules run as for every other command.
+        match crate::cell::Cell::load(&source, catalog.clone()).map_err(|e| super::context::cell_failure(&source, e)) {
+            Ok(crate::cell::Cell { scheme, .. }) => {
                 if !ctx.json() {
                     println!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
                 }
                 docs.push(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
             }
-            Err(report) => {
+            Err(Failure::Invalid(report)) => {
                 if ctx.json() {
                     docs.push(json!({ "file": source.name, "ok": false, "diagnostics": report.to_json() }));
                 } else {
@@ -80,6 +81,7 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 }
                 code = code.max(exit::INVALID);
             }
+            Err(other) => return Err(other),
         }
     }
     if ctx.json() {
