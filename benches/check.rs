@@ -3,10 +3,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use modarm::catalog::default_catalog;
+use modarm::cell::Cell;
 use modarm::diag::Source;
-use modarm::kinematics::Chain;
+use modarm::job::Job;
 use modarm::program::interp::{Command, Outcome, Problem, Sink};
-use modarm::program::{dry_run, inputs::Inputs, Limits, Positions};
+use modarm::program::{inputs::Inputs, Limits, Positions};
 
 /// Counts events, keeps nothing (as a CI consumer streaming JSON would).
 #[derive(Default)]
@@ -41,15 +42,15 @@ fn check(c: &mut Criterion) {
     let catalog = default_catalog();
     let path = format!("{}/schemes/arm8.ron", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).expect("arm8");
-    let scheme = modarm::scheme::load(&Source::new(path, text), &catalog).expect("valid");
-    let chain = Chain::build(&catalog, &scheme).expect("chain");
-    let positions = Positions::for_scheme(&scheme);
-    let inputs = Inputs::default();
-    let prog = program();
+    let cell = Cell::load(&Source::new(path, text), catalog).expect("valid");
+    let positions = Positions::for_scheme(&cell.scheme);
+    let prog = Source::new("bench.prg", program());
+    // The job as `check` sets it up: parsed and checked, then run.
+    let job = || Job::with_positions(&cell, prog.clone(), positions.clone(), Inputs::default(), Limits::default());
+    assert!(!job().has_errors(), "the generated program compiles");
     // Sanity: the program is clean and really has 10,000 motions.
     let mut sink = Count::default();
-    let s =
-        dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, Limits::default(), &mut sink).expect("compiles");
+    let s = job().run(&mut sink);
     assert_eq!(s.motions, 10_000);
     assert_eq!(s.problems, 0, "the generated program must be clean");
     let mut g = c.benchmark_group("check");
@@ -57,7 +58,7 @@ fn check(c: &mut Criterion) {
     g.bench_function("arm8 10000 motions, swept", |b| {
         b.iter(|| {
             let mut sink = Count::default();
-            dry_run(&prog, &catalog, &chain, &scheme, &positions, &inputs, Limits::default(), &mut sink).expect("runs")
+            job().run(&mut sink)
         })
     });
     g.finish();

@@ -60,8 +60,33 @@ impl<'c> Job<'c> {
         inputs: Inputs,
         limits: Limits,
     ) -> Result<Job<'c>, JobError> {
-        let (program, mut diagnostics) = crate::program::parse(&source.text);
+        let (program, diagnostics) = crate::program::parse(&source.text);
         let positions = program_positions(cell, positions, &source, program_path, program.uses.as_ref())?;
+        Ok(Job::assemble(cell, source, (program, diagnostics), positions, inputs, limits))
+    }
+
+    /// As [`Job::new`] with `positions` given (a library caller's or a
+    /// test's own), whatever the program's `USES` names.
+    pub fn with_positions(
+        cell: &'c Cell,
+        source: Source,
+        positions: Positions,
+        inputs: Inputs,
+        limits: Limits,
+    ) -> Job<'c> {
+        let parsed = crate::program::parse(&source.text);
+        Job::assemble(cell, source, parsed, positions, inputs, limits)
+    }
+
+    /// The static checks of a parsed program with its positions.
+    fn assemble(
+        cell: &'c Cell,
+        source: Source,
+        (program, mut diagnostics): (Program, Vec<Diagnostic>),
+        positions: Positions,
+        inputs: Inputs,
+        limits: Limits,
+    ) -> Job<'c> {
         let same_scheme = positions.matches(&cell.scheme);
         if !same_scheme {
             diagnostics.push(other_scheme(cell, &positions, program.uses.as_ref()));
@@ -70,7 +95,7 @@ impl<'c> Job<'c> {
         diagnostics.extend(crate::program::check(&program, env));
         diagnostics.extend(crate::program::limits::check(&program, &limits));
         diagnostics.sort_by_key(|d| d.span.as_ref().map_or(0, |s| s.start));
-        Ok(Job { cell, source, program, positions, same_scheme, inputs, limits, diagnostics })
+        Job { cell, source, program, positions, same_scheme, inputs, limits, diagnostics }
     }
 
     /// Whether a static error stops the dry run before it starts.

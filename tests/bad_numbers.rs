@@ -278,8 +278,11 @@ fn a_broken_positions_file_is_the_same_located_error_in_every_command() {
         assert!(o.stderr.contains(&want), "{args:?}: want {want} in\n{}", o.stderr);
     }
     std::fs::remove_dir(&positions).unwrap();
-    std::fs::write(&positions, "Positions(scheme: \"arm6\", matrix: [[1]], arrays: {\n  \"A\": [ (joints: [1, 2, nope]) ],\n})\n")
-        .unwrap();
+    std::fs::write(
+        &positions,
+        "Positions(scheme: \"arm6\", matrix: [[1]], arrays: {\n  \"A\": [ (joints: [1, 2, nope]) ],\n})\n",
+    )
+    .unwrap();
     let file = positions.display().to_string();
     for args in &commands {
         let o = run(args);

@@ -2,10 +2,33 @@
 //! trapezoidal timing, streamed to the sink.
 
 use modarm::catalog::default_catalog;
-use modarm::diag::Source;
-use modarm::kinematics::Chain;
-use modarm::program::interp::{Command, Outcome, Problem, Sink};
-use modarm::program::{dry_run, inputs::Inputs, Limits, Positions};
+use modarm::cell::Cell;
+use modarm::diag::{Diagnostic, Source};
+use modarm::job::Job;
+use modarm::program::interp::{Command, Outcome, Problem, Sink, Summary};
+use modarm::program::{inputs::Inputs, Limits, Positions};
+
+/// arm6 as every command loads it.
+fn arm6() -> Cell {
+    let path = format!("{}/schemes/arm6.ron", env!("CARGO_MANIFEST_DIR"));
+    Cell::load(&Source::new(&path, std::fs::read_to_string(&path).unwrap()), default_catalog()).unwrap()
+}
+
+/// The dry run of `text` on `cell`, set up as the commands do (a job);
+/// static errors stop it before any motion (they are returned).
+fn dry_run(
+    cell: &Cell,
+    text: &str,
+    positions: &Positions,
+    limits: Limits,
+    sink: &mut dyn Sink,
+) -> Result<Summary, Vec<Diagnostic>> {
+    let job = Job::with_positions(cell, Source::new("test.prg", text), positions.clone(), Inputs::default(), limits);
+    if job.has_errors() {
+        return Err(job.diagnostics);
+    }
+    Ok(job.run(sink))
+}
 
 #[derive(Default)]
 struct Record {
@@ -25,24 +48,11 @@ impl Sink for Record {
 
 #[test]
 fn joint_moves_are_synchronised_and_timed_by_the_slowest_joint() {
-    let catalog = default_catalog();
-    let path = format!("{}/schemes/arm6.ron", env!("CARGO_MANIFEST_DIR"));
-    let scheme = modarm::scheme::load(&Source::new(&path, std::fs::read_to_string(&path).unwrap()), &catalog).unwrap();
-    let chain = Chain::build(&catalog, &scheme).unwrap();
+    let cell = arm6();
     // Home is (0, 20, 60, 0, 40, 0): J2 moves 40 deg, J1 10 deg, at 1/2 speed.
     let text = "MOVEJ J(10, 60, 60, 0, 40, 0) SPEED 1/2\n";
     let mut rec = Record::default();
-    let summary = dry_run(
-        text,
-        &catalog,
-        &chain,
-        &scheme,
-        &Positions::for_scheme(&scheme),
-        &Inputs::default(),
-        Limits::default(),
-        &mut rec,
-    )
-    .unwrap();
+    let summary = dry_run(&cell, text, &Positions::for_scheme(&cell.scheme), Limits::default(), &mut rec).unwrap();
     assert!(rec.problems.is_empty(), "{:?}", rec.problems);
     // 12 deg/s * 1/2 = 6 deg/s, 24 deg/s^2: 40/6 + 6/24 s.
     let expect = 40.0 / 6.0 + 0.25;
@@ -62,14 +72,9 @@ fn joint_moves_are_synchronised_and_timed_by_the_slowest_joint() {
 
 #[test]
 fn limits_bound_the_run_and_what_it_reports() {
-    let catalog = default_catalog();
-    let path = format!("{}/schemes/arm6.ron", env!("CARGO_MANIFEST_DIR"));
-    let scheme = modarm::scheme::load(&Source::new(&path, std::fs::read_to_string(&path).unwrap()), &catalog).unwrap();
-    let chain = Chain::build(&catalog, &scheme).unwrap();
-    let positions = Positions::for_scheme(&scheme);
-    let run = |text: &str, limits: Limits, rec: &mut Record| {
-        dry_run(text, &catalog, &chain, &scheme, &positions, &Inputs::default(), limits, rec)
-    };
+    let cell = arm6();
+    let positions = Positions::for_scheme(&cell.scheme);
+    let run = |text: &str, limits: Limits, rec: &mut Record| dry_run(&cell, text, &positions, limits, rec);
     // A computed flood of index errors: stopped at the command limit, at
     // most `problems` of them reach the sink, the rest are counted.
     let text = "COORD P[2]\nFOR j = 1 TO 1\n FOR i = 1 TO j*1000000000\n  MOVEJ P[i+2]\n END\nEND\n";

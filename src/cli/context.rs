@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use crate::catalog::{self, Catalog};
 use crate::cell::{Cell, CellError};
 use crate::diag::{Report, Source};
-use crate::job::{Job, JobError};
 use crate::exit;
+use crate::job::{Job, JobError};
 use crate::kinematics::Chain;
 use crate::scheme::Scheme;
 

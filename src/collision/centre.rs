@@ -206,15 +206,7 @@ impl Centres {
                 screen_at(&mut blocks, k, [at.x as f32, at.y as f32, at.z as f32, 0.0].into());
             }
         }
-        Centres {
-            start,
-            allowed,
-            pairs,
-            blocks,
-            tiles,
-            carriers,
-            carried,
-        }
+        Centres { start, allowed, pairs, blocks, tiles, carriers, carried }
     }
 
     /// Number of centres.

@@ -567,7 +567,6 @@ impl Checker {
         }
         out
     }
-
 }
 
 impl Geometry {
