@@ -116,7 +116,7 @@ impl<'c> Job<'c> {
             text: &self.source.text,
             positions: Some(&self.positions),
             same_scheme: self.same_scheme,
-            planner: crate::sim::planner_on(&self.cell.chain, &self.cell.geometry),
+            planner: crate::sim::planner(&self.cell.chain, &self.cell.geometry),
             inputs: &self.inputs,
             limits: self.limits,
         };

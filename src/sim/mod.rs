@@ -7,22 +7,19 @@ pub mod centre;
 pub mod plan;
 pub mod profile;
 
-use crate::catalog::Catalog;
+use std::sync::Arc;
+
+use crate::collision::Geometry;
 use crate::kinematics::Chain;
 use crate::scheme::Scheme;
 
-/// The planner the dry run uses for `scheme`: IK and straight lines from
-/// `crate::kinematics`, swept shape, centre, floor and obstacle checks from
-/// `crate::collision`.
-pub fn planner<'a>(catalog: &Catalog, chain: &'a Chain, scheme: &Scheme) -> plan::Planner<'a> {
-    planner_on(chain, &std::sync::Arc::new(crate::collision::Geometry::new(catalog, scheme, chain)))
-}
-
-/// As [`planner`], checking on a shared `geometry` of `chain` (a cell's).
-pub fn planner_on<'a>(chain: &'a Chain, geometry: &std::sync::Arc<crate::collision::Geometry>) -> plan::Planner<'a> {
+/// The planner the dry run uses on a cell: IK and straight lines from
+/// `crate::kinematics` on `chain`, swept shape, centre, floor and obstacle
+/// checks from `crate::collision` on the shared `geometry` of that chain.
+pub fn planner<'a>(chain: &'a Chain, geometry: &Arc<Geometry>) -> plan::Planner<'a> {
     plan::Planner {
         cartesian: adapters::KinematicCartesian::new(chain).map(|c| Box::new(c) as Box<dyn plan::Cartesian>),
-        collision: Some(Box::new(adapters::ModelCollision::new(std::sync::Arc::clone(geometry)))),
+        collision: Some(Box::new(adapters::ModelCollision::new(Arc::clone(geometry)))),
     }
 }
 
