@@ -13,10 +13,12 @@ fuzz_target!(|data: &[u8]| {
         Ok(s) => s,
         Err(r) => return common::located(&r),
     };
+    // As the commands load it: a cell, so the home-pose rules run too.
     let catalog = modarm::catalog::default_catalog();
-    match modarm::scheme::load(&source, &catalog) {
-        Err(r) => common::located(&r),
-        Ok(s) => common::accepted(&catalog, &s),
+    match modarm::cell::Cell::load(&source, catalog) {
+        Err(modarm::cell::CellError::Invalid(r)) => common::located(&r),
+        Err(modarm::cell::CellError::Chain(e)) => panic!("accepted, then the chain failed unlocated: {e}"),
+        Ok(cell) => common::accepted(&cell.catalog, &cell.scheme),
     }
     if let Err(r) = modarm::scheme::decode(&source) {
         common::located(&r);
