@@ -4,6 +4,7 @@
 
 pub mod bus;
 pub mod catalog;
+pub mod cell;
 pub mod cli;
 pub mod codes;
 pub mod collision;
@@ -12,6 +13,7 @@ pub mod exit;
 pub mod export;
 pub mod field_path;
 pub mod fsutil;
+pub mod job;
 pub mod json;
 pub mod kinematics;
 pub mod program;

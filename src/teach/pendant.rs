@@ -12,7 +12,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::catalog::{Catalog, JointKind};
-use crate::collision::{Check, CollisionModel};
+use crate::cell::Cell;
+use crate::collision::{Check, Checker, Geometry};
 use crate::kinematics::pose::fmt_num;
 use crate::kinematics::{Chain, Iso};
 use crate::program::Positions;
@@ -45,7 +46,7 @@ pub struct Pendant {
     pub catalog: Catalog,
     pub scheme: Scheme,
     pub chain: Chain,
-    model: CollisionModel,
+    model: Checker,
     /// Joint values, internal units (rad / mm).
     pub(super) q: Vec<f64>,
     pub mode: Mode,
@@ -71,6 +72,13 @@ impl Pendant {
         declared: Vec<Declared>,
         path: Option<PathBuf>,
     ) -> Result<Pendant, TeachError> {
+        let geometry = std::sync::Arc::new(Geometry::new(&catalog, &scheme, &chain));
+        Pendant::from_cell(Cell { catalog, scheme, chain, geometry }, declared, path)
+    }
+
+    /// As [`Pendant::new`], checking collisions on the cell's geometry.
+    pub fn from_cell(cell: Cell, declared: Vec<Declared>, path: Option<PathBuf>) -> Result<Pendant, TeachError> {
+        let Cell { catalog, scheme, chain, geometry } = cell;
         if let Some(p) = &path {
             // What a killed session left beside the file (its own temporary
             // file, the positions themselves are whole in either case).
@@ -97,7 +105,7 @@ impl Pendant {
             }
             _ => Positions::for_scheme(&scheme),
         };
-        let model = CollisionModel::new(&catalog, &scheme, &chain);
+        let model = Checker::new(geometry);
         let q = chain.home();
         let mut positions = positions;
         if let Some(d) = declared.iter().find(|d| d.size > MAX_ELEMENTS) {
@@ -159,6 +167,11 @@ impl Pendant {
         }
         self.q = q;
         Ok(())
+    }
+
+    /// The collision geometry the pendant checks on (shared with a bus watch).
+    pub fn geometry(&self) -> &std::sync::Arc<Geometry> {
+        self.model.geometry()
     }
 
     pub fn on_bus(&self) -> bool {
