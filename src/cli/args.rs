@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::bus::executor::{Settings, MIN_SPEED};
+use crate::diag::Num;
 use crate::program::Limits;
 
 #[derive(Debug, Parser)]
@@ -75,11 +77,11 @@ pub enum Command {
     Ik(IkArgs),
     /// The TMCL drive bus: scan, status, move, and a drive emulator.
     #[command(subcommand)]
-    Bus(super::bus::BusCommand),
+    Bus(BusCommand),
     /// Run a motion program on the drives, only after a clean dry run;
     /// watched live (collisions, path, stalls, bus); emergency stop on
     /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
-    Run(super::run::RunArgs),
+    Run(RunArgs),
     /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
     /// sheet, or every scheme of a batch into a directory.
     Render(RenderArgs),
@@ -89,7 +91,7 @@ pub enum Command {
     /// The teach pendant: jog in JOINT, WORLD or TOOL axes and HOLD
     /// positions into the program's COORD arrays (full screen on a
     /// terminal; line commands otherwise or with --line).
-    Teach(super::teach::TeachArgs),
+    Teach(TeachArgs),
 }
 
 impl Command {
@@ -318,6 +320,172 @@ pub struct CheckArgs {
     pub limits: LimitArgs,
 }
 
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file; default the program's `USES "file"`.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Input script the dry run assumes, as for `modarm check --inputs`;
+    /// on the drives every `IF IN` must find the state it assumed.
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
+    /// Wait for Enter before each motion; `q` stops.
+    #[arg(long)]
+    pub step: bool,
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm
+    /// (the start pose is checked to 0.1 deg / mm whatever this is).
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Line commands (stdin not a terminal, or --line): mode joint|world|tool, \
+speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg; at most 360 deg or 1000 mm), \
+coord NAME, hold [N], goto NAME[i], list, show, save, snap FILE.png, quit.\n\
+With --program, a program with static errors (as `modarm check` finds them) is refused before the pendant opens.\n\
+The positions file is rewritten atomically after every HOLD.\n\
+Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
+pub struct TeachArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program whose COORD arrays are offered (and whose `USES`
+    /// names the positions file).
+    #[arg(long, value_name = "PROGRAM")]
+    pub program: Option<PathBuf>,
+    /// Positions file to teach into (loaded when it exists); default the
+    /// program's `USES` file, else PROGRAM.positions.ron, else
+    /// SCHEME.positions.ron in the current directory.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Serial device of the bus (real drives or `modarm bus emulate`);
+    /// without it the pendant runs on the kinematic model alone.
+    #[arg(long, value_name = "PORT")]
+    pub port: Option<String>,
+    /// Baud rate of the bus, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, requires = "port",
+          value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
+    pub baud: u32,
+    /// Reply timeout on the bus, 5..=120 ms (as for `modarm run`).
+    #[arg(long, default_value_t = 50, value_name = "MS", requires = "port",
+          value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
+    pub timeout: u64,
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// at most 250 ms after its first unanswered frame.
+    #[arg(long, default_value_t = 3, requires = "port", value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub retries: u32,
+    /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
+    /// on the bus the drives' actual positions are used.
+    #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
+    pub joints: Option<String>,
+    /// Line mode even on a terminal.
+    #[arg(long)]
+    pub line: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BusCommand {
+    /// List the drives that answer (address, firmware); with --scheme,
+    /// compare them with the scheme's bus addresses (missing drives: exit 3).
+    Scan {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme whose joints' bus addresses must all answer.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Highest address to try (from 1).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+    },
+    /// Show each drive's actual and target position, speed and whether it
+    /// reached its target.
+    Status {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme: show the scheme's drives, with joint values in deg / mm.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Without --scheme: addresses 1..N (the ones that answer).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+    },
+    /// Move the scheme's joints to given values over the bus, watched like
+    /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
+    Move(MoveArgs),
+    /// Emulate TMCL stepper drives on a pseudo-terminal, until Ctrl-C.
+    ///
+    /// Fault SPECs: drop:K (every K-th reply lost), corrupt:K (every K-th
+    /// reply damaged), delay:MS[:K] (every K-th reply MS ms late),
+    /// silent:ADDR:SECONDS (drive stops answering that long after its first
+    /// frame), stall:ADDR (drive never moves), drift:ADDR:COUNTS_PER_S
+    /// (actual position drifts from the commanded path while moving).
+    Emulate {
+        /// Number of drives, at addresses 1..N.
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=8))]
+        drives: u8,
+        /// Also create a symlink to the device at PATH (removed on exit).
+        #[arg(long, value_name = "PATH")]
+        link: Option<PathBuf>,
+        /// Inject a fault (repeatable); see above for the syntax.
+        #[arg(long = "fault", value_name = "SPEC")]
+        faults: Vec<String>,
+        /// Set a digital input (repeatable): ADDR:PORT:ON|OFF[:AFTER_S],
+        /// from AFTER_S seconds after the drive's first frame; unset
+        /// inputs read back the output of the same port.
+        #[arg(long = "input", value_name = "SPEC")]
+        inputs: Vec<String>,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// Serial device of the bus (e.g. /dev/ttyUSB0, or the emulator's).
+    #[arg(long, value_name = "PORT")]
+    pub port: String,
+    /// Baud rate, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
+    pub baud: u32,
+    /// Reply timeout, 5..=120 ms (at least both frames' wire time + 1 ms).
+    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
+    pub timeout: u64,
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// when they are used up or another attempt would end more than 250 ms
+    /// after the first.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub retries: u32,
+    /// Write every frame sent and received to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct MoveArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Target joint values "j1 j2 ..." (deg / mm).
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: String,
+    /// Fraction of every joint's max speed, 0.01..=1.
+    #[arg(long, default_value_t = 1.0, value_parser = speed_arg)]
+    pub speed: f64,
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+}
+
 /// The bounds of a dry run, for every command that dry-runs a program
 /// (`check`, `run`, `render --program`). Each has a hard range.
 #[derive(Debug, Clone, Args)]
@@ -367,7 +535,7 @@ fn distance(s: &str) -> Result<f64, String> {
     let valid = format!("give a camera distance in {}..={} mm", DISTANCE.start(), DISTANCE.end());
     match s.trim().parse::<f64>() {
         Ok(v) if DISTANCE.contains(&v) => Ok(v),
-        Ok(v) => Err(format!("{} is out of range: {valid}", crate::diag::Num(v))),
+        Ok(v) => Err(format!("{} is out of range: {valid}", Num(v))),
         Err(_) => Err(format!("`{s}` is not a number: {valid}")),
     }
 }
@@ -377,5 +545,20 @@ fn max_iterations_arg(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(n) if (1..=100_000_000).contains(&n) => Ok(n),
         _ => Err(format!("`{s}` is not a whole number in 1..=100000000")),
+    }
+}
+
+/// `--tolerance`: a number within [`Settings::TOLERANCE`].
+fn tolerance_arg(s: &str) -> Result<f64, String> {
+    let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
+}
+
+/// `--speed`: a fraction of the joints' max speed in [`MIN_SPEED`]..=1.
+fn speed_arg(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (MIN_SPEED..=1.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{} is out of range: give a fraction of the max speed in {MIN_SPEED}..=1", Num(v))),
+        Err(_) => Err(format!("`{s}` is not a number: give a fraction of the max speed in {MIN_SPEED}..=1")),
     }
 }

@@ -6,115 +6,20 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use clap::{Args, Subcommand};
-
 use crate::bus::driver::{BusError, Driver, Policy};
 use crate::bus::emulator::{self, Bank, Fault, InputChange};
-use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint, MIN_SPEED};
+use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
-use crate::diag::Num;
 use crate::exit;
 use crate::kinematics::Chain;
 
+use super::args::{BusCommand, MoveArgs, PortArgs};
 use super::progress::Progress;
 use super::run::Live;
 use super::{Context, Failure};
 use crate::bus::mapping::Mapping;
 use crate::collision::CollisionModel;
-
-#[derive(Debug, Subcommand)]
-pub enum BusCommand {
-    /// List the drives that answer (address, firmware); with --scheme,
-    /// compare them with the scheme's bus addresses (missing drives: exit 3).
-    Scan {
-        #[command(flatten)]
-        port: PortArgs,
-        /// Scheme whose joints' bus addresses must all answer.
-        #[arg(long, value_name = "FILE")]
-        scheme: Option<PathBuf>,
-        /// Highest address to try (from 1).
-        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
-        up_to: u8,
-    },
-    /// Show each drive's actual and target position, speed and whether it
-    /// reached its target.
-    Status {
-        #[command(flatten)]
-        port: PortArgs,
-        /// Scheme: show the scheme's drives, with joint values in deg / mm.
-        #[arg(long, value_name = "FILE")]
-        scheme: Option<PathBuf>,
-        /// Without --scheme: addresses 1..N (the ones that answer).
-        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
-        up_to: u8,
-    },
-    /// Move the scheme's joints to given values over the bus, watched like
-    /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
-    Move(MoveArgs),
-    /// Emulate TMCL stepper drives on a pseudo-terminal, until Ctrl-C.
-    ///
-    /// Fault SPECs: drop:K (every K-th reply lost), corrupt:K (every K-th
-    /// reply damaged), delay:MS[:K] (every K-th reply MS ms late),
-    /// silent:ADDR:SECONDS (drive stops answering that long after its first
-    /// frame), stall:ADDR (drive never moves), drift:ADDR:COUNTS_PER_S
-    /// (actual position drifts from the commanded path while moving).
-    Emulate {
-        /// Number of drives, at addresses 1..N.
-        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=8))]
-        drives: u8,
-        /// Also create a symlink to the device at PATH (removed on exit).
-        #[arg(long, value_name = "PATH")]
-        link: Option<PathBuf>,
-        /// Inject a fault (repeatable); see above for the syntax.
-        #[arg(long = "fault", value_name = "SPEC")]
-        faults: Vec<String>,
-        /// Set a digital input (repeatable): ADDR:PORT:ON|OFF[:AFTER_S],
-        /// from AFTER_S seconds after the drive's first frame; unset
-        /// inputs read back the output of the same port.
-        #[arg(long = "input", value_name = "SPEC")]
-        inputs: Vec<String>,
-    },
-}
-
-#[derive(Debug, Args)]
-pub struct PortArgs {
-    /// Serial device of the bus (e.g. /dev/ttyUSB0, or the emulator's).
-    #[arg(long, value_name = "PORT")]
-    pub port: String,
-    /// Baud rate, 9600..=1000000.
-    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
-    pub baud: u32,
-    /// Reply timeout, 5..=120 ms (at least both frames' wire time + 1 ms).
-    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
-    pub timeout: u64,
-    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
-    /// when they are used up or another attempt would end more than 250 ms
-    /// after the first.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=50))]
-    pub retries: u32,
-    /// Write every frame sent and received to FILE.
-    #[arg(long, value_name = "FILE")]
-    pub trace: Option<PathBuf>,
-}
-
-#[derive(Debug, Args)]
-pub struct MoveArgs {
-    /// Scheme file (RON).
-    #[arg(value_name = "SCHEME")]
-    pub scheme: PathBuf,
-    /// Target joint values "j1 j2 ..." (deg / mm).
-    #[arg(long, short, allow_hyphen_values = true)]
-    pub joints: String,
-    /// Fraction of every joint's max speed, 0.01..=1.
-    #[arg(long, default_value_t = 1.0, value_parser = speed_arg)]
-    pub speed: f64,
-    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
-    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
-    pub tolerance: f64,
-    #[command(flatten)]
-    pub port: PortArgs,
-}
 
 /// Set by Ctrl-C / SIGTERM while motion runs.
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
@@ -132,21 +37,6 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
         BusCommand::Status { port, scheme, up_to } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
         BusCommand::Emulate { drives, link, faults, inputs } => emulate(*drives, link.as_ref(), faults, inputs),
-    }
-}
-
-/// `--tolerance`: a number within [`Settings::TOLERANCE`].
-pub(crate) fn tolerance_arg(s: &str) -> Result<f64, String> {
-    let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
-    Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
-}
-
-/// `--speed`: a fraction of the joints' max speed in [`MIN_SPEED`]..=1.
-fn speed_arg(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if (MIN_SPEED..=1.0).contains(&v) => Ok(v),
-        Ok(v) => Err(format!("{} is out of range: give a fraction of the max speed in {MIN_SPEED}..=1", Num(v))),
-        Err(_) => Err(format!("`{s}` is not a number: give a fraction of the max speed in {MIN_SPEED}..=1")),
     }
 }
 

@@ -4,9 +4,6 @@
 //! are watched live (collisions, path deviation, stalls, bus, Ctrl-C).
 
 use std::io::{BufRead, Write};
-use std::path::PathBuf;
-
-use clap::Args;
 
 use crate::bus::executor::{Executor, IoStep, Monitor, Segment, Waypoint};
 use crate::collision::CollisionModel;
@@ -16,37 +13,10 @@ use crate::kinematics::{Chain, Frames};
 use crate::program::interp::{Command, IoEvent, Outcome, Problem, Sink};
 use crate::scheme::{Io, IoPort};
 
-use super::bus::{catch_signals, open, print_report, PortArgs};
+use super::args::RunArgs;
+use super::bus::{catch_signals, open, print_report};
 use super::progress::Progress;
 use super::{Context, Failure};
-
-#[derive(Debug, Args)]
-pub struct RunArgs {
-    /// Scheme file (RON).
-    #[arg(value_name = "SCHEME")]
-    pub scheme: PathBuf,
-    /// Motion program (see GRAMMAR.md).
-    #[arg(value_name = "PROGRAM")]
-    pub program: PathBuf,
-    /// Positions file; default the program's `USES "file"`.
-    #[arg(long, value_name = "FILE")]
-    pub positions: Option<PathBuf>,
-    /// Input script the dry run assumes, as for `modarm check --inputs`;
-    /// on the drives every `IF IN` must find the state it assumed.
-    #[arg(long, value_name = "FILE")]
-    pub inputs: Option<PathBuf>,
-    /// Wait for Enter before each motion; `q` stops.
-    #[arg(long)]
-    pub step: bool,
-    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm
-    /// (the start pose is checked to 0.1 deg / mm whatever this is).
-    #[arg(long, default_value_t = 1.0, value_parser = super::bus::tolerance_arg)]
-    pub tolerance: f64,
-    #[command(flatten)]
-    pub port: PortArgs,
-    #[command(flatten)]
-    pub limits: super::args::LimitArgs,
-}
 
 /// Joint-space straightness for keeping dry-run samples as set-points,
 /// deg / mm: samples on a straight joint line collapse to its end.

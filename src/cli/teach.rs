@@ -6,59 +6,13 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use clap::Args;
-
 use crate::diag::{Report, Severity};
 use crate::exit;
 use crate::teach::drives::BusDrives;
 use crate::teach::pendant::{program_arrays, Pendant};
 
+use super::args::{PortArgs, TeachArgs};
 use super::{Context, Failure};
-
-#[derive(Debug, Args)]
-#[command(after_help = "Line commands (stdin not a terminal, or --line): mode joint|world|tool, \
-speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg; at most 360 deg or 1000 mm), \
-coord NAME, hold [N], goto NAME[i], list, show, save, snap FILE.png, quit.\n\
-With --program, a program with static errors (as `modarm check` finds them) is refused before the pendant opens.\n\
-The positions file is rewritten atomically after every HOLD.\n\
-Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
-pub struct TeachArgs {
-    /// Scheme file (RON).
-    #[arg(value_name = "SCHEME")]
-    pub scheme: PathBuf,
-    /// Motion program whose COORD arrays are offered (and whose `USES`
-    /// names the positions file).
-    #[arg(long, value_name = "PROGRAM")]
-    pub program: Option<PathBuf>,
-    /// Positions file to teach into (loaded when it exists); default the
-    /// program's `USES` file, else PROGRAM.positions.ron, else
-    /// SCHEME.positions.ron in the current directory.
-    #[arg(long, value_name = "FILE")]
-    pub positions: Option<PathBuf>,
-    /// Serial device of the bus (real drives or `modarm bus emulate`);
-    /// without it the pendant runs on the kinematic model alone.
-    #[arg(long, value_name = "PORT")]
-    pub port: Option<String>,
-    /// Baud rate of the bus, 9600..=1000000.
-    #[arg(long, default_value_t = 115_200, requires = "port",
-          value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
-    pub baud: u32,
-    /// Reply timeout on the bus, 5..=120 ms (as for `modarm run`).
-    #[arg(long, default_value_t = 50, value_name = "MS", requires = "port",
-          value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
-    pub timeout: u64,
-    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
-    /// at most 250 ms after its first unanswered frame.
-    #[arg(long, default_value_t = 3, requires = "port", value_parser = clap::value_parser!(u32).range(0..=50))]
-    pub retries: u32,
-    /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
-    /// on the bus the drives' actual positions are used.
-    #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
-    pub joints: Option<String>,
-    /// Line mode even on a terminal.
-    #[arg(long)]
-    pub line: bool,
-}
 
 fn default_positions(a: &TeachArgs, uses: Option<&str>) -> PathBuf {
     if let Some(p) = &a.positions {
@@ -124,13 +78,7 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
     }
     if let Some(port) = &a.port {
         crate::teach::drives::catch_signals().map_err(Failure::Usage)?;
-        let pa = super::bus::PortArgs {
-            port: port.clone(),
-            baud: a.baud,
-            timeout: a.timeout,
-            retries: a.retries,
-            trace: None,
-        };
+        let pa = PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: a.retries, trace: None };
         let driver = super::bus::open(&pa)?;
         let model = crate::collision::CollisionModel::new(&pendant.catalog, &pendant.scheme, &chain);
         let drives = BusDrives::new(driver, chain, model, port.clone());
