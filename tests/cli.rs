@@ -192,3 +192,113 @@ fn committed_man_pages_are_current() {
     let committed = std::fs::read_dir(common::root().join("man")).expect("man/").count();
     assert_eq!(committed, generated.len(), "man/ holds pages for commands that no longer exist");
 }
+
+/// `--format` is refused, not ignored, where a command has no JSON output,
+/// before or after the subcommand; it is not offered in that command's help.
+#[test]
+fn format_is_refused_where_it_does_not_apply() {
+    for cmd in [
+        vec!["scheme", "urdf", "schemes/arm6.ron"],
+        vec!["bus", "emulate", "--drives", "1"],
+        vec!["generate", "man", "/nonexistent/never-written"],
+        vec!["generate", "completions", "bash"],
+    ] {
+        let name = format!("`modarm {} {}`", cmd[0], cmd[1]);
+        let after = [cmd.clone(), vec!["--format", "json"]].concat();
+        let before = [vec!["--format", "json"], cmd.clone()].concat();
+        for args in [after, before] {
+            modarm()
+                .args(&args)
+                .assert()
+                .code(2)
+                .stdout("")
+                .stderr(predicate::str::contains(format!("--format does not apply to {name}")));
+        }
+        let help = modarm().args([cmd[0], cmd[1], "--help"]).output().unwrap();
+        assert!(!String::from_utf8_lossy(&help.stdout).contains("--format"), "{name} --help offers --format");
+    }
+    let help = modarm().args(["fk", "--help"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--format <FORMAT>"));
+    // Where it applies, both places work.
+    for args in [["--format", "json", "fk", "schemes/arm6.ron"], ["fk", "schemes/arm6.ron", "--format", "json"]] {
+        let out = modarm().args(args).output().unwrap();
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        assert!(v["joints"].is_array());
+    }
+}
+
+/// `--help` lists the subcommands in the order of the work, and the
+/// description names every one of them.
+#[test]
+fn help_lists_the_subcommands_in_workflow_order() {
+    let out = modarm().arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let listed: Vec<&str> = text
+        .split("Commands:\n")
+        .nth(1)
+        .expect("a command list")
+        .lines()
+        .take_while(|l| !l.is_empty())
+        .filter_map(|l| l.strip_prefix("  ").filter(|l| !l.starts_with(' ')))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    let order =
+        ["scheme", "catalog", "fk", "ik", "collide", "check", "render", "teach", "run", "bus", "generate", "help"];
+    assert_eq!(listed, order);
+    let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    for what in ["schemes", "URDF", "inverse kinematics", "collisions", "dry-run", "draw", "teach", "TMCL", "emulator"]
+    {
+        assert!(text.contains(what), "the description does not name {what}");
+    }
+}
+
+/// A joint list of the wrong length and one with a non-number are the same
+/// kind of mistake: a usage error (exit 2) naming the flag, in every
+/// command that takes joint values.
+#[test]
+fn miscounted_and_non_numeric_joints_exit_alike() {
+    let cmds: [&[&str]; 7] = [
+        &["fk", "schemes/arm6.ron", "--joints"],
+        &["collide", "schemes/arm6.ron", "--joints"],
+        &["collide", "schemes/arm6.ron", "--to"],
+        &["render", "schemes/arm6.ron", "-o", "/nonexistent/x.png", "--joints"],
+        &["ik", "schemes/arm6.ron", "--pose", "400 0 400 0 0 0", "--seed"],
+        &["bus", "move", "schemes/arm6.ron", "--port", "/nonexistent/port", "--joints"],
+        &["teach", "schemes/arm6.ron", "--joints"],
+    ];
+    for cmd in cmds {
+        for value in ["1 2", "1 x 3 4 5 6"] {
+            let flag = cmd[cmd.len() - 1];
+            modarm()
+                .args(cmd)
+                .arg(value)
+                .write_stdin("")
+                .assert()
+                .code(2)
+                .stderr(predicate::str::contains(format!("error: {flag}")));
+        }
+    }
+}
+
+/// Every man page has an EXIT STATUS, EXAMPLES and SEE ALSO section, with
+/// at least one example and the parent page among its references.
+#[test]
+fn man_pages_have_exit_status_examples_and_see_also() {
+    let dir = tempfile::tempdir().expect("tmp");
+    modarm().args(["generate", "man"]).arg(dir.path()).assert().success();
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let path = e.unwrap().path();
+        let page = std::fs::read_to_string(&path).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        for section in [".SH \"EXIT STATUS\"\n.TP\n\\fB0\\fR", ".SH EXAMPLES\n.PP\n", ".SH \"SEE ALSO\"\n"] {
+            assert!(page.contains(section), "{name}.1 lacks {section:?}");
+        }
+        let examples = page.split(".SH EXAMPLES").nth(1).unwrap();
+        assert!(examples.contains("\n.nf\nmodarm ") || examples.contains("| modarm "), "{name}.1: no example");
+        if let Some((parent, _)) = name.rsplit_once('-') {
+            let see = page.split(".SH \"SEE ALSO\"").nth(1).unwrap();
+            assert!(see.contains(&format!("\\fB{}\\fR(1)", parent.replace('-', "\\-"))), "{name}.1: no {parent}(1)");
+        }
+    }
+}

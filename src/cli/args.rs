@@ -15,8 +15,12 @@ use crate::program::Limits;
     version,
     about = "Toolchain for manipulators assembled from identical modules",
     long_about = "modarm makes a manipulator assembled from identical rotation modules, extension links \
-and a linear base module usable the moment it is bolted together: validate and encode schemes, \
-compute forward kinematics, export URDF.\n\nUnits everywhere: mm, degrees, seconds.\n\n\
+and a linear base module usable the moment it is bolted together: validate, encode, decode and show \
+schemes (the 3-row matrix) and export them as URDF; compute forward and inverse kinematics; check \
+collisions of a pose or a motion; dry-run motion programs without motors (`check`); draw the arm \
+(PNG pictures, assembly sheets, GIFs of a program); teach positions with a pendant; run programs on \
+TMCL stepper drives over a serial bus, watched live, with a drive emulator to try it without \
+hardware; and generate its man pages and shell completions.\n\nUnits everywhere: mm, degrees, seconds.\n\n\
 Exit codes: 0 ok; 1 the input was read and found wrong (invalid scheme, out-of-limit joints, \
 collisions, unreachable targets); 2 usage error or unreadable file; 3 hardware or bus fault; \
 4 stopped for safety."
@@ -26,9 +30,10 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "FILE")]
     pub catalog: Option<PathBuf>,
 
-    /// Output format: human-readable text or JSON for scripts.
-    #[arg(long, global = true, value_enum, default_value_t = Format::Human)]
-    pub format: Format,
+    /// Output format for the subcommands that print data (human text by
+    /// default, or JSON); also accepted after the subcommand.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<Format>,
 
     /// When to colour diagnostics (NO_COLOR is honoured by `auto`).
     #[arg(long, global = true, value_enum, default_value_t = Color::Auto)]
@@ -51,8 +56,15 @@ pub enum Color {
     Never,
 }
 
+/// The subcommands in the order of the work (help lists them so): describe
+/// the arm (scheme, the catalogue its modules come from), compute with it
+/// (fk, ik, collide), program and check it (check), see it (render), teach
+/// it, run it on the drives (run, bus), then the tooling (generate).
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Validate, encode, decode, show and export schemes.
+    #[command(subcommand)]
+    Scheme(SchemeCommand),
     /// Print the module catalogue in force (RON, or JSON with --format json).
     ///
     /// A --catalog FILE gets the checks every command applies, each refusal
@@ -60,38 +72,53 @@ pub enum Command {
     /// ±3600 deg / ±10000 mm, max_speed 0.1..=100000 deg/s (mm/s), max_accel
     /// 0.1..=1000000 deg/s² (mm/s²), counts_per_unit 1..=1000000, mass
     /// 0..=1000 kg.
-    Catalog,
-    /// Validate, encode, decode, show and export schemes.
-    #[command(subcommand)]
-    Scheme(SchemeCommand),
+    Catalog(FormatArg),
     /// Forward kinematics: the tool pose for given joint values.
     Fk(FkArgs),
-    /// Generate man pages or shell completions.
-    #[command(subcommand)]
-    Generate(GenerateCommand),
+    /// Inverse kinematics: joint values that put the tool at a pose.
+    Ik(IkArgs),
     /// Collision check of a pose, or of a motion with --to: module centres
     /// (the paper's check), module shapes, the floor and the obstacles.
     /// Exit 1 on collision.
     Collide(CollideArgs),
-    /// Inverse kinematics: joint values that put the tool at a pose.
-    Ik(IkArgs),
-    /// The TMCL drive bus: scan, status, move, and a drive emulator.
-    #[command(subcommand)]
-    Bus(BusCommand),
-    /// Run a motion program on the drives, only after a clean dry run;
-    /// watched live (collisions, path, stalls, bus); emergency stop on
-    /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
-    Run(RunArgs),
-    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
-    /// sheet, or every scheme of a batch into a directory.
-    Render(RenderArgs),
     /// Dry-run a motion program without motors: every command shown as it
     /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
     Check(CheckArgs),
+    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
+    /// sheet, or every scheme of a batch into a directory.
+    Render(RenderArgs),
     /// The teach pendant: jog in JOINT, WORLD or TOOL axes and HOLD
     /// positions into the program's COORD arrays (full screen on a
     /// terminal; line commands otherwise or with --line).
     Teach(TeachArgs),
+    /// Run a motion program on the drives, only after a clean dry run;
+    /// watched live (collisions, path, stalls, bus); emergency stop on
+    /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
+    Run(RunArgs),
+    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    #[command(subcommand)]
+    Bus(BusCommand),
+    /// Generate man pages or shell completions.
+    #[command(subcommand)]
+    Generate(GenerateCommand),
+}
+
+/// `--format` on the commands that print data for scripts.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct FormatArg {
+    /// Output format: human-readable text (the default) or JSON for
+    /// scripts.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<Format>,
+}
+
+/// `--format` on the commands without JSON output (`scheme urdf`, `bus
+/// emulate`, `generate`): not shown in their help, and refused with a
+/// clear message rather than ignored.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct NoFormatArg {
+    #[arg(long, value_enum, hide = true)]
+    pub format: Option<Format>,
 }
 
 impl Command {
@@ -99,6 +126,33 @@ impl Command {
     /// closed pipe can never cut short the stopping of the drives.
     pub fn drives_hardware(&self) -> bool {
         matches!(self, Command::Bus(_) | Command::Run(_) | Command::Teach(_))
+    }
+
+    /// The `--format` given after the subcommand, and the subcommand's
+    /// name when it has no JSON output (then any `--format` is refused).
+    pub fn format(&self) -> (Option<Format>, Option<&'static str>) {
+        match self {
+            Command::Scheme(SchemeCommand::Urdf { out, .. }) => (out.format, Some("scheme urdf")),
+            Command::Bus(BusCommand::Emulate { out, .. }) => (out.format, Some("bus emulate")),
+            Command::Generate(GenerateCommand::Man { out, .. }) => (out.format, Some("generate man")),
+            Command::Generate(GenerateCommand::Completions { out, .. }) => (out.format, Some("generate completions")),
+            Command::Scheme(
+                SchemeCommand::Validate { out, .. }
+                | SchemeCommand::Encode { out, .. }
+                | SchemeCommand::Decode { out, .. }
+                | SchemeCommand::Show { out, .. },
+            ) => (out.format, None),
+            Command::Catalog(out) => (out.format, None),
+            Command::Fk(a) => (a.out.format, None),
+            Command::Ik(a) => (a.out.format, None),
+            Command::Collide(a) => (a.out.format, None),
+            Command::Check(a) => (a.out.format, None),
+            Command::Render(a) => (a.out.format, None),
+            Command::Teach(a) => (a.out.format, None),
+            Command::Run(a) => (a.out.format, None),
+            Command::Bus(BusCommand::Scan { out, .. } | BusCommand::Status { out, .. }) => (out.format, None),
+            Command::Bus(BusCommand::Move(a)) => (a.out.format, None),
+        }
     }
 }
 
@@ -109,11 +163,15 @@ pub enum SchemeCommand {
         /// Scheme files (RON).
         #[arg(required = true, value_name = "FILE")]
         files: Vec<PathBuf>,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Print a scheme's 3-row matrix (types, places, orientations).
     Encode {
         #[arg(value_name = "FILE")]
         file: PathBuf,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Read a 3-row matrix and print the scheme as RON.
     Decode {
@@ -123,11 +181,15 @@ pub enum SchemeCommand {
         /// Name of the decoded scheme.
         #[arg(long, default_value = "decoded")]
         name: String,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// A readable table of the modules, joints, limits, addresses and matrix.
     Show {
         #[arg(value_name = "FILE")]
         file: PathBuf,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Write the scheme as URDF (SI units) to stdout or a file.
     Urdf {
@@ -136,6 +198,8 @@ pub enum SchemeCommand {
         /// Output file (default stdout).
         #[arg(short, long, value_name = "OUT")]
         output: Option<PathBuf>,
+        #[command(flatten)]
+        out: NoFormatArg,
     },
 }
 
@@ -151,6 +215,8 @@ pub struct FkArgs {
     /// Also print every module's frame and centre.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -194,6 +260,8 @@ pub struct IkArgs {
     /// the machine's load. `--bench` runs on 5 ms of thread CPU time.
     #[arg(long, value_name = "MS")]
     pub budget_ms: Option<f64>,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -208,11 +276,15 @@ pub enum GenerateCommand {
     Man {
         #[arg(value_name = "DIR")]
         dir: PathBuf,
+        #[command(flatten)]
+        out: NoFormatArg,
     },
     /// Print a shell completion script.
     Completions {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
+        #[command(flatten)]
+        out: NoFormatArg,
     },
 }
 
@@ -234,6 +306,8 @@ pub struct CollideArgs {
     /// List every checked pair with its distance, not only the collisions.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -294,6 +368,8 @@ pub struct RenderArgs {
     #[arg(long, value_name = "FILE", requires = "program")]
     pub positions: Option<PathBuf>,
     #[command(flatten)]
+    pub out: FormatArg,
+    #[command(flatten)]
     pub limits: LimitArgs,
 }
 
@@ -318,6 +394,8 @@ pub struct CheckArgs {
     pub inputs: Option<PathBuf>,
     #[command(flatten)]
     pub limits: LimitArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -346,6 +424,8 @@ pub struct RunArgs {
     pub port: PortArgs,
     #[command(flatten)]
     pub limits: LimitArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -391,6 +471,8 @@ pub struct TeachArgs {
     /// Line mode even on a terminal.
     #[arg(long)]
     pub line: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Subcommand)]
@@ -406,6 +488,8 @@ pub enum BusCommand {
         /// Highest address to try (from 1).
         #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
         up_to: u8,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Show each drive's actual and target position, speed and whether it
     /// reached its target.
@@ -418,6 +502,8 @@ pub enum BusCommand {
         /// Without --scheme: addresses 1..N (the ones that answer).
         #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
         up_to: u8,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Move the scheme's joints to given values over the bus, watched like
     /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
@@ -444,6 +530,8 @@ pub enum BusCommand {
         /// inputs read back the output of the same port.
         #[arg(long = "input", value_name = "SPEC")]
         inputs: Vec<String>,
+        #[command(flatten)]
+        out: NoFormatArg,
     },
 }
 
@@ -484,6 +572,8 @@ pub struct MoveArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub port: PortArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 /// The bounds of a dry run, for every command that dry-runs a program

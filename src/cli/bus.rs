@@ -33,10 +33,10 @@ pub(crate) fn catch_signals() -> Result<&'static AtomicBool, Failure> {
 
 pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
     match cmd {
-        BusCommand::Scan { port, scheme, up_to } => scan(ctx, port, scheme.as_ref(), *up_to),
-        BusCommand::Status { port, scheme, up_to } => status(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Scan { port, scheme, up_to, .. } => scan(ctx, port, scheme.as_ref(), *up_to),
+        BusCommand::Status { port, scheme, up_to, .. } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
-        BusCommand::Emulate { drives, link, faults, inputs } => emulate(*drives, link.as_ref(), faults, inputs),
+        BusCommand::Emulate { drives, link, faults, inputs, .. } => emulate(*drives, link.as_ref(), faults, inputs),
     }
 }
 

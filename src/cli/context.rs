@@ -33,13 +33,13 @@ pub struct Context {
 }
 
 impl Context {
-    pub fn new(cli: &Cli) -> Context {
+    pub fn new(cli: &Cli, format: Format) -> Context {
         let color = match cli.color {
             Color::Always => true,
             Color::Never => false,
             Color::Auto => std::env::var_os("NO_COLOR").is_none() && std::io::stderr().is_terminal(),
         };
-        Context { format: cli.format, color, catalog_path: cli.catalog.clone() }
+        Context { format, color, catalog_path: cli.catalog.clone() }
     }
 
     pub fn json(&self) -> bool {

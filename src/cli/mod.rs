@@ -21,7 +21,7 @@ use std::io::Write;
 
 use clap::Parser;
 
-pub use args::{Cli, Command};
+pub use args::{Cli, Command, Format};
 pub use context::{Context, Failure};
 
 use crate::exit;
@@ -40,19 +40,27 @@ pub fn main() -> u8 {
     if !cli.command.drives_hardware() {
         sigpipe::reset();
     }
-    let ctx = Context::new(&cli);
+    let (after, takes_none) = cli.command.format();
+    let asked = after.or(cli.format);
+    if let (Some(name), Some(_)) = (takes_none, asked) {
+        // Refused, not ignored: a script asking for JSON must not get text.
+        eprintln!("error: --format does not apply to `modarm {name}`: it has no JSON output; leave the flag out");
+        return exit::USAGE;
+    }
+    let format = asked.unwrap_or(Format::Human);
+    let ctx = Context::new(&cli, format);
     let result = match &cli.command {
-        Command::Catalog => catalog::run(&ctx),
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
+        Command::Catalog(_) => catalog::run(&ctx),
         Command::Fk(a) => fk::run(&ctx, a),
-        Command::Generate(cmd) => generate::run(cmd),
-        Command::Collide(a) => collide::run(&ctx, a),
         Command::Ik(a) => ik::run(&ctx, a),
-        Command::Bus(cmd) => bus::run(&ctx, cmd),
-        Command::Run(a) => run::run(&ctx, a),
-        Command::Render(a) => render::run(&ctx, a),
+        Command::Collide(a) => collide::run(&ctx, a),
         Command::Check(a) => check::run(&ctx, a),
+        Command::Render(a) => render::run(&ctx, a),
         Command::Teach(a) => teach::run(&ctx, a),
+        Command::Run(a) => run::run(&ctx, a),
+        Command::Bus(cmd) => bus::run(&ctx, cmd),
+        Command::Generate(cmd) => generate::run(cmd),
     };
     let code = match result {
         Ok(code) => code,

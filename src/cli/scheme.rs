@@ -11,8 +11,8 @@ use super::{Context, Failure};
 
 pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
     match cmd {
-        SchemeCommand::Validate { files } => validate(ctx, files),
-        SchemeCommand::Encode { file } => {
+        SchemeCommand::Validate { files, .. } => validate(ctx, files),
+        SchemeCommand::Encode { file, .. } => {
             let (_, scheme, _) = ctx.scheme(file)?;
             let m = Matrix::of(&scheme);
             if ctx.json() {
@@ -22,7 +22,7 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             }
             Ok(exit::OK)
         }
-        SchemeCommand::Decode { file, name } => {
+        SchemeCommand::Decode { file, name, .. } => {
             let catalog = ctx.catalog()?;
             let source = ctx.read(file)?;
             let scheme =
@@ -34,8 +34,8 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             }
             Ok(exit::OK)
         }
-        SchemeCommand::Show { file } => show(ctx, file),
-        SchemeCommand::Urdf { file, output } => {
+        SchemeCommand::Show { file, .. } => show(ctx, file),
+        SchemeCommand::Urdf { file, output, .. } => {
             let (catalog, scheme, chain) = ctx.scheme(file)?;
             let text = crate::scheme::urdf::export(&catalog, &scheme, &chain);
             match output {
