@@ -302,3 +302,29 @@ fn man_pages_have_exit_status_examples_and_see_also() {
         }
     }
 }
+
+/// `--catalog` is refused by the commands that load no catalogue, before
+/// or after the subcommand, and not offered in their help.
+#[test]
+fn catalog_is_refused_where_it_does_not_apply() {
+    for cmd in [
+        vec!["bus", "emulate", "--drives", "1"],
+        vec!["generate", "man", "/nonexistent/never-written"],
+        vec!["generate", "completions", "bash"],
+    ] {
+        let name = format!("`modarm {} {}`", cmd[0], cmd[1]);
+        let after = [cmd.clone(), vec!["--catalog", "src/catalog/default.ron"]].concat();
+        let before = [vec!["--catalog", "src/catalog/default.ron"], cmd.clone()].concat();
+        for args in [after, before] {
+            modarm()
+                .args(&args)
+                .assert()
+                .code(2)
+                .stdout("")
+                .stderr(predicate::str::contains(format!("--catalog does not apply to {name}")));
+        }
+        let help = modarm().args([cmd[0], cmd[1], "--help"]).output().unwrap();
+        assert!(!String::from_utf8_lossy(&help.stdout).contains("--catalog"), "{name} --help offers --catalog");
+    }
+    modarm().args(["scheme", "show", "schemes/arm6.ron", "--catalog", "src/catalog/default.ron"]).assert().success();
+}

@@ -10,8 +10,11 @@
 //!   parallel do not share the emulator's link), and is printed back as
 //!   `/tmp/`.
 //! - A command ending in ` &` runs in the background (the drive emulator)
-//!   until the next background command or the end of the file, as if
-//!   stopped with Ctrl-C; its first lines are compared.
+//!   until the next background command or the end of its section, then
+//!   gets Ctrl-C; its first lines are compared.
+//! - `$?` is the status of the step before, as in one shell session.
+//! - The blocks under one heading run in order in one sandbox; headings
+//!   run in parallel.
 //! - Blocks fenced ```text or ```sh are not run (real hardware, a full
 //!   screen terminal).
 //!
@@ -104,7 +107,7 @@ fn line_matches(want: &str, got: &str) -> bool {
 struct Sandbox {
     dir: tempfile::TempDir,
     path: String,
-    background: Option<(Child, Arc<Mutex<Vec<String>>>)>,
+    background: Option<Child>,
     /// The exit status of the last step, for a following `echo $?`.
     status: i32,
 }
@@ -171,13 +174,13 @@ impl Sandbox {
             std::thread::sleep(Duration::from_millis(10));
         }
         let got = seen.lock().unwrap().join("\n");
-        self.background = Some((child, seen));
+        self.background = Some(child);
         self.lines(&got)
     }
 
     /// Ctrl-C to the background command, and wait until it has cleaned up.
     fn stop_background(&mut self) {
-        if let Some((mut child, _)) = self.background.take() {
+        if let Some(mut child) = self.background.take() {
             let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
             let t0 = Instant::now();
             while t0.elapsed() < Duration::from_secs(3) {

@@ -43,6 +43,29 @@ pub struct Cli {
     pub command: Command,
 }
 
+impl Cli {
+    /// The output format in force. A global flag given to a subcommand it
+    /// does not apply to is refused, not ignored: a script asking for JSON
+    /// must not get text, nor one naming a catalogue think it was used.
+    pub fn output_format(&self) -> Result<Format, String> {
+        if let Some((name, after)) = self.command.loads_no_catalog() {
+            if after || self.catalog.is_some() {
+                return Err(format!(
+                    "--catalog does not apply to `modarm {name}`: it loads no catalogue; leave the flag out"
+                ));
+            }
+        }
+        let (after, takes_none) = self.command.format();
+        let asked = after.or(self.format);
+        match (takes_none, asked) {
+            (Some(name), Some(_)) => {
+                Err(format!("--format does not apply to `modarm {name}`: it has no JSON output; leave the flag out"))
+            }
+            _ => Ok(asked.unwrap_or(Format::Human)),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
     Human,
@@ -121,11 +144,33 @@ pub struct NoFormatArg {
     pub format: Option<Format>,
 }
 
+/// `--catalog` on the commands that load no catalogue (`bus emulate`,
+/// `generate`): hidden, so the global flag is not offered there, and
+/// refused like [`NoFormatArg`].
+#[derive(Debug, Clone, Default, Args)]
+pub struct NoCatalogArg {
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub catalog: Option<PathBuf>,
+}
+
 impl Command {
     /// Commands that may move drives. They keep SIGPIPE ignored so that a
     /// closed pipe can never cut short the stopping of the drives.
     pub fn drives_hardware(&self) -> bool {
         matches!(self, Command::Bus(_) | Command::Run(_) | Command::Teach(_))
+    }
+
+    /// The name of a subcommand that loads no catalogue (then any
+    /// `--catalog` is refused), and whether it was given after it.
+    pub fn loads_no_catalog(&self) -> Option<(&'static str, bool)> {
+        match self {
+            Command::Bus(BusCommand::Emulate { cat, .. }) => Some(("bus emulate", cat.catalog.is_some())),
+            Command::Generate(GenerateCommand::Man { cat, .. }) => Some(("generate man", cat.catalog.is_some())),
+            Command::Generate(GenerateCommand::Completions { cat, .. }) => {
+                Some(("generate completions", cat.catalog.is_some()))
+            }
+            _ => None,
+        }
     }
 
     /// The `--format` given after the subcommand, and the subcommand's
@@ -278,6 +323,8 @@ pub enum GenerateCommand {
         dir: PathBuf,
         #[command(flatten)]
         out: NoFormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
     },
     /// Print a shell completion script.
     Completions {
@@ -285,6 +332,8 @@ pub enum GenerateCommand {
         shell: clap_complete::Shell,
         #[command(flatten)]
         out: NoFormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
     },
 }
 
@@ -532,6 +581,8 @@ pub enum BusCommand {
         inputs: Vec<String>,
         #[command(flatten)]
         out: NoFormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
     },
 }
 

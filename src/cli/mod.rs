@@ -21,7 +21,7 @@ use std::io::Write;
 
 use clap::Parser;
 
-pub use args::{Cli, Command, Format};
+pub use args::{Cli, Command};
 pub use context::{Context, Failure};
 
 use crate::exit;
@@ -40,14 +40,13 @@ pub fn main() -> u8 {
     if !cli.command.drives_hardware() {
         sigpipe::reset();
     }
-    let (after, takes_none) = cli.command.format();
-    let asked = after.or(cli.format);
-    if let (Some(name), Some(_)) = (takes_none, asked) {
-        // Refused, not ignored: a script asking for JSON must not get text.
-        eprintln!("error: --format does not apply to `modarm {name}`: it has no JSON output; leave the flag out");
-        return exit::USAGE;
-    }
-    let format = asked.unwrap_or(Format::Human);
+    let format = match cli.output_format() {
+        Ok(f) => f,
+        Err(m) => {
+            eprintln!("error: {m}");
+            return exit::USAGE;
+        }
+    };
     let ctx = Context::new(&cli, format);
     let result = match &cli.command {
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
