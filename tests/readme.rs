@@ -225,6 +225,7 @@ fn run_file(file: &str) -> Vec<String> {
     let path = common::root().join(file);
     let text = std::fs::read_to_string(&path).unwrap();
     let steps = console_steps(&text);
+    assert!(!steps.is_empty(), "{file}: no console block found");
     let mut sections: Vec<Vec<&Step>> = Vec::new();
     for s in &steps {
         match sections.last_mut() {
