@@ -13,7 +13,8 @@ use crate::program::Limits;
 #[command(
     name = "modarm",
     version,
-    about = "Toolchain for manipulators assembled from identical modules",
+    about = "Toolchain for manipulators assembled from identical modules: schemes, kinematics, \
+collisions, dry runs of programs, pictures, teaching, running on TMCL drives",
     long_about = "modarm makes a manipulator assembled from identical rotation modules, extension links \
 and a linear base module usable the moment it is bolted together: validate, encode, decode and show \
 schemes (the 3-row matrix) and export them as URDF; compute forward and inverse kinematics; check \
