@@ -5,16 +5,23 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::bus::executor::{Settings, MIN_SPEED};
+use crate::diag::Num;
 use crate::program::Limits;
 
 #[derive(Debug, Parser)]
 #[command(
     name = "modarm",
     version,
-    about = "Toolchain for manipulators assembled from identical modules",
+    about = "Toolchain for manipulators assembled from identical modules: schemes, kinematics, \
+collisions, dry runs of programs, pictures, teaching, running on TMCL drives",
     long_about = "modarm makes a manipulator assembled from identical rotation modules, extension links \
-and a linear base module usable the moment it is bolted together: validate and encode schemes, \
-compute forward kinematics, export URDF.\n\nUnits everywhere: mm, degrees, seconds.\n\n\
+and a linear base module usable the moment it is bolted together: validate, encode, decode and show \
+schemes (the 3-row matrix) and export them as URDF; compute forward and inverse kinematics; check \
+collisions of a pose or a motion; dry-run motion programs without motors (`check`); draw the arm \
+(PNG pictures, assembly sheets, GIFs of a program); teach positions with a pendant; run programs on \
+TMCL stepper drives over a serial bus, watched live, with a drive emulator to try it without \
+hardware; and generate its man pages and shell completions.\n\nUnits everywhere: mm, degrees, seconds.\n\n\
 Exit codes: 0 ok; 1 the input was read and found wrong (invalid scheme, out-of-limit joints, \
 collisions, unreachable targets); 2 usage error or unreadable file; 3 hardware or bus fault; \
 4 stopped for safety."
@@ -24,9 +31,10 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "FILE")]
     pub catalog: Option<PathBuf>,
 
-    /// Output format: human-readable text or JSON for scripts.
-    #[arg(long, global = true, value_enum, default_value_t = Format::Human)]
-    pub format: Format,
+    /// Output format for the subcommands that print data (human text by
+    /// default, or JSON); also accepted after the subcommand.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<Format>,
 
     /// When to colour diagnostics (NO_COLOR is honoured by `auto`).
     #[arg(long, global = true, value_enum, default_value_t = Color::Auto)]
@@ -34,6 +42,29 @@ pub struct Cli {
 
     #[command(subcommand)]
     pub command: Command,
+}
+
+impl Cli {
+    /// The output format in force. A global flag given to a subcommand it
+    /// does not apply to is refused, not ignored: a script asking for JSON
+    /// must not get text, nor one naming a catalogue think it was used.
+    pub fn output_format(&self) -> Result<Format, String> {
+        if let Some((name, after)) = self.command.loads_no_catalog() {
+            if after || self.catalog.is_some() {
+                return Err(format!(
+                    "--catalog does not apply to `modarm {name}`: it loads no catalogue; leave the flag out"
+                ));
+            }
+        }
+        let (after, takes_none) = self.command.format();
+        let asked = after.or(self.format);
+        match (takes_none, asked) {
+            (Some(name), Some(_)) => {
+                Err(format!("--format does not apply to `modarm {name}`: it has no JSON output; leave the flag out"))
+            }
+            _ => Ok(asked.unwrap_or(Format::Human)),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -49,8 +80,15 @@ pub enum Color {
     Never,
 }
 
+/// The subcommands in the order of the work (help lists them so): describe
+/// the arm (scheme, the catalogue its modules come from), compute with it
+/// (fk, ik, collide), program and check it (check), see it (render), teach
+/// it, run it on the drives (run, bus), then the tooling (generate).
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Validate, encode, decode, show and export schemes.
+    #[command(subcommand)]
+    Scheme(SchemeCommand),
     /// Print the module catalogue in force (RON, or JSON with --format json).
     ///
     /// A --catalog FILE gets the checks every command applies, each refusal
@@ -58,38 +96,62 @@ pub enum Command {
     /// ±3600 deg / ±10000 mm, max_speed 0.1..=100000 deg/s (mm/s), max_accel
     /// 0.1..=1000000 deg/s² (mm/s²), counts_per_unit 1..=1000000, mass
     /// 0..=1000 kg.
-    Catalog,
-    /// Validate, encode, decode, show and export schemes.
-    #[command(subcommand)]
-    Scheme(SchemeCommand),
+    Catalog(FormatArg),
     /// Forward kinematics: the tool pose for given joint values.
     Fk(FkArgs),
-    /// Generate man pages or shell completions.
-    #[command(subcommand)]
-    Generate(GenerateCommand),
+    /// Inverse kinematics: joint values that put the tool at a pose.
+    Ik(IkArgs),
     /// Collision check of a pose, or of a motion with --to: module centres
     /// (the paper's check), module shapes, the floor and the obstacles.
     /// Exit 1 on collision.
     Collide(CollideArgs),
-    /// Inverse kinematics: joint values that put the tool at a pose.
-    Ik(IkArgs),
-    /// The TMCL drive bus: scan, status, move, and a drive emulator.
-    #[command(subcommand)]
-    Bus(super::bus::BusCommand),
-    /// Run a motion program on the drives, only after a clean dry run;
-    /// watched live (collisions, path, stalls, bus); emergency stop on
-    /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
-    Run(super::run::RunArgs),
-    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
-    /// sheet, or every scheme of a batch into a directory.
-    Render(RenderArgs),
     /// Dry-run a motion program without motors: every command shown as it
     /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
     Check(CheckArgs),
+    /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
+    /// sheet, or every scheme of a batch into a directory.
+    Render(RenderArgs),
     /// The teach pendant: jog in JOINT, WORLD or TOOL axes and HOLD
     /// positions into the program's COORD arrays (full screen on a
     /// terminal; line commands otherwise or with --line).
-    Teach(super::teach::TeachArgs),
+    Teach(TeachArgs),
+    /// Run a motion program on the drives, only after a clean dry run;
+    /// watched live (collisions, path, stalls, bus); emergency stop on
+    /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
+    Run(RunArgs),
+    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    #[command(subcommand)]
+    Bus(BusCommand),
+    /// Generate man pages or shell completions.
+    #[command(subcommand)]
+    Generate(GenerateCommand),
+}
+
+/// `--format` on the commands that print data for scripts.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct FormatArg {
+    /// Output format: human-readable text (the default) or JSON for
+    /// scripts.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<Format>,
+}
+
+/// `--format` on the commands without JSON output (`scheme urdf`,
+/// `generate`): not shown in their help, and refused with a
+/// clear message rather than ignored.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct NoFormatArg {
+    #[arg(long, value_enum, hide = true)]
+    pub format: Option<Format>,
+}
+
+/// `--catalog` on the commands that load no catalogue (`bus emulate`,
+/// `generate`): hidden, so the global flag is not offered there, and
+/// refused like [`NoFormatArg`].
+#[derive(Debug, Clone, Default, Args)]
+pub struct NoCatalogArg {
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub catalog: Option<PathBuf>,
 }
 
 impl Command {
@@ -97,6 +159,46 @@ impl Command {
     /// closed pipe can never cut short the stopping of the drives.
     pub fn drives_hardware(&self) -> bool {
         matches!(self, Command::Bus(_) | Command::Run(_) | Command::Teach(_))
+    }
+
+    /// The name of a subcommand that loads no catalogue (then any
+    /// `--catalog` is refused), and whether it was given after it.
+    pub fn loads_no_catalog(&self) -> Option<(&'static str, bool)> {
+        match self {
+            Command::Bus(BusCommand::Emulate { cat, .. }) => Some(("bus emulate", cat.catalog.is_some())),
+            Command::Generate(GenerateCommand::Man { cat, .. }) => Some(("generate man", cat.catalog.is_some())),
+            Command::Generate(GenerateCommand::Completions { cat, .. }) => {
+                Some(("generate completions", cat.catalog.is_some()))
+            }
+            _ => None,
+        }
+    }
+
+    /// The `--format` given after the subcommand, and the subcommand's
+    /// name when it has no JSON output (then any `--format` is refused).
+    pub fn format(&self) -> (Option<Format>, Option<&'static str>) {
+        match self {
+            Command::Scheme(SchemeCommand::Urdf { out, .. }) => (out.format, Some("scheme urdf")),
+            Command::Bus(BusCommand::Emulate { out, .. }) => (out.format, None),
+            Command::Generate(GenerateCommand::Man { out, .. }) => (out.format, Some("generate man")),
+            Command::Generate(GenerateCommand::Completions { out, .. }) => (out.format, Some("generate completions")),
+            Command::Scheme(
+                SchemeCommand::Validate { out, .. }
+                | SchemeCommand::Encode { out, .. }
+                | SchemeCommand::Decode { out, .. }
+                | SchemeCommand::Show { out, .. },
+            ) => (out.format, None),
+            Command::Catalog(out) => (out.format, None),
+            Command::Fk(a) => (a.out.format, None),
+            Command::Ik(a) => (a.out.format, None),
+            Command::Collide(a) => (a.out.format, None),
+            Command::Check(a) => (a.out.format, None),
+            Command::Render(a) => (a.out.format, None),
+            Command::Teach(a) => (a.out.format, None),
+            Command::Run(a) => (a.out.format, None),
+            Command::Bus(BusCommand::Scan { out, .. } | BusCommand::Status { out, .. }) => (out.format, None),
+            Command::Bus(BusCommand::Move(a)) => (a.out.format, None),
+        }
     }
 }
 
@@ -107,11 +209,15 @@ pub enum SchemeCommand {
         /// Scheme files (RON).
         #[arg(required = true, value_name = "FILE")]
         files: Vec<PathBuf>,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Print a scheme's 3-row matrix (types, places, orientations).
     Encode {
         #[arg(value_name = "FILE")]
         file: PathBuf,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Read a 3-row matrix and print the scheme as RON.
     Decode {
@@ -121,11 +227,15 @@ pub enum SchemeCommand {
         /// Name of the decoded scheme.
         #[arg(long, default_value = "decoded")]
         name: String,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// A readable table of the modules, joints, limits, addresses and matrix.
     Show {
         #[arg(value_name = "FILE")]
         file: PathBuf,
+        #[command(flatten)]
+        out: FormatArg,
     },
     /// Write the scheme as URDF (SI units) to stdout or a file.
     Urdf {
@@ -134,6 +244,8 @@ pub enum SchemeCommand {
         /// Output file (default stdout).
         #[arg(short, long, value_name = "OUT")]
         output: Option<PathBuf>,
+        #[command(flatten)]
+        out: NoFormatArg,
     },
 }
 
@@ -149,6 +261,8 @@ pub struct FkArgs {
     /// Also print every module's frame and centre.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -192,6 +306,8 @@ pub struct IkArgs {
     /// the machine's load. `--bench` runs on 5 ms of thread CPU time.
     #[arg(long, value_name = "MS")]
     pub budget_ms: Option<f64>,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -206,11 +322,19 @@ pub enum GenerateCommand {
     Man {
         #[arg(value_name = "DIR")]
         dir: PathBuf,
+        #[command(flatten)]
+        out: NoFormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
     },
     /// Print a shell completion script.
     Completions {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
+        #[command(flatten)]
+        out: NoFormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
     },
 }
 
@@ -232,6 +356,8 @@ pub struct CollideArgs {
     /// List every checked pair with its distance, not only the collisions.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 #[derive(Debug, Args)]
@@ -292,6 +418,8 @@ pub struct RenderArgs {
     #[arg(long, value_name = "FILE", requires = "program")]
     pub positions: Option<PathBuf>,
     #[command(flatten)]
+    pub out: FormatArg,
+    #[command(flatten)]
     pub limits: LimitArgs,
 }
 
@@ -316,6 +444,188 @@ pub struct CheckArgs {
     pub inputs: Option<PathBuf>,
     #[command(flatten)]
     pub limits: LimitArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program (see GRAMMAR.md).
+    #[arg(value_name = "PROGRAM")]
+    pub program: PathBuf,
+    /// Positions file; default the program's `USES "file"`.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Input script the dry run assumes, as for `modarm check --inputs`;
+    /// on the drives every `IF IN` must find the state it assumed.
+    #[arg(long, value_name = "FILE")]
+    pub inputs: Option<PathBuf>,
+    /// Wait for Enter before each motion; `q` stops.
+    #[arg(long)]
+    pub step: bool,
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm
+    /// (the start pose is checked to 0.1 deg / mm whatever this is).
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Line commands (stdin not a terminal, or --line): mode joint|world|tool, \
+speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg; at most 360 deg or 1000 mm), \
+coord NAME, hold [N], goto NAME[i], list, show, save, snap FILE.png, quit.\n\
+With --program, a program with static errors (as `modarm check` finds them) is refused before the pendant opens.\n\
+The positions file is rewritten atomically after every HOLD.\n\
+Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
+pub struct TeachArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Motion program whose COORD arrays are offered (and whose `USES`
+    /// names the positions file).
+    #[arg(long, value_name = "PROGRAM")]
+    pub program: Option<PathBuf>,
+    /// Positions file to teach into (loaded when it exists); default the
+    /// program's `USES` file, else PROGRAM.positions.ron, else
+    /// SCHEME.positions.ron in the current directory.
+    #[arg(long, value_name = "FILE")]
+    pub positions: Option<PathBuf>,
+    /// Serial device of the bus (real drives or `modarm bus emulate`);
+    /// without it the pendant runs on the kinematic model alone.
+    #[arg(long, value_name = "PORT")]
+    pub port: Option<String>,
+    /// Baud rate of the bus, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, requires = "port",
+          value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
+    pub baud: u32,
+    /// Reply timeout on the bus, 5..=120 ms (as for `modarm run`).
+    #[arg(long, default_value_t = 50, value_name = "MS", requires = "port",
+          value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
+    pub timeout: u64,
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// at most 250 ms after its first unanswered frame.
+    #[arg(long, default_value_t = 3, requires = "port", value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub retries: u32,
+    /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
+    /// on the bus the drives' actual positions are used.
+    #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
+    pub joints: Option<String>,
+    /// Line mode even on a terminal.
+    #[arg(long)]
+    pub line: bool,
+    #[command(flatten)]
+    pub out: FormatArg,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BusCommand {
+    /// List the drives that answer (address, firmware); with --scheme,
+    /// compare them with the scheme's bus addresses (missing drives: exit 3).
+    Scan {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme whose joints' bus addresses must all answer.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Highest address to try (from 1).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+        #[command(flatten)]
+        out: FormatArg,
+    },
+    /// Show each drive's actual and target position, speed and whether it
+    /// reached its target.
+    Status {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Scheme: show the scheme's drives, with joint values in deg / mm.
+        #[arg(long, value_name = "FILE")]
+        scheme: Option<PathBuf>,
+        /// Without --scheme: addresses 1..N (the ones that answer).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=255))]
+        up_to: u8,
+        #[command(flatten)]
+        out: FormatArg,
+    },
+    /// Move the scheme's joints to given values over the bus, watched like
+    /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
+    Move(MoveArgs),
+    /// Emulate TMCL stepper drives on a pseudo-terminal, until Ctrl-C.
+    ///
+    /// Fault SPECs: drop:K (every K-th reply lost), corrupt:K (every K-th
+    /// reply damaged), delay:MS[:K] (every K-th reply MS ms late),
+    /// silent:ADDR:SECONDS (drive stops answering that long after its first
+    /// frame), stall:ADDR (drive never moves), drift:ADDR:COUNTS_PER_S
+    /// (actual position drifts from the commanded path while moving).
+    Emulate {
+        /// Number of drives, at addresses 1..N.
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=8))]
+        drives: u8,
+        /// Also create a symlink to the device at PATH (removed on exit).
+        #[arg(long, value_name = "PATH")]
+        link: Option<PathBuf>,
+        /// Inject a fault (repeatable); see above for the syntax.
+        #[arg(long = "fault", value_name = "SPEC")]
+        faults: Vec<String>,
+        /// Set a digital input (repeatable): ADDR:PORT:ON|OFF[:AFTER_S],
+        /// from AFTER_S seconds after the drive's first frame; unset
+        /// inputs read back the output of the same port.
+        #[arg(long = "input", value_name = "SPEC")]
+        inputs: Vec<String>,
+        #[command(flatten)]
+        out: FormatArg,
+        #[command(flatten)]
+        cat: NoCatalogArg,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// Serial device of the bus (e.g. /dev/ttyUSB0, or the emulator's).
+    #[arg(long, value_name = "PORT")]
+    pub port: String,
+    /// Baud rate, 9600..=1000000.
+    #[arg(long, default_value_t = 115_200, value_parser = clap::value_parser!(u32).range(9_600..=1_000_000))]
+    pub baud: u32,
+    /// Reply timeout, 5..=120 ms (at least both frames' wire time + 1 ms).
+    #[arg(long, default_value_t = 50, value_name = "MS", value_parser = clap::value_parser!(u64).range(crate::bus::driver::TIMEOUT_MS_RANGE))]
+    pub timeout: u64,
+    /// Retries after a timeout or damaged reply, 0..=50; a drive is lost
+    /// when they are used up or another attempt would end more than 250 ms
+    /// after the first.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub retries: u32,
+    /// Write every frame sent and received to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct MoveArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Target joint values "j1 j2 ..." (deg / mm).
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: String,
+    /// Fraction of every joint's max speed, 0.01..=1.
+    #[arg(long, default_value_t = 1.0, value_parser = speed_arg)]
+    pub speed: f64,
+    /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub port: PortArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
 }
 
 /// The bounds of a dry run, for every command that dry-runs a program
@@ -367,7 +677,7 @@ fn distance(s: &str) -> Result<f64, String> {
     let valid = format!("give a camera distance in {}..={} mm", DISTANCE.start(), DISTANCE.end());
     match s.trim().parse::<f64>() {
         Ok(v) if DISTANCE.contains(&v) => Ok(v),
-        Ok(v) => Err(format!("{} is out of range: {valid}", crate::diag::Num(v))),
+        Ok(v) => Err(format!("{} is out of range: {valid}", Num(v))),
         Err(_) => Err(format!("`{s}` is not a number: {valid}")),
     }
 }
@@ -377,5 +687,20 @@ fn max_iterations_arg(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(n) if (1..=100_000_000).contains(&n) => Ok(n),
         _ => Err(format!("`{s}` is not a whole number in 1..=100000000")),
+    }
+}
+
+/// `--tolerance`: a number within [`Settings::TOLERANCE`].
+fn tolerance_arg(s: &str) -> Result<f64, String> {
+    let t: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    Settings::default().with_tolerance(t).map(|v| v.tolerance()).map_err(|e| e.to_string())
+}
+
+/// `--speed`: a fraction of the joints' max speed in [`MIN_SPEED`]..=1.
+fn speed_arg(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (MIN_SPEED..=1.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{} is out of range: give a fraction of the max speed in {MIN_SPEED}..=1", Num(v))),
+        Err(_) => Err(format!("`{s}` is not a number: give a fraction of the max speed in {MIN_SPEED}..=1")),
     }
 }

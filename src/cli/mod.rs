@@ -40,19 +40,26 @@ pub fn main() -> u8 {
     if !cli.command.drives_hardware() {
         sigpipe::reset();
     }
-    let ctx = Context::new(&cli);
+    let format = match cli.output_format() {
+        Ok(f) => f,
+        Err(m) => {
+            eprintln!("error: {m}");
+            return exit::USAGE;
+        }
+    };
+    let ctx = Context::new(&cli, format);
     let result = match &cli.command {
-        Command::Catalog => catalog::run(&ctx),
         Command::Scheme(cmd) => scheme::run(&ctx, cmd),
+        Command::Catalog(_) => catalog::run(&ctx),
         Command::Fk(a) => fk::run(&ctx, a),
-        Command::Generate(cmd) => generate::run(cmd),
-        Command::Collide(a) => collide::run(&ctx, a),
         Command::Ik(a) => ik::run(&ctx, a),
-        Command::Bus(cmd) => bus::run(&ctx, cmd),
-        Command::Run(a) => run::run(&ctx, a),
-        Command::Render(a) => render::run(&ctx, a),
+        Command::Collide(a) => collide::run(&ctx, a),
         Command::Check(a) => check::run(&ctx, a),
+        Command::Render(a) => render::run(&ctx, a),
         Command::Teach(a) => teach::run(&ctx, a),
+        Command::Run(a) => run::run(&ctx, a),
+        Command::Bus(cmd) => bus::run(&ctx, cmd),
+        Command::Generate(cmd) => generate::run(cmd),
     };
     let code = match result {
         Ok(code) => code,

@@ -11,8 +11,8 @@ use super::{Context, Failure};
 
 pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
     match cmd {
-        SchemeCommand::Validate { files } => validate(ctx, files),
-        SchemeCommand::Encode { file } => {
+        SchemeCommand::Validate { files, .. } => validate(ctx, files),
+        SchemeCommand::Encode { file, .. } => {
             let (_, scheme, _) = ctx.scheme(file)?;
             let m = Matrix::of(&scheme);
             if ctx.json() {
@@ -25,7 +25,7 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             }
             Ok(exit::OK)
         }
-        SchemeCommand::Decode { file, name } => {
+        SchemeCommand::Decode { file, name, .. } => {
             let catalog = ctx.catalog()?;
             let source = ctx.read(file)?;
             let scheme =
@@ -37,8 +37,8 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
             }
             Ok(exit::OK)
         }
-        SchemeCommand::Show { file } => show(ctx, file),
-        SchemeCommand::Urdf { file, output } => {
+        SchemeCommand::Show { file, .. } => show(ctx, file),
+        SchemeCommand::Urdf { file, output, .. } => {
             let (catalog, scheme, chain) = ctx.scheme(file)?;
             let text = crate::export::urdf::export(&catalog, &scheme, &chain);
             match output {

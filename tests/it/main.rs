@@ -26,6 +26,7 @@ mod layers;
 mod matrix;
 mod mutation;
 mod program_props;
+mod readme;
 mod render;
 mod teach;
 mod urdf;
