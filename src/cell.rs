@@ -60,7 +60,7 @@ impl Cell {
     }
 
     /// The home-pose problems (E0315, E0316), with field paths.
-    pub fn home_problems(&self) -> Vec<crate::scheme::validate::Problem> {
+    pub fn home_problems(&self) -> Vec<crate::rules::Problem> {
         home::problems(&self.geometry)
     }
 

@@ -20,6 +20,7 @@ pub mod program;
 pub mod render;
 mod ron_file;
 pub mod ron_tree;
+pub mod rules;
 pub mod scheme;
 pub mod sim;
 pub mod teach;

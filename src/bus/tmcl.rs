@@ -275,6 +275,13 @@ mod tests {
     }
 
     proptest! {
+        // A fixed seed: the same cases on every run.
+        #![proptest_config(ProptestConfig {
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x746d_636c),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+
         #[test]
         fn command_round_trips(a: u8, o: u8, k: u8, m: u8, v: i32) {
             let c = Command::new(a, o, k, m, v);

@@ -9,7 +9,9 @@ use nalgebra::Vector3;
 use crate::diag::Num;
 use crate::diag::{Report, Source};
 use crate::field_path::FieldPath;
-use crate::scheme::validate::{coordinates, in_range, problem, shape_flaw, shape_numbers, Problem, MAX_LENGTH};
+use crate::rules::{coordinates, in_range, problem, Problem, MAX_LENGTH};
+
+use super::{shape_flaw, shape_numbers};
 
 use super::{Catalog, JointKind, ModuleType, DEFAULT_NAME, DEFAULT_RON};
 
@@ -47,7 +49,7 @@ pub fn load(source: &Source) -> Result<Catalog, Report> {
     if problems.is_empty() {
         Ok(catalog)
     } else {
-        Err(crate::scheme::locate(source, problems, FieldPath::clone))
+        Err(crate::rules::locate(source, problems, FieldPath::clone))
     }
 }
 

@@ -14,5 +14,7 @@ pub const DEFAULT_RON: &str = include_str!("default.ron");
 pub const DEFAULT_NAME: &str = "<default catalogue>";
 
 mod load;
+mod shape_rules;
 
 pub use load::{default_catalog, load};
+pub use shape_rules::{shape_flaw, shape_numbers};

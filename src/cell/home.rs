@@ -10,7 +10,7 @@ use crate::codes::Code;
 use crate::collision::{Check, Checker, Contact, Geometry, Other};
 use crate::field_path::FieldPath;
 use crate::kinematics::pose::fmt_num;
-use crate::scheme::validate::Problem;
+use crate::rules::Problem;
 
 /// Problems of the home pose on `geometry`; empty when it is clean.
 pub fn problems(geometry: &Arc<Geometry>) -> Vec<Problem> {

@@ -177,7 +177,7 @@ pub fn joint_values(chain: &Chain, text: Option<&str>, flag: &str) -> Result<Vec
         )));
     }
     // Beyond any joint's travel is not a pose at all: a usage error.
-    if let Some(i) = user.iter().position(|v| v.abs() > crate::scheme::validate::MAX_LENGTH) {
+    if let Some(i) = user.iter().position(|v| v.abs() > crate::rules::MAX_LENGTH) {
         return Err(Failure::Usage(format!(
             "{flag}: J{} = {} is out of range; the joints' limits: {}",
             i + 1,

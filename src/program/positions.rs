@@ -16,7 +16,7 @@ use crate::diag::Num;
 use crate::diag::{Diagnostic, Report, Source};
 use crate::kinematics::{Chain, Pose};
 use crate::ron_tree::{self, Node, Step};
-use crate::scheme::validate::{in_range, MAX_LENGTH};
+use crate::rules::{in_range, MAX_LENGTH};
 use crate::scheme::{matrix::Matrix, Scheme};
 
 /// Largest joint value (deg or mm) a positions file may hold.

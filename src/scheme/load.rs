@@ -108,34 +108,10 @@ pub fn load(source: &Source, catalog: &Catalog) -> Result<Scheme, Report> {
 }
 
 /// Turns field-path problems into diagnostics with spans.
-pub fn located(source: &Source, problems: Vec<validate::Problem>) -> Report {
+pub fn located(source: &Source, problems: Vec<crate::rules::Problem>) -> Report {
     let tree = ron_tree::parse(&source.text);
     let uses_matrix = tree.as_ref().and_then(|t| t.field_name_span("matrix")).is_some();
-    locate_in(source, tree, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
-}
-
-/// Field-path problems of any RON file (scheme, catalogue, positions) as
-/// diagnostics pointing at the text of each field; `map` rewrites a path
-/// into the file's own layout first.
-pub fn locate(source: &Source, problems: Vec<validate::Problem>, map: impl Fn(&FieldPath) -> FieldPath) -> Report {
-    locate_in(source, ron_tree::parse(&source.text), problems, map)
-}
-
-/// As [`locate`], with the span tree of `source` already parsed.
-fn locate_in(
-    source: &Source,
-    tree: Option<ron_tree::Node>,
-    problems: Vec<validate::Problem>,
-    map: impl Fn(&FieldPath) -> FieldPath,
-) -> Report {
-    let items = problems
-        .into_iter()
-        .map(|p| {
-            let span = tree.as_ref().map(|t| t.locate(&map(&p.path)).span.clone()).unwrap_or(0..0);
-            Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
-        })
-        .collect();
-    Report::new(source.clone(), items)
+    crate::rules::locate_in(source, tree, problems, |p| if uses_matrix { matrix_path(p) } else { p.clone() })
 }
 
 /// `modules[i].type|place|orientation` -> `matrix[row][i]`.

@@ -2,20 +2,16 @@
 //! if"). Every violation is collected, each tied to the field path it is
 //! about, so the loader can point at it in the file.
 
-use crate::catalog::{Catalog, ModuleType, Shape};
+use crate::catalog::{shape_flaw, shape_numbers, Catalog, ModuleType};
 use crate::codes::Code;
 use crate::diag::Num;
 use crate::field_path::FieldPath;
+use crate::rules::{coordinates, in_range, problem, Problem, MAX_LENGTH};
 
 use super::Scheme;
 
 /// The most drives one TMCL bus carries (the paper's 8 controllers).
 pub const MAX_ACTUATED: usize = 8;
-
-/// Largest coordinate or size (mm) a scheme or catalogue may give: 10 m,
-/// far beyond any arm of these modules, so a typo (or NaN, 1e308) is caught
-/// where it is read instead of turning FK and the collision checks to NaN.
-pub const MAX_LENGTH: f64 = 10_000.0;
 
 /// Largest tool rotation angle (deg).
 pub const MAX_ANGLE: f64 = 360.0;
@@ -25,41 +21,6 @@ pub const MAX_CLEARANCE: f64 = 1_000.0;
 
 /// The program's I/O numbers (`OUT n`, `IN n`).
 pub const IO_NUMBERS: std::ops::RangeInclusive<u32> = 1..=64;
-
-/// True when `v` is a finite number in `lo..=hi`.
-pub fn in_range(v: f64, lo: f64, hi: f64) -> bool {
-    v.is_finite() && v >= lo && v <= hi
-}
-
-/// Each of three numbers finite and within ±`limit`: a problem (`code`,
-/// at `at[k]`, `message(axis, value)`, `help`) for every one that is not.
-pub fn coordinates(
-    out: &mut Vec<Problem>,
-    (code, at): (Code, &FieldPath),
-    (p, axes, limit): (&[f64; 3], [&str; 3], f64),
-    message: impl Fn(&str, Num) -> String,
-    help: &str,
-) {
-    for (k, v) in p.iter().enumerate() {
-        if !in_range(*v, -limit, limit) {
-            out.push(problem(code, at.clone().i(k), message(axes[k], Num(*v)), help.to_string()));
-        }
-    }
-}
-
-/// One violated rule.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    pub code: Code,
-    pub message: String,
-    pub path: FieldPath,
-    /// What would be valid.
-    pub help: String,
-}
-
-pub fn problem(code: Code, path: FieldPath, message: String, help: String) -> Problem {
-    Problem { code, message, path, help }
-}
 
 fn list(ids: &[u8]) -> String {
     ids.iter().map(u8::to_string).collect::<Vec<_>>().join(", ")
@@ -364,75 +325,6 @@ fn limits(scheme: &Scheme, actuated: &[(usize, &ModuleType)], jn0: usize) -> Opt
         crate::catalog::JointKind::Prismatic => "mm",
     };
     Some((ov.and_then(|o| o.min).unwrap_or(j.min), ov.and_then(|o| o.max).unwrap_or(j.max), unit))
-}
-
-/// Every number of a shape (`what`, e.g. "obstacle `table`") finite and
-/// within [`MAX_LENGTH`] (`code`, at the exact coordinate); true when one
-/// is not.
-pub fn shape_numbers(s: &Shape, what: &str, at: FieldPath, code: Code, out: &mut Vec<Problem>) -> bool {
-    let before = out.len();
-    let point = |field: &'static str, p: &[f64; 3], out: &mut Vec<Problem>| {
-        coordinates(
-            out,
-            (code, &at.clone().f(field)),
-            (p, ["x", "y", "z"], MAX_LENGTH),
-            |axis, v| format!("{what}: {field} {axis} is {v} mm"),
-            &format!("coordinates are finite mm in -{MAX_LENGTH}..{MAX_LENGTH}"),
-        )
-    };
-    let size = |field: &'static str, v: f64, path: FieldPath, out: &mut Vec<Problem>| {
-        // Zero and negative sizes have their own rule (E0320).
-        if !(v.is_finite() && v <= MAX_LENGTH) {
-            let v = Num(v);
-            out.push(problem(
-                code,
-                path,
-                format!("{what}: {field} is {v} mm"),
-                format!("sizes and radii are positive mm, at most {MAX_LENGTH}"),
-            ));
-        }
-    };
-    match s {
-        Shape::Box { center, size: sz } => {
-            point("center", center, out);
-            for (k, v) in sz.iter().enumerate() {
-                size("size", *v, at.clone().f("size").i(k), out);
-            }
-        }
-        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
-            point("from", from, out);
-            point("to", to, out);
-            size("radius", *radius, at.clone().f("radius"), out);
-        }
-        Shape::Sphere { center, radius } => {
-            point("center", center, out);
-            size("radius", *radius, at.clone().f("radius"), out);
-        }
-    }
-    out.len() > before
-}
-
-/// Above zero (NaN is not).
-fn positive(v: f64) -> bool {
-    v > 0.0
-}
-
-/// The field of `s` (under `at`) that breaks "sizes and radii are
-/// positive, cylinders and capsules have a length", if any.
-pub fn shape_flaw(s: &Shape, at: FieldPath) -> Option<FieldPath> {
-    match s {
-        Shape::Box { size, .. } => size.iter().position(|v| !positive(*v)).map(|k| at.f("size").i(k)),
-        Shape::Cylinder { radius, from, to } | Shape::Capsule { radius, from, to } => {
-            if !positive(*radius) {
-                Some(at.f("radius"))
-            } else if from == to {
-                Some(at.f("to"))
-            } else {
-                None
-            }
-        }
-        Shape::Sphere { radius, .. } => (!positive(*radius)).then(|| at.f("radius")),
-    }
 }
 
 /// The `io` section: every port on a drive of the bus, ports 0..7, each

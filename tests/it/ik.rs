@@ -57,7 +57,7 @@ fn q_at(chain: &Chain, u: &[f64]) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(crate::common::props(48))]
 
     /// q within limits -> FK -> IK (seed mid-range) -> FK is within
     /// 0.01 mm / 1e-5 rad of the target, on every example scheme, and the

@@ -28,6 +28,8 @@ fn columns() -> impl Strategy<Value = Vec<ModuleRef>> {
 }
 
 proptest! {
+    #![proptest_config(crate::common::props(256))]
+
     #[test]
     fn decode_of_encode_is_identity(cols in columns()) {
         let scheme = Scheme::from_modules("p", cols);

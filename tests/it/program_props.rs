@@ -73,7 +73,7 @@ fn fragment() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(crate::common::props(512))]
 
     #[test]
     fn arbitrary_strings_never_panic(text in "\\PC{0,200}") {

@@ -10,6 +10,17 @@ use modarm::diag::{Report, Source};
 use modarm::kinematics::Chain;
 use modarm::scheme::Scheme;
 
+/// Property tests draw from a fixed seed: the same cases on every run and
+/// machine, so a failure reproduces and CI cannot flake on a rare draw.
+pub fn props(cases: u32) -> proptest::test_runner::Config {
+    proptest::test_runner::Config {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x6d6f_6461_726d),
+        failure_persistence: None,
+        ..proptest::test_runner::Config::default()
+    }
+}
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
