@@ -260,13 +260,21 @@ mod tests {
                     JointKind::Revolute => (-PI, PI),
                     JointKind::Prismatic => travel(&m.chain, j),
                 };
-                let mut q = m.chain.home();
-                let mut frames = vec![Iso::identity(); q.len() + 1];
+                // In joint j's frame only b moves: frame j+1 = frame j ·
+                // segs[j] · J(q_j), so one transform per sample.
+                let (seg, kind) = (m.chain.segs[j], m.chain.kinds[j]);
                 let least = (0..=20_000)
                     .map(|s| {
-                        q[j] = lo + (hi - lo) * f64::from(s) / 20_000.0;
-                        joint_frames(&m.chain, &q, &mut frames);
-                        (frames[a.0] * a.1 - frames[b.0] * b.1).norm()
+                        let v = lo + (hi - lo) * f64::from(s) / 20_000.0;
+                        let p = b.1;
+                        let moved = match kind {
+                            JointKind::Revolute => {
+                                let (s, c) = v.sin_cos();
+                                Point3::new(p.x, c * p.y - s * p.z, s * p.y + c * p.z)
+                            }
+                            JointKind::Prismatic => Point3::new(p.x + v, p.y, p.z),
+                        };
+                        (a.1 - seg * moved).norm()
                     })
                     .fold(f64::INFINITY, f64::min);
                 assert!(always_apart(&m.chain, a, b, least - 0.1), "{}: joint {j}", scheme.name);
