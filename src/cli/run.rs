@@ -54,17 +54,19 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
         return Ok(exit::INVALID);
     }
     if !rec.unmapped.is_empty() {
-        for (line, text, why) in &rec.unmapped {
+        let code = crate::codes::Code::E0605;
+        for (line, col, text, why) in &rec.unmapped {
+            let message = format!("`{text}`: {why}");
             if ctx.json() {
-                let message = format!("`{text}`: {why}");
                 let e = crate::json::Error {
                     file: Some(&job.source.name),
                     line: Some(*line),
-                    ..crate::json::Error::new(crate::codes::Code::E0605.as_str(), &message)
+                    col: Some(*col),
+                    ..crate::json::Error::new(code.as_str(), &message)
                 };
                 println!("{}", e.record());
             }
-            eprintln!("error: line {line} `{text}`: {why}");
+            eprintln!("error[{code}]: {}:{line}:{col}: {message}", job.source.name);
         }
         eprintln!("not started: the program's I/O is not mapped onto the drives (no drive was addressed)");
         return Ok(exit::INVALID);
@@ -128,7 +130,7 @@ struct Recorder<'c> {
     /// The scheme's I/O mapping.
     ports: &'c Io,
     /// I/O commands without a mapping: (line, text, what is missing).
-    unmapped: Vec<(usize, String, String)>,
+    unmapped: Vec<(usize, usize, String, String)>,
     /// Where the dry run starts (internal units).
     start: Option<Vec<f64>>,
     /// Last set-point and its time.
@@ -290,7 +292,7 @@ impl Sink for Recorder<'_> {
                 dwell: 0.0,
                 io: Some(step),
             }),
-            Err(why) => self.unmapped.push((cmd.line, cmd.text.to_string(), why)),
+            Err(why) => self.unmapped.push((cmd.line, cmd.col, cmd.text.to_string(), why)),
         }
     }
 }

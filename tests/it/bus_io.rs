@@ -77,7 +77,10 @@ fn io_without_a_mapping_is_refused_before_any_frame() {
     let out = run(&emu, "tests/data/programs/bus_io_unmapped.prg", &["--trace", trace.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
-    assert!(err.contains("line 4 `OUT 5 ON`: output 5 is not mapped"), "{err}");
+    assert!(
+        err.contains("error[E0605]: tests/data/programs/bus_io_unmapped.prg:4:1: `OUT 5 ON`: output 5 is not mapped"),
+        "{err}"
+    );
     assert!(!trace.exists(), "the port was opened");
     // The same on a scheme without any `io` section.
     let out = modarm()
