@@ -51,6 +51,20 @@ impl Cell {
         }
     }
 
+    /// The cell of a bare 3-row matrix (`scheme decode`): the module rules
+    /// and then the home pose, each problem at its matrix entry.
+    pub fn decode(source: &Source, catalog: Catalog, name: &str) -> Result<Cell, CellError> {
+        let (scheme, spans) =
+            crate::scheme::decode_spanned(source, &catalog, name).map_err(|r| CellError::Invalid(Box::new(r)))?;
+        let cell = Cell::new(catalog, scheme).map_err(CellError::Chain)?;
+        let problems = home::problems(&cell.geometry);
+        if problems.is_empty() {
+            Ok(cell)
+        } else {
+            Err(CellError::Invalid(Box::new(crate::scheme::on_matrix(source, &spans, problems))))
+        }
+    }
+
     /// A cell of a scheme already checked by its rules (the home pose is
     /// not: see [`Cell::home_problems`]).
     pub fn new(catalog: Catalog, scheme: Scheme) -> Result<Cell, BuildError> {

@@ -136,7 +136,7 @@ codes! {
         E0520 => "warning: positions taught on a scheme with another matrix",
         E0521 => "malformed number",
         E0522 => "joint Jk the scheme does not have",
-        E0523 => "positions file malformed, or the file `USES` names cannot be read (at the `USES` line)",
+        E0523 => "the positions file `USES` names cannot be read (at the `USES` line; a malformed one gets the file's own E01xx/E040x codes)",
         E0524 => "value out of range (see \"Numbers and their ranges\")",
         E0525 => "division by zero, or a result too large to be a number",
         E0526 => "over a limit of the dry run (commands, simulated time)",

@@ -62,8 +62,9 @@ impl<'c> Job<'c> {
         limits: Limits,
     ) -> Result<Job<'c>, JobError> {
         let (program, diagnostics) = crate::program::parse(&source.text);
+        let from_uses = positions.is_none();
         let positions = program_positions(cell, positions, &source, program_path, program.uses.as_ref())?;
-        Ok(Job::assemble(cell, source, (program, diagnostics), positions, inputs, limits))
+        Ok(Job::assemble(cell, source, (program, diagnostics), (positions, from_uses), inputs, limits))
     }
 
     /// As [`Job::new`] with `positions` given (a library caller's or a
@@ -76,21 +77,23 @@ impl<'c> Job<'c> {
         limits: Limits,
     ) -> Job<'c> {
         let parsed = crate::program::parse(&source.text);
-        Job::assemble(cell, source, parsed, positions, inputs, limits)
+        Job::assemble(cell, source, parsed, (positions, false), inputs, limits)
     }
 
-    /// The static checks of a parsed program with its positions.
+    /// The static checks of a parsed program with its positions (and
+    /// whether they are the file its `USES` names, where a warning about
+    /// them points).
     fn assemble(
         cell: &'c Cell,
         source: Source,
         (program, mut diagnostics): (Program, Vec<Diagnostic>),
-        positions: Positions,
+        (positions, from_uses): (Positions, bool),
         inputs: Inputs,
         limits: Limits,
     ) -> Job<'c> {
         let same_scheme = positions.matches(&cell.scheme);
         if !same_scheme {
-            diagnostics.push(other_scheme(cell, &positions, program.uses.as_ref()));
+            diagnostics.push(other_scheme(cell, &positions, program.uses.as_ref().filter(|_| from_uses)));
         }
         let env = CheckEnv { dof: Some(cell.chain.dof()), positions: Some(&positions) };
         diagnostics.extend(crate::program::check(&program, env));

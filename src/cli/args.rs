@@ -414,7 +414,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "N", requires = "program")]
     pub line: Option<usize>,
     /// With --program: taught positions (default: the file the program's
-    /// USE names, beside the program).
+    /// USES names, beside the program).
     #[arg(long, value_name = "FILE", requires = "program")]
     pub positions: Option<PathBuf>,
     #[command(flatten)]

@@ -254,8 +254,17 @@ fn program(ctx: &Context, a: &RenderArgs, plan: &Plan, prog: &Path) -> Result<u8
     }
     let mut rec = Recorder::default();
     let summary = job.run(&mut rec);
+    // Each problem with its kind's severity, as `check` reports it; the
+    // picture is still drawn (it is the product, exit 0).
     for p in rec.problems.iter().filter(|p| p.kind != crate::codes::ProblemKind::Limit) {
-        eprintln!("warning: {}:{}:{}: {} ({})", source.name, p.line, p.col, p.message, p.kind);
+        if ctx.json() {
+            println!("{}", super::check::problem_record(p, &source.name));
+        }
+        let sev = match p.severity {
+            crate::diag::Severity::Error => "error",
+            crate::diag::Severity::Warning => "warning",
+        };
+        eprintln!("{sev}[{}]: {}:{}:{}: {}", p.kind, source.name, p.line, p.col, p.message);
     }
     if summary.unreported > 0 {
         eprintln!("warning: ... and {} more problem(s) not shown (see --max-problems)", summary.unreported);

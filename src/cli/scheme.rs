@@ -28,8 +28,10 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
         SchemeCommand::Decode { file, name, .. } => {
             let catalog = ctx.catalog()?;
             let source = ctx.read(file)?;
-            let scheme =
-                crate::scheme::decode_checked(&source, &catalog, name).map_err(|r| Failure::Invalid(Box::new(r)))?;
+            // Through a cell, so a decoded arm passes every rule `validate` runs.
+            let cell = crate::cell::Cell::decode(&source, catalog, name)
+                .map_err(|e| super::context::cell_failure(&source, e))?;
+            let scheme = cell.scheme;
             if ctx.json() {
                 println!("{}", crate::json::document("scheme", json!({ "ok": true, "scheme": &scheme })));
             } else {

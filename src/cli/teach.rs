@@ -59,13 +59,17 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         eprintln!("note: the program declares no COORD arrays; `coord NAME` creates one");
     }
     let path = default_positions(a, uses.as_ref().map(|(_, (f, _))| f.as_str()));
-    if path.exists() {
-        // The same checks and reports as check, run and render: an
-        // unreadable file the program names is located at its `USES`.
+    // The job's loader, read once: the same checks and reports as check,
+    // run and render (an unreadable file the program names is located at
+    // its `USES`). A file that does not exist yet is a new one.
+    let loaded = if path.exists() {
         let named_at = uses.as_ref().filter(|_| a.positions.is_none()).map(|(src, (_, span))| (src, span.clone()));
-        crate::job::load_positions(&cell, &path, named_at).map_err(super::context::job_failure)?;
-    }
-    let mut pendant = Pendant::from_cell(cell, declared, Some(path.clone())).map_err(|e| Failure::Usage(e.0))?;
+        Some(crate::job::load_positions(&cell, &path, named_at).map_err(super::context::job_failure)?)
+    } else {
+        None
+    };
+    let mut pendant =
+        Pendant::from_cell(cell, declared, Some(path.clone()), loaded).map_err(|e| Failure::Usage(e.0))?;
     if a.joints.is_some() {
         let q = ctx.joints(&chain, a.joints.as_deref())?;
         pendant.set_q(q).map_err(|e| Failure::Wrong(e.0))?;

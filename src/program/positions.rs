@@ -93,10 +93,24 @@ impl Positions {
         })
     }
 
+    /// The largest positions file read (64 MB).
+    pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
     /// The one loader of positions files every command uses: reads `path`
     /// and checks it with [`Positions::read`] against the scheme and chain
     /// it will run on, when given.
     pub fn load_for(path: &Path, on: Option<(&Scheme, &Chain)>) -> Result<Positions, LoadError> {
+        // Not read whole into memory when it cannot be a positions file
+        // (8 arrays of 1000 full-precision poses are well under 2 MB).
+        let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        if len > Self::MAX_FILE_BYTES {
+            return Err(LoadError::Unreadable(format!(
+                "positions file {} is {} MB: over the {} MB a positions file may have",
+                path.display(),
+                len >> 20,
+                Self::MAX_FILE_BYTES >> 20
+            )));
+        }
         let bytes = std::fs::read(path)
             .map_err(|e| LoadError::Unreadable(format!("cannot read positions file {}: {e}", path.display())))?;
         // Not UTF-8 is located at the first bad byte, as for every file.

@@ -148,12 +148,28 @@ fn matrix_report(source: &Source, errs: Vec<super::matrix::MatrixError>) -> Repo
 /// in the matrix text. The rules that need geometry (home pose) are
 /// `scheme validate`'s on the RON it gives.
 pub fn decode_checked(source: &Source, catalog: &Catalog, name: &str) -> Result<Scheme, Report> {
+    decode_spanned(source, catalog, name).map(|(scheme, _)| scheme)
+}
+
+/// As [`decode_checked`], also giving each matrix entry's span so later
+/// rules (the cell's home pose) are located the same way.
+pub fn decode_spanned(
+    source: &Source,
+    catalog: &Catalog,
+    name: &str,
+) -> Result<(Scheme, super::matrix::EntrySpans), Report> {
     let (matrix, spans) = Matrix::parse_located(&source.text).map_err(|errs| matrix_report(source, errs))?;
     let scheme = Scheme::from_modules(name, matrix.columns);
     let problems = validate::check(&scheme, catalog);
     if problems.is_empty() {
-        return Ok(scheme);
+        return Ok((scheme, spans));
     }
+    Err(on_matrix(source, &spans, problems))
+}
+
+/// Rule problems of a scheme read from a bare matrix, each at the entry
+/// its module field is in (the whole matrix for the others).
+pub fn on_matrix(source: &Source, spans: &super::matrix::EntrySpans, problems: Vec<crate::rules::Problem>) -> Report {
     let whole = 0..source.text.trim_end().len();
     let items = problems
         .into_iter()
@@ -172,7 +188,7 @@ pub fn decode_checked(source: &Source, catalog: &Catalog, name: &str) -> Result<
             Diagnostic::error(p.code, p.message).at(span).label(format!("{}", p.path)).help(p.help)
         })
         .collect();
-    Err(Report::new(source.clone(), items))
+    Report::new(source.clone(), items)
 }
 
 /// The scheme as RON text, as `decode` prints it.

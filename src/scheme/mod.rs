@@ -5,5 +5,5 @@ pub mod matrix;
 mod model;
 pub mod validate;
 
-pub use load::{decode, decode_checked, load, located, parse, to_ron};
+pub use load::{decode, decode_checked, decode_spanned, load, located, on_matrix, parse, to_ron};
 pub use model::{CollisionSettings, Grip, Io, IoPort, JointOverride, Level, ModuleRef, Obstacle, Scheme, Tool};

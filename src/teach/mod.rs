@@ -18,6 +18,6 @@ pub use book::{program_arrays, Declared};
 pub use error::TeachError;
 pub use jog::JogOutcome;
 pub use pendant::{Drives, Pendant};
-pub use snapshot::{State, WarnAt, Warning};
+pub use snapshot::{State, WarnAt, Warning, WarningKind};
 pub use vocab::{JogAxis, Mode, Speed};
 pub mod tui;

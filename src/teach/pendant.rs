@@ -21,7 +21,7 @@ use crate::scheme::Scheme;
 
 use super::book::{Declared, MAX_ELEMENTS};
 use super::error::{err, TeachError};
-use super::snapshot::{WarnAt, Warning};
+use super::snapshot::{WarnAt, Warning, WarningKind};
 use super::vocab::{Mode, Speed};
 
 /// Drives on the bus: the pendant moves them along planned set-points and
@@ -73,11 +73,19 @@ impl Pendant {
         path: Option<PathBuf>,
     ) -> Result<Pendant, TeachError> {
         let geometry = std::sync::Arc::new(Geometry::new(&catalog, &scheme, &chain));
-        Pendant::from_cell(Cell { catalog, scheme, chain, geometry }, declared, path)
+        Pendant::from_cell(Cell { catalog, scheme, chain, geometry }, declared, path, None)
     }
 
-    /// As [`Pendant::new`], checking collisions on the cell's geometry.
-    pub fn from_cell(cell: Cell, declared: Vec<Declared>, path: Option<PathBuf>) -> Result<Pendant, TeachError> {
+    /// As [`Pendant::new`], checking collisions on the cell's geometry;
+    /// `loaded` is the positions file at `path` when the caller has already
+    /// read and checked it (the CLI, through the job's loader), so it is
+    /// read once.
+    pub fn from_cell(
+        cell: Cell,
+        declared: Vec<Declared>,
+        path: Option<PathBuf>,
+        loaded: Option<Positions>,
+    ) -> Result<Pendant, TeachError> {
         let Cell { catalog, scheme, chain, geometry } = cell;
         if let Some(p) = &path {
             // What a killed session left beside the file (its own temporary
@@ -91,18 +99,9 @@ impl Pendant {
                 ));
             }
         }
-        let positions = match &path {
-            Some(p) if p.exists() => {
-                let len = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
-                if len > 64 << 20 {
-                    return err(format!(
-                        "{} is {} MB: not a positions file this pendant reads",
-                        p.display(),
-                        len >> 20
-                    ));
-                }
-                Positions::load(p).map_err(TeachError)?
-            }
+        let positions = match (loaded, &path) {
+            (Some(p), _) => p,
+            (None, Some(p)) if p.exists() => Positions::load(p).map_err(TeachError)?,
             _ => Positions::for_scheme(&scheme),
         };
         let model = Checker::new(geometry);
@@ -271,7 +270,7 @@ impl Pendant {
             let (gap, lim) = if lo < hi { (lo, j.min) } else { (hi, j.max) };
             if gap < self.warn_at.limit {
                 w.push(Warning {
-                    kind: "limit",
+                    kind: WarningKind::NearLimit,
                     message: format!(
                         "J{} {} {} from its limit {} {}",
                         k + 1,
@@ -286,7 +285,7 @@ impl Pendant {
         let sigma = self.sigma_min();
         if sigma < self.warn_at.sigma {
             w.push(Warning {
-                kind: "singularity",
+                kind: WarningKind::Singularity,
                 message: format!("near a singularity (smallest singular value {})", fmt_num(sigma)),
             });
         }
@@ -297,7 +296,10 @@ impl Pendant {
         if let Some(c) = nearest {
             if c.distance < self.warn_at.distance {
                 let r = self.model.record(&c);
-                w.push(Warning { kind: "collision", message: format!("near collision: {}", r.line().trim()) });
+                w.push(Warning {
+                    kind: WarningKind::NearCollision,
+                    message: format!("near collision: {}", r.line().trim()),
+                });
             }
         }
         (w, d)

@@ -15,11 +15,25 @@ use super::error::TeachError;
 use super::pendant::Pendant;
 use super::vocab::Mode;
 
+/// What a pendant warning is about (the thresholds are [`WarnAt`]'s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WarningKind {
+    /// A joint close to one of its limits (`limit`).
+    #[serde(rename = "limit")]
+    NearLimit,
+    /// The pose close to a singularity (`singularity`).
+    Singularity,
+    /// Two bodies, or a body and the floor or an obstacle, close
+    /// (`collision`).
+    #[serde(rename = "collision")]
+    NearCollision,
+}
+
 /// A warning about the current pose.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Warning {
-    /// `limit`, `singularity`, `collision`.
-    pub kind: &'static str,
+    pub kind: WarningKind,
     pub message: String,
 }
 

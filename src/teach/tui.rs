@@ -399,7 +399,10 @@ fn draw_joints(f: &mut Frame, p: &Pendant, ui: &Ui, area: Rect) {
         let bar: String = (0..width).map(|i| if i == at { '█' } else { '─' }).collect();
         let unit = if j.unit() == "deg" { "°" } else { "mm" };
         let selected = s.mode == Mode::Joint && k == ui.select;
-        let near = s.warnings.iter().any(|w| w.kind == "limit" && w.message.starts_with(&format!("J{} ", k + 1)));
+        let near = s
+            .warnings
+            .iter()
+            .any(|w| w.kind == super::WarningKind::NearLimit && w.message.starts_with(&format!("J{} ", k + 1)));
         let mut st = Style::default();
         if near {
             st = st.fg(Color::Red);

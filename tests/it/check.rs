@@ -199,6 +199,15 @@ fn positions_from_another_scheme_warn() {
         .code(0)
         .stderr(predicate::str::contains("warning[E0520]"))
         .stdout(predicate::str::contains("1 warnings"));
+    // With a USES line and --positions, the warning is about --positions,
+    // not the file USES names (which was not read).
+    let prog = write(&dir, "u.prg", "USES \"elsewhere.positions.ron\"\nCOORD SLOT[3]\nMOVE JOINT J1 +1\n");
+    let out = modarm()
+        .args(["check", "schemes/arm5.ron", &prog, "--positions", "tests/data/programs/untaught.positions.ron"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&format!("warning[E0520]: {prog}: --positions:")), "{err}");
 }
 
 #[test]

@@ -89,6 +89,13 @@ fn decode_checks_what_it_decodes_against_the_catalogue() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("error[E0302]: <stdin>:2:3: module 2"), "{err}");
     assert!(err.contains("error[E0303]: <stdin>:3:5: module 3: orientation 7"), "{err}");
+    // An arm whose home pose is below the floor is refused as `validate`
+    // refuses it (E0316), at the entry of the module concerned.
+    let out = modarm().args(["scheme", "decode", "-"]).write_stdin("1 1 1\n2 2 1\n3 1 3\n").output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("error[E0316]: <stdin>:1:1: at home, module 1"), "{err}");
 }
 
 #[test]

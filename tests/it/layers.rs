@@ -32,18 +32,32 @@ fn layers() -> (BTreeMap<String, usize>, BTreeSet<(String, String)>) {
     (rank, tolerated)
 }
 
-/// The top-level modules of src/ (files and folders, not lib.rs/main.rs).
+/// The top-level modules of src/ (files and folders, not lib.rs/main.rs),
+/// each once even when it is both `NAME.rs` and `NAME/`.
 fn modules() -> Vec<String> {
-    let mut out = Vec::new();
+    let mut out = BTreeSet::new();
     for e in std::fs::read_dir(common::root().join("src")).expect("src/") {
         let p = e.expect("entry").path();
         let name = p.file_stem().unwrap().to_string_lossy().to_string();
         if p.is_dir() || (p.extension().is_some_and(|x| x == "rs") && name != "lib" && name != "main") {
-            out.push(name);
+            out.insert(name);
         }
     }
-    out.sort();
-    out
+    out.into_iter().collect()
+}
+
+/// Every source file of module `m`: `src/m.rs` and everything under `src/m/`.
+fn module_files(src: &Path, m: &str) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    let file = src.join(format!("{m}.rs"));
+    if file.is_file() {
+        files.push(file);
+    }
+    let dir = src.join(m);
+    if dir.is_dir() {
+        rust_files(&dir, &mut files);
+    }
+    files
 }
 
 fn rust_files(p: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -57,28 +71,55 @@ fn rust_files(p: &Path, out: &mut Vec<std::path::PathBuf>) {
 }
 
 /// The top-level modules named by `crate::NAME` in `text` (comments left
-/// out), with the line of each.
+/// out), with the line of each; a `crate::{..}` group may span lines and
+/// nest (`crate::{a::{X, Y}, b}` names `a` and `b`).
 fn crate_paths(text: &str) -> Vec<(usize, String)> {
+    // Comments blanked out, offsets kept, so a line number is a count of
+    // newlines.
+    let code: String = text
+        .lines()
+        .map(|l| match l.find("//") {
+            Some(c) => format!("{}{}", &l[..c], " ".repeat(l.len() - c)),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let line_of = |at: usize| code[..at].matches('\n').count() + 1;
+    let ident =
+        |s: &str| -> String { s.trim_start().chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect() };
     let mut out = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        if line.trim_start().starts_with("//") {
-            continue;
+    for (i, _) in code.match_indices("crate::") {
+        if code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+            continue; // `modarm_crate::` and the like
         }
-        for (i, _) in line.match_indices("crate::") {
-            if line[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
-                continue; // `modarm_crate::` and the like
+        let start = i + "crate::".len();
+        let rest = &code[start..];
+        let Some(group) = rest.strip_prefix('{') else {
+            let name = ident(rest);
+            if !name.is_empty() {
+                out.push((line_of(i), name));
             }
-            let rest = &line[i + "crate::".len()..];
-            let names: Vec<&str> = match rest.strip_prefix('{') {
-                // `crate::{a::X, b}`
-                Some(group) => group.split('}').next().unwrap_or("").split(',').collect(),
-                None => vec![rest],
-            };
-            for name in names {
-                let name: String = name.trim().chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
-                if !name.is_empty() {
-                    out.push((n + 1, name));
+            continue;
+        };
+        // The names at depth 1 of the group, each at its own line.
+        let (mut depth, mut item) = (1, start + 1);
+        for (k, c) in group.char_indices() {
+            let at = start + 1 + k;
+            match c {
+                '{' => depth += 1,
+                '}' | ',' if depth == 1 => {
+                    let name = ident(&code[item..at]);
+                    if !name.is_empty() {
+                        let lead = code[item..at].len() - code[item..at].trim_start().len();
+                        out.push((line_of(item + lead), name));
+                    }
+                    item = at + 1;
+                    if c == '}' {
+                        break;
+                    }
                 }
+                '}' => depth -= 1,
+                _ => {}
             }
         }
     }
@@ -99,13 +140,7 @@ fn imports_point_down_only() {
     let mut wrong = Vec::new();
     for m in modules() {
         let Some(&own) = rank.get(&m) else { continue };
-        let mut files = Vec::new();
-        let dir = src.join(&m);
-        rust_files(if dir.is_dir() { &dir } else { &src }, &mut files);
-        if !dir.is_dir() {
-            files.retain(|f| f.file_stem().is_some_and(|s| s.to_string_lossy() == m));
-        }
-        for f in files {
+        for f in module_files(&src, &m) {
             let text = std::fs::read_to_string(&f).expect("source");
             for (line, to) in crate_paths(&text) {
                 if to == m || tolerated.contains(&(m.clone(), to.clone())) {
@@ -129,4 +164,7 @@ fn the_path_scanner_reads_groups_and_skips_comments() {
     let text = "use crate::kinematics::Chain;\n// crate::cli is a comment\nuse crate::{diag::Num, exit};\nlet x = modarm_crate::y;\n";
     let names: Vec<String> = crate_paths(text).into_iter().map(|(_, n)| n).collect();
     assert_eq!(names, ["kinematics", "diag", "exit"]);
+    // A group over several lines, nested, with a comment inside.
+    let text = "use crate::{\n    codes::{Code, Severity},\n    // cli::Nothing,\n    job::Job,\n};\n";
+    assert_eq!(crate_paths(text), [(2, "codes".to_string()), (4, "job".to_string())]);
 }

@@ -358,7 +358,11 @@ fn cli_program_animation_has_a_frame_per_tick_and_shows_the_collision() {
         .arg(&out)
         .assert()
         .success();
-    let doc: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).unwrap();
+    // The dry run's problems come first, as `problem` records, then the
+    // `render` record.
+    let lines = crate::common::json_lines(&assert.get_output().stdout);
+    assert!(lines.iter().any(|v| v["type"] == "problem" && v["kind"] == "collision" && v["severity"] == "error"));
+    let doc = lines.iter().find(|v| v["type"] == "render").expect("a render record");
     let want = (cycle * 2.0).ceil() as usize + 1;
     assert_eq!(doc["written"][0]["frames"], want);
     let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap())).unwrap();
