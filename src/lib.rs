@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod catalog;
 pub mod cell;
+pub mod ci;
 pub mod cli;
 pub mod codes;
 pub mod collision;

@@ -32,7 +32,8 @@ pub struct Cli {
     pub catalog: Option<PathBuf>,
 
     /// Output format for the subcommands that print data (human text by
-    /// default, or JSON); also accepted after the subcommand.
+    /// default, or JSON; `check` and `scheme validate` also speak sarif,
+    /// junit and github); also accepted after the subcommand.
     #[arg(long, value_enum, value_name = "FORMAT")]
     pub format: Option<Format>,
 
@@ -62,6 +63,10 @@ impl Cli {
             (Some(name), Some(_)) => {
                 Err(format!("--format does not apply to `modarm {name}`: it has no JSON output; leave the flag out"))
             }
+            (None, Some(f)) if f.is_ci() && !self.command.reports_files() => Err(format!(
+                "--format {} applies to `modarm check` and `modarm scheme validate` only; here: human or json",
+                f.to_possible_value().map_or_else(String::new, |v| v.get_name().to_string())
+            )),
             _ => Ok(asked.unwrap_or(Format::Human)),
         }
     }
@@ -71,6 +76,19 @@ impl Cli {
 pub enum Format {
     Human,
     Json,
+    /// SARIF 2.1.0, for code scanning.
+    Sarif,
+    /// A JUnit XML test report.
+    Junit,
+    /// GitHub Actions annotations (workflow commands).
+    Github,
+}
+
+impl Format {
+    /// The formats for CI that only `check` and `scheme validate` speak.
+    pub fn is_ci(self) -> bool {
+        matches!(self, Format::Sarif | Format::Junit | Format::Github)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -105,8 +123,9 @@ pub enum Command {
     /// (the paper's check), module shapes, the floor and the obstacles.
     /// Exit 1 on collision.
     Collide(CollideArgs),
-    /// Dry-run a motion program without motors: every command shown as it
-    /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable.
+    /// Dry-run motion programs without motors: every command shown as it
+    /// executes, then a summary; exit 0 clean, 1 any problem, 2 unreadable
+    /// (several programs: the worst).
     Check(CheckArgs),
     /// Draw the arm: a shaded PNG of a pose, a sheet of views, the assembly
     /// sheet, or every scheme of a batch into a directory.
@@ -132,6 +151,25 @@ pub enum Command {
 pub struct FormatArg {
     /// Output format: human-readable text (the default) or JSON for
     /// scripts.
+    #[arg(long, value_name = "FORMAT", value_parser = data_format())]
+    pub format: Option<Format>,
+}
+
+/// The formats of the commands that print data: human or json (the CI
+/// formats are not offered there).
+fn data_format() -> impl clap::builder::TypedValueParser<Value = Format> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["human", "json"])
+        .map(|s| if s == "json" { Format::Json } else { Format::Human })
+}
+
+/// `--format` on the commands that check files and report for CI
+/// (`check`, `scheme validate`).
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct ReportFormatArg {
+    /// Output format: human-readable text (the default), JSON lines for
+    /// scripts, or for CI: SARIF 2.1.0 (code scanning), JUnit XML (test
+    /// reports) or GitHub Actions annotations.
     #[arg(long, value_enum, value_name = "FORMAT")]
     pub format: Option<Format>,
 }
@@ -174,6 +212,11 @@ impl Command {
         }
     }
 
+    /// Whether the command checks files and so speaks the CI formats.
+    pub fn reports_files(&self) -> bool {
+        matches!(self, Command::Check(_) | Command::Scheme(SchemeCommand::Validate { .. }))
+    }
+
     /// The `--format` given after the subcommand, and the subcommand's
     /// name when it has no JSON output (then any `--format` is refused).
     pub fn format(&self) -> (Option<Format>, Option<&'static str>) {
@@ -182,9 +225,9 @@ impl Command {
             Command::Bus(BusCommand::Emulate { out, .. }) => (out.format, None),
             Command::Generate(GenerateCommand::Man { out, .. }) => (out.format, Some("generate man")),
             Command::Generate(GenerateCommand::Completions { out, .. }) => (out.format, Some("generate completions")),
+            Command::Scheme(SchemeCommand::Validate { out, .. }) => (out.format, None),
             Command::Scheme(
-                SchemeCommand::Validate { out, .. }
-                | SchemeCommand::Encode { out, .. }
+                SchemeCommand::Encode { out, .. }
                 | SchemeCommand::Decode { out, .. }
                 | SchemeCommand::Show { out, .. },
             ) => (out.format, None),
@@ -210,7 +253,7 @@ pub enum SchemeCommand {
         #[arg(required = true, value_name = "FILE")]
         files: Vec<PathBuf>,
         #[command(flatten)]
-        out: FormatArg,
+        out: ReportFormatArg,
     },
     /// Print a scheme's 3-row matrix (types, places, orientations).
     Encode {
@@ -428,16 +471,22 @@ pub struct CheckArgs {
     /// Scheme file (RON).
     #[arg(value_name = "SCHEME")]
     pub scheme: PathBuf,
-    /// Motion program (see GRAMMAR.md).
-    #[arg(value_name = "PROGRAM")]
-    pub program: PathBuf,
-    /// Positions file (RON) with the taught arrays; default the program's
-    /// `USES "file"` (relative to the program).
+    /// Motion programs (see GRAMMAR.md): each is checked on the one cell,
+    /// reported in the order given; the exit code is the worst.
+    #[arg(value_name = "PROGRAM", required = true)]
+    pub programs: Vec<PathBuf>,
+    /// Positions file (RON) with the taught arrays, for every program;
+    /// default each program's `USES "file"` (relative to the program).
     #[arg(long, value_name = "FILE")]
     pub positions: Option<PathBuf>,
     /// Wait for Enter before each command (the paper's STEP); `q` aborts.
+    /// One program only.
     #[arg(long)]
     pub step: bool,
+    /// Programs checked at once, 1..=1024 (default: one per core); the
+    /// output is the same whatever the number.
+    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub jobs: Option<u16>,
     /// Input script: lines `TIME IN N ON|OFF` (default: every awaited
     /// input arrives at once, `IF IN` reads OFF).
     #[arg(long, value_name = "FILE")]
@@ -445,7 +494,7 @@ pub struct CheckArgs {
     #[command(flatten)]
     pub limits: LimitArgs,
     #[command(flatten)]
-    pub out: FormatArg,
+    pub out: ReportFormatArg,
 }
 
 #[derive(Debug, Args)]

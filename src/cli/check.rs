@@ -1,91 +1,264 @@
-//! `modarm check`: the dry run. Parses and checks the program, then runs it
-//! on the kinematic model, printing every command as it executes (human
-//! lines, or JSON lines with `--format json`) and a summary.
+//! `modarm check`: the dry run. Parses and checks each program, then runs
+//! it on the kinematic model, printing every command as it executes (human
+//! lines, or JSON lines with `--format json`) and a summary; or, with a CI
+//! format, one SARIF / JUnit / GitHub report of every program. Several
+//! programs share the one cell and run on `--jobs` threads, each buffered
+//! and printed in the order given, so the output never depends on timing.
 
 use std::io::{BufRead, Write};
+use std::path::Path;
 
+use rayon::prelude::*;
 use serde_json::json;
 
+use crate::ci::{FileResult, Finding, Invocation};
 use crate::diag::Severity;
 use crate::exit;
 use crate::program::interp::{Command, Outcome, Problem, Sink, Summary};
 
-use super::args::CheckArgs;
+use super::args::{CheckArgs, Format};
 use super::{Context, Failure};
 
 pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
-    let cell = ctx.cell(&a.scheme)?;
-    let job = ctx.job(&cell, &a.program, a.positions.as_deref(), a.inputs.as_deref(), a.limits.limits())?;
-    let diags = &job.diagnostics;
-
+    if a.step && a.programs.len() > 1 {
+        return Err(Failure::Usage(format!(
+            "--step checks one program at a time, and {} are given; leave out --step or give one PROGRAM",
+            a.programs.len()
+        )));
+    }
+    let cell = match ctx.cell(&a.scheme) {
+        Ok(cell) => cell,
+        // A CI report is written whatever went wrong, with the scheme's findings.
+        Err(f) if ctx.format.is_ci() => {
+            let (code, result) = failed_file(f, &a.scheme.display().to_string());
+            print_ci(ctx.format, "check", &[result]);
+            return Ok(code);
+        }
+        Err(f) => return Err(f),
+    };
+    // One program in a listing format streams as it runs, as it always has.
+    if a.programs.len() == 1 && !ctx.format.is_ci() {
+        let stdout = std::io::stdout();
+        let mut out = std::io::BufWriter::new(stdout.lock());
+        let checked = check_one(ctx, a, &cell, &a.programs[0], &mut out, &mut std::io::stderr(), false)?;
+        return Ok(checked.code);
+    }
+    let threads = a.jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), usize::from);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.min(a.programs.len()))
+        .build()
+        .map_err(|e| Failure::Usage(format!("--jobs {threads}: cannot start the threads: {e}")))?;
+    let multi = a.programs.len() > 1;
+    let done: Vec<Buffered> = pool.install(|| {
+        a.programs
+            .par_iter()
+            .map(|program| {
+                let mut b = Buffered { code: exit::OK, out: Vec::new(), err: Vec::new(), result: None };
+                let name = program.display().to_string();
+                match check_one(ctx, a, &cell, program, &mut b.out, &mut b.err, multi) {
+                    Ok(c) => {
+                        b.code = c.code;
+                        b.result = Some(FileResult { file: name, findings: c.findings, summary: c.summary });
+                    }
+                    Err(f) if ctx.format.is_ci() => {
+                        let (code, result) = failed_file(f, &name);
+                        b.code = code;
+                        b.result = Some(result);
+                    }
+                    Err(f) => b.code = ctx.write_failure(f, Some(&name), &mut b.out, &mut b.err),
+                }
+                b
+            })
+            .collect()
+    });
+    let code = done.iter().map(|b| b.code).max().unwrap_or(exit::OK);
+    if ctx.format.is_ci() {
+        let results: Vec<FileResult> = done.into_iter().filter_map(|b| b.result).collect();
+        print_ci(ctx.format, "check", &results);
+        return Ok(code);
+    }
     let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut out = stdout.lock();
+    let stderr = std::io::stderr();
+    let mut err = stderr.lock();
+    for (i, (b, program)) in done.iter().zip(&a.programs).enumerate() {
+        if !ctx.json() {
+            let _ = writeln!(out, "{}==> {} <==", if i > 0 { "\n" } else { "" }, program.display());
+            let _ = out.flush();
+        }
+        let _ = err.write_all(&b.err);
+        let _ = err.flush();
+        let _ = out.write_all(&b.out);
+        let _ = out.flush();
+    }
+    if !ctx.json() {
+        let clean = done.iter().filter(|b| b.code == exit::OK).count();
+        let _ = writeln!(
+            out,
+            "\nchecked {} programs: {clean} clean, {} with problems",
+            done.len(),
+            done.len() - clean
+        );
+    }
+    Ok(code)
+}
+
+/// One program's output, kept until the programs before it are printed.
+struct Buffered {
+    code: u8,
+    out: Vec<u8>,
+    err: Vec<u8>,
+    /// For the CI formats.
+    result: Option<FileResult>,
+}
+
+/// What one program's check found.
+struct Checked {
+    code: u8,
+    findings: Vec<Finding>,
+    summary: String,
+}
+
+/// Checks and dry-runs `program` on `cell`, its listing to `out` and its
+/// diagnostics to `err`; `tag_file` adds `file` to the JSON records that
+/// lack it (several programs in one output).
+fn check_one(
+    ctx: &Context,
+    a: &CheckArgs,
+    cell: &crate::cell::Cell,
+    program: &Path,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+    tag_file: bool,
+) -> Result<Checked, Failure> {
+    let job = ctx.job(cell, program, a.positions.as_deref(), a.inputs.as_deref(), a.limits.limits())?;
+    let diags = &job.diagnostics;
+    let file = job.source.name.as_str();
     let warnings = diags.iter().filter(|d| d.severity == Severity::Warning).count() as u64;
     let errors = diags.len() as u64 - warnings;
     let report = job.report();
+    let mut findings = Finding::from_report(&report);
     if ctx.json() {
         for v in crate::json::diagnostics(&report) {
             let _ = writeln!(out, "{v}");
         }
-    } else if !report.items.is_empty() {
-        eprint!("{}", report.render(ctx.color));
+    } else if ctx.format == Format::Human && !report.items.is_empty() {
+        let _ = write!(err, "{}", report.render(ctx.color));
+        let _ = err.flush();
     }
+    let tag = tag_file.then_some(file);
     if errors > 0 {
         let summary = Summary { problems: errors, warnings, ..Summary::default() };
-        finish(ctx, &mut out, &summary, false);
-        return Ok(exit::INVALID);
+        let text = finish(ctx, out, &summary, false, tag);
+        return Ok(Checked { code: exit::INVALID, findings, summary: text.trim_end().to_string() });
     }
 
-    let mut summary = {
-        let mut sink =
-            Printer { json: ctx.json(), step: a.step, out: &mut out, pending: Vec::new(), file: &job.source.name };
-        job.run(&mut sink)
+    let (mut summary, problems) = {
+        let mut sink = Printer {
+            format: ctx.format,
+            step: a.step,
+            out: &mut *out,
+            pending: Vec::new(),
+            problems: Vec::new(),
+            file,
+            tag,
+        };
+        let summary = job.run(&mut sink);
+        (summary, sink.problems)
     };
+    findings.extend(problems.iter().map(|p| Finding::from_problem(p, file)));
     summary.warnings += warnings;
-    finish(ctx, &mut out, &summary, true);
-    Ok(if summary.problems > 0 || summary.aborted { exit::INVALID } else { exit::OK })
+    let text = finish(ctx, out, &summary, true, tag);
+    let code = if summary.problems > 0 || summary.aborted { exit::INVALID } else { exit::OK };
+    Ok(Checked { code, findings, summary: text.trim_end().to_string() })
 }
 
-fn finish(ctx: &Context, out: &mut impl Write, s: &Summary, ran: bool) {
+/// A program (or the scheme) that could not be checked, as a CI file
+/// result: its findings and what the human output says.
+fn failed_file(f: Failure, file: &str) -> (u8, FileResult) {
+    let (code, findings) = match f {
+        Failure::Usage(m) => (exit::USAGE, vec![Finding::error(crate::codes::Code::E0601, m, file)]),
+        Failure::Wrong(m) => (exit::INVALID, vec![Finding::error(crate::codes::Code::E0602, m, file)]),
+        Failure::Invalid(r) => (exit::INVALID, Finding::from_report(&r)),
+        Failure::UnreadableAt(r) => (exit::USAGE, Finding::from_report(&r)),
+    };
+    let n = findings.len();
+    let summary = format!("not checked: {n} error{}", if n == 1 { "" } else { "s" });
+    (code, FileResult { file: file.to_string(), findings, summary })
+}
+
+/// Prints the report of `files` in a CI format.
+pub(super) fn print_ci(format: Format, command: &str, files: &[FileResult]) {
+    let inv = Invocation { command, files };
+    let text = match format {
+        Format::Sarif => crate::ci::sarif::render(&inv),
+        Format::Junit => crate::ci::junit::render(&inv),
+        Format::Github => crate::ci::github::render(&inv),
+        Format::Human | Format::Json => return,
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let _ = out.write_all(text.as_bytes());
+    let _ = out.flush();
+}
+
+/// Writes the end of a program's output (the JSON `summary` record, or the
+/// human closing lines) and returns the human closing lines.
+fn finish(ctx: &Context, out: &mut dyn Write, s: &Summary, ran: bool, file: Option<&str>) -> String {
+    let text = closing_lines(s, ran);
     if ctx.json() {
-        let _ = writeln!(out, "{}", summary_record(s, ran));
-    } else {
-        if s.unreported > 0 {
-            let _ = writeln!(
-                out,
-                "... and {} more problem(s) not shown (the first {} are; see --max-problems)",
-                s.unreported,
-                s.problems + s.warnings - s.unreported
-            );
+        let mut v = summary_record(s, ran);
+        if let Some(f) = file {
+            v["file"] = json!(f);
         }
-        if !ran {
-            let _ = writeln!(out, "not run: the program has {} error(s)", s.problems);
-        }
-        let _ = writeln!(
-            out,
-            "summary: {} commands, {} motions, {} problems, {} warnings, cycle time {:.2} s, path length {:.1} mm{}{}",
-            s.commands,
-            s.motions,
-            s.problems,
-            s.warnings,
-            s.cycle_time,
-            s.path_length,
-            if s.stopped { ", ended by STOP" } else { "" },
-            if s.aborted { ", ABORTED in step mode" } else { "" },
-        );
-        if let Some(hit) = &s.limit {
-            let (what, flag) = match hit.limit {
-                "time" => ("simulated time", "--max-time"),
-                _ => ("executed commands", "--max-commands"),
-            };
-            let _ = writeln!(
-                out,
-                "stopped: the dry run reached its limit of {what} at line {}:{} ({flag} raises it)",
-                hit.line, hit.col
-            );
-        }
+        let _ = writeln!(out, "{v}");
+    } else if ctx.format == Format::Human {
+        let _ = write!(out, "{text}");
     }
     let _ = out.flush();
+    text
+}
+
+/// The human output's closing lines: problems not shown, not run, the
+/// summary, a limit that stopped the run.
+fn closing_lines(s: &Summary, ran: bool) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    if s.unreported > 0 {
+        let _ = writeln!(
+            out,
+            "... and {} more problem(s) not shown (the first {} are; see --max-problems)",
+            s.unreported,
+            s.problems + s.warnings - s.unreported
+        );
+    }
+    if !ran {
+        let _ = writeln!(out, "not run: the program has {} error(s)", s.problems);
+    }
+    let _ = writeln!(
+        out,
+        "summary: {} commands, {} motions, {} problems, {} warnings, cycle time {:.2} s, path length {:.1} mm{}{}",
+        s.commands,
+        s.motions,
+        s.problems,
+        s.warnings,
+        s.cycle_time,
+        s.path_length,
+        if s.stopped { ", ended by STOP" } else { "" },
+        if s.aborted { ", ABORTED in step mode" } else { "" },
+    );
+    if let Some(hit) = &s.limit {
+        let (what, flag) = match hit.limit {
+            "time" => ("simulated time", "--max-time"),
+            _ => ("executed commands", "--max-commands"),
+        };
+        let _ = writeln!(
+            out,
+            "stopped: the dry run reached its limit of {what} at line {}:{} ({flag} raises it)",
+            hit.line, hit.col
+        );
+    }
+    out
 }
 
 /// The `summary` record: the interpreter's totals with their units named,
@@ -111,6 +284,9 @@ struct CommandLine<'a> {
     schema: u32,
     #[serde(rename = "type")]
     kind: &'static str,
+    /// Only when several programs share the output.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    file: Option<&'a str>,
     line: usize,
     col: usize,
     text: &'a str,
@@ -150,17 +326,21 @@ pub(crate) fn problem_record(p: &Problem, file: &str) -> serde_json::Value {
 }
 
 /// Prints the run as it happens.
-struct Printer<'w, W: Write> {
-    json: bool,
+struct Printer<'w, W: Write + ?Sized> {
+    format: Format,
     step: bool,
     out: &'w mut W,
     /// Problems of the running command, printed after its line.
     pending: Vec<Problem>,
+    /// Every problem printed, for the CI formats.
+    problems: Vec<Problem>,
     /// The program's name, the `file` of problem records.
     file: &'w str,
+    /// The `file` of command records too (several programs).
+    tag: Option<&'w str>,
 }
 
-impl<W: Write> Sink for Printer<'_, W> {
+impl<W: Write + ?Sized> Sink for Printer<'_, W> {
     fn before(&mut self, cmd: &Command) -> bool {
         if !self.step {
             return true;
@@ -189,56 +369,62 @@ impl<W: Write> Sink for Printer<'_, W> {
             kinds.dedup();
             format!("FAILED ({})", kinds.join(", "))
         };
-        if self.json {
-            let line = CommandLine {
-                schema: crate::json::SCHEMA,
-                kind: "command",
-                line: cmd.line,
-                col: cmd.col,
-                text: cmd.text,
-                depth: cmd.depth,
-                time_s: crate::json::round(cmd.time, 3),
-                duration_s: crate::json::round(o.duration, 3),
-                outcome: &result,
-                ok: o.ok,
-            };
-            if serde_json::to_writer(&mut *self.out, &line).is_ok() {
-                let _ = writeln!(self.out);
+        match self.format {
+            Format::Json => {
+                let line = CommandLine {
+                    schema: crate::json::SCHEMA,
+                    kind: "command",
+                    file: self.tag,
+                    line: cmd.line,
+                    col: cmd.col,
+                    text: cmd.text,
+                    depth: cmd.depth,
+                    time_s: crate::json::round(cmd.time, 3),
+                    duration_s: crate::json::round(o.duration, 3),
+                    outcome: &result,
+                    ok: o.ok,
+                };
+                if serde_json::to_writer(&mut *self.out, &line).is_ok() {
+                    let _ = writeln!(self.out);
+                }
             }
-        } else {
-            let indent = "  ".repeat(cmd.depth.min(20));
-            let text = format!("{indent}{}", cmd.text);
-            let _ = writeln!(self.out, "{:>5}  {:<44} {:<28} t={:.2} s", cmd.line, text, result, cmd.time + o.duration);
+            Format::Human => {
+                let indent = "  ".repeat(cmd.depth.min(20));
+                let text = format!("{indent}{}", cmd.text);
+                let _ =
+                    writeln!(self.out, "{:>5}  {:<44} {:<28} t={:.2} s", cmd.line, text, result, cmd.time + o.duration);
+            }
+            // The CI formats report the problems only.
+            Format::Sarif | Format::Junit | Format::Github => {}
         }
         for p in &pending {
             self.print_problem(p);
         }
+        self.problems.extend(pending);
     }
 }
 
-impl<W: Write> Printer<'_, W> {
+impl<W: Write + ?Sized> Printer<'_, W> {
     fn print_problem(&mut self, p: &Problem) {
-        if self.json {
-            let _ = writeln!(self.out, "{}", problem_record(p, self.file));
-        } else {
-            let sev = match p.severity {
-                Severity::Error => "error",
-                Severity::Warning => "warning",
-            };
-            let kind = match p.code {
-                Some(code) => format!("{} {code}", p.kind),
-                None => p.kind.to_string(),
-            };
-            let _ = writeln!(
-                self.out,
-                "       {sev}[{kind}]: line {}:{} `{}`: {} (t={:.2} s, {:.0}% of the move)",
-                p.line,
-                p.col,
-                p.command,
-                p.message,
-                p.time,
-                p.fraction * 100.0
-            );
+        match self.format {
+            Format::Json => {
+                let _ = writeln!(self.out, "{}", problem_record(p, self.file));
+            }
+            Format::Human => {
+                let kind = match p.code {
+                    Some(code) => format!("{} {code}", p.kind),
+                    None => p.kind.to_string(),
+                };
+                let _ = writeln!(
+                    self.out,
+                    "       {}[{kind}]: line {}:{} {}",
+                    crate::ci::severity_name(p.severity),
+                    p.line,
+                    p.col,
+                    crate::ci::problem_text(p)
+                );
+            }
+            Format::Sarif | Format::Junit | Format::Github => {}
         }
     }
 }

@@ -1,7 +1,7 @@
 //! What every subcommand needs: the catalogue in force, the output format,
 //! file reading with exit-code-aware failures, and diagnostic printing.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use crate::catalog::{self, Catalog};
@@ -103,38 +103,54 @@ impl Context {
     /// Prints diagnostics to stderr (human) or as `diagnostic` records
     /// (stdout, one a line).
     pub fn print_report(&self, report: &Report) {
+        self.write_report(report, &mut std::io::stdout(), &mut std::io::stderr());
+    }
+
+    fn write_report(&self, report: &Report, out: &mut dyn Write, err: &mut dyn Write) {
         if self.json() {
             for v in crate::json::diagnostics(report) {
-                println!("{v}");
+                let _ = writeln!(out, "{v}");
             }
         } else {
-            eprint!("{}", report.render(self.color));
+            let _ = write!(err, "{}", report.render(self.color));
         }
     }
 
     /// Prints a failure and returns its exit code.
     pub fn report_failure(&self, f: Failure) -> u8 {
+        self.write_failure(f, None, &mut std::io::stdout(), &mut std::io::stderr())
+    }
+
+    /// Writes a failure to `out` (records) and `err` (messages) and returns
+    /// its exit code; `file` names the input it is about in the records
+    /// (one of several programs of `check`).
+    pub fn write_failure(&self, f: Failure, file: Option<&str>, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+        fn record<'a>(code: crate::codes::Code, m: &'a str, file: Option<&'a str>) -> crate::json::Error<'a> {
+            crate::json::Error { file, ..crate::json::Error::new(code.as_str(), m) }
+        }
         match f {
             Failure::Usage(m) => {
                 if self.json() {
-                    println!("{}", crate::json::Error::new(crate::codes::Code::E0601.as_str(), &m).record());
+                    let _ = writeln!(out, "{}", record(crate::codes::Code::E0601, &m, file).record());
                 }
-                eprintln!("error: {m}");
+                let _ = out.flush();
+                let _ = writeln!(err, "error: {m}");
                 exit::USAGE
             }
             Failure::Invalid(r) => {
-                self.print_report(&r);
+                self.write_report(&r, out, err);
                 exit::INVALID
             }
             Failure::UnreadableAt(r) => {
-                self.print_report(&r);
+                self.write_report(&r, out, err);
                 exit::USAGE
             }
             Failure::Wrong(m) => {
                 if self.json() {
-                    println!("{}", crate::json::Error::new(crate::codes::Code::E0602.as_str(), &m).record());
+                    let _ = writeln!(out, "{}", record(crate::codes::Code::E0602, &m, file).record());
                 }
-                eprintln!("error: {m}");
+                let _ = out.flush();
+                let _ = writeln!(err, "error: {m}");
                 exit::INVALID
             }
         }

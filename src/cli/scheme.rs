@@ -6,7 +6,10 @@ use crate::exit;
 use crate::kinematics::pose::clean;
 use crate::scheme::matrix::Matrix;
 
-use super::args::SchemeCommand;
+use crate::ci::{FileResult, Finding};
+use crate::diag::Report;
+
+use super::args::{Format, SchemeCommand};
 use super::{Context, Failure};
 
 pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
@@ -53,24 +56,39 @@ pub fn run(ctx: &Context, cmd: &SchemeCommand) -> Result<u8, Failure> {
 
 fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> {
     let catalog = ctx.catalog()?;
+    let human = ctx.format == Format::Human;
     let mut code = exit::OK;
+    // The CI formats report every file at the end.
+    let mut results = Vec::new();
+    let mut ci = |file: &str, findings: Vec<Finding>, summary: String| {
+        if ctx.format.is_ci() {
+            results.push(FileResult { file: file.to_string(), findings, summary });
+        }
+    };
     // One `validation` record per file, printed as each file is done.
     let record = |v: serde_json::Value| {
         if ctx.json() {
             println!("{}", crate::json::record("validation", v));
         }
     };
+    let invalid = |report: &Report| {
+        let n = report.items.len();
+        format!("invalid {} ({n} problem{})", report.source.name, if n == 1 { "" } else { "s" })
+    };
     for file in files {
         let source = match ctx.read(file) {
             Ok(s) => s,
             Err(Failure::Usage(m)) => {
-                eprintln!("error: {m}");
+                if !ctx.format.is_ci() {
+                    eprintln!("error: {m}");
+                }
                 let name = file.display().to_string();
                 let e = crate::json::Error {
                     file: Some(&name),
                     ..crate::json::Error::new(crate::codes::Code::E0601.as_str(), &m)
                 };
                 record(json!({ "file": name, "ok": false, "diagnostics": [e.fields()] }));
+                ci(&name, vec![Finding::error(crate::codes::Code::E0601, &m, &name)], format!("error: {m}"));
                 code = code.max(exit::USAGE);
                 continue;
             }
@@ -78,10 +96,11 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                 // Not UTF-8: a file found wrong like any other.
                 if ctx.json() {
                     record(json!({ "file": report.source.name, "ok": false, "diagnostics": report.to_json() }));
-                } else {
+                } else if human {
                     eprint!("{}", report.render(ctx.color));
                     println!("invalid {} ({} problem)", report.source.name, report.items.len());
                 }
+                ci(&report.source.name, Finding::from_report(&report), invalid(&report));
                 code = code.max(exit::INVALID);
                 continue;
             }
@@ -90,24 +109,27 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
         // A cell, so the home-pose rules run as for every other command.
         match crate::cell::Cell::load(&source, catalog.clone()).map_err(|e| super::context::cell_failure(&source, e)) {
             Ok(crate::cell::Cell { scheme, .. }) => {
-                if !ctx.json() {
-                    println!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
+                let ok = format!("ok {} ({}: {} modules)", source.name, scheme.name, scheme.modules.len());
+                if human {
+                    println!("{ok}");
                 }
                 record(json!({ "file": source.name, "ok": true, "name": scheme.name, "diagnostics": [] }));
+                ci(&source.name, Vec::new(), ok);
             }
             Err(Failure::Invalid(report)) => {
                 if ctx.json() {
                     record(json!({ "file": source.name, "ok": false, "diagnostics": report.to_json() }));
-                } else {
+                } else if human {
                     eprint!("{}", report.render(ctx.color));
-                    let n = report.items.len();
-                    println!("invalid {} ({n} problem{})", source.name, if n == 1 { "" } else { "s" });
+                    println!("{}", invalid(&report));
                 }
+                ci(&source.name, Finding::from_report(&report), invalid(&report));
                 code = code.max(exit::INVALID);
             }
             Err(other) => return Err(other),
         }
     }
+    super::check::print_ci(ctx.format, "scheme validate", &results);
     Ok(code)
 }
 
