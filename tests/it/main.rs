@@ -11,6 +11,7 @@ mod bus_safety;
 mod cell;
 mod check;
 mod check_limits;
+mod ci_formats;
 mod cli;
 mod cli_collide;
 mod codes;
