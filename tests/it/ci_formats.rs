@@ -428,3 +428,41 @@ fn jobs_and_step_are_checked() {
         assert!(o.stderr.contains(want), "{args:?}: {}", o.stderr);
     }
 }
+
+/// README's example job: its check step runs here as written (the shell
+/// expands `programs/*.prg`), and what it writes is the SARIF the upload
+/// step names, valid against the schema.
+#[test]
+fn the_readme_ci_job_checks_every_program_and_uploads_valid_sarif() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let ci = readme.split("\n## CI\n").nth(1).expect("README has a CI section");
+    let yaml = ci.split("```yaml\n").nth(1).and_then(|b| b.split("```").next()).expect("a yaml block");
+    let step = yaml.lines().find_map(|l| l.trim().strip_prefix("run: modarm check ")).expect("a check step");
+    assert!(step.contains("programs/*.prg") && step.contains("--format sarif"), "{step}");
+    let (cmd, target) = step.split_once(" > ").expect("the SARIF goes to a file");
+    assert!(yaml.contains("uses: github/codeql-action/upload-sarif@"), "{yaml}");
+    assert!(yaml.contains(&format!("sarif_file: {target}")), "{yaml}");
+    let dir = tempfile::tempdir().unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("modarm");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("\"{}\" check {cmd} > \"{}\"", bin.display(), dir.path().join(target).display()))
+        .current_dir(root())
+        .output()
+        .expect("sh runs");
+    // fold_collide.prg is written for folding.ron: on arm6 it has a problem.
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join(target)).unwrap()).expect("SARIF");
+    assert_valid_sarif(&sarif_schema(), &doc);
+    let mut shipped: Vec<String> = std::fs::read_dir(root().join("programs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".prg"))
+        .map(|n| format!("programs/{n}"))
+        .collect();
+    shipped.sort();
+    let uris: Vec<&str> =
+        doc["runs"][0]["artifacts"].as_array().unwrap().iter().map(|a| a["location"]["uri"].as_str().unwrap()).collect();
+    assert_eq!(uris, shipped);
+    assert!(!doc["runs"][0]["results"].as_array().unwrap().is_empty());
+}
