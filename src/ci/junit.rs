@@ -23,7 +23,13 @@ pub fn render(inv: &Invocation) -> String {
 }
 
 fn case(x: &mut String, suite: &str, f: &FileResult) {
-    let _ = writeln!(x, "    <testcase name=\"{}\" classname=\"{}\" file=\"{}\">", attr(&f.file), attr(suite), attr(&f.file));
+    let _ = writeln!(
+        x,
+        "    <testcase name=\"{}\" classname=\"{}\" file=\"{}\">",
+        attr(&f.file),
+        attr(suite),
+        attr(&f.file)
+    );
     for e in f.errors() {
         let _ = writeln!(
             x,

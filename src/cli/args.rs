@@ -159,8 +159,13 @@ pub struct FormatArg {
 /// formats are not offered there).
 fn data_format() -> impl clap::builder::TypedValueParser<Value = Format> {
     use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(["human", "json"])
-        .map(|s| if s == "json" { Format::Json } else { Format::Human })
+    clap::builder::PossibleValuesParser::new(["human", "json"]).map(|s| {
+        if s == "json" {
+            Format::Json
+        } else {
+            Format::Human
+        }
+    })
 }
 
 /// `--format` on the commands that check files and report for CI
@@ -227,9 +232,7 @@ impl Command {
             Command::Generate(GenerateCommand::Completions { out, .. }) => (out.format, Some("generate completions")),
             Command::Scheme(SchemeCommand::Validate { out, .. }) => (out.format, None),
             Command::Scheme(
-                SchemeCommand::Encode { out, .. }
-                | SchemeCommand::Decode { out, .. }
-                | SchemeCommand::Show { out, .. },
+                SchemeCommand::Encode { out, .. } | SchemeCommand::Decode { out, .. } | SchemeCommand::Show { out, .. },
             ) => (out.format, None),
             Command::Catalog(out) => (out.format, None),
             Command::Fk(a) => (a.out.format, None),

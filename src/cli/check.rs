@@ -93,12 +93,7 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
     }
     if !ctx.json() {
         let clean = done.iter().filter(|b| b.code == exit::OK).count();
-        let _ = writeln!(
-            out,
-            "\nchecked {} programs: {clean} clean, {} with problems",
-            done.len(),
-            done.len() - clean
-        );
+        let _ = writeln!(out, "\nchecked {} programs: {clean} clean, {} with problems", done.len(), done.len() - clean);
     }
     Ok(code)
 }

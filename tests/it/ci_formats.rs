@@ -371,7 +371,10 @@ fn many_programs_report_each_in_order_whatever_the_jobs() {
     assert_eq!(one.stdout, three.stdout);
     assert_eq!(one.stderr, three.stderr);
     let got = sections(&one.stdout);
-    assert_eq!(got.iter().map(|s| s.0.as_str()).collect::<Vec<_>>(), progs.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(
+        got.iter().map(|s| s.0.as_str()).collect::<Vec<_>>(),
+        progs.iter().map(String::as_str).collect::<Vec<_>>()
+    );
     // Each section is that program's own report (less the closing total).
     for (i, (prog, text)) in got.iter().enumerate() {
         let alone = run(&["check", "schemes/arm6.ron", prog]);
@@ -461,8 +464,12 @@ fn the_readme_ci_job_checks_every_program_and_uploads_valid_sarif() {
         .map(|n| format!("programs/{n}"))
         .collect();
     shipped.sort();
-    let uris: Vec<&str> =
-        doc["runs"][0]["artifacts"].as_array().unwrap().iter().map(|a| a["location"]["uri"].as_str().unwrap()).collect();
+    let uris: Vec<&str> = doc["runs"][0]["artifacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["location"]["uri"].as_str().unwrap())
+        .collect();
     assert_eq!(uris, shipped);
     assert!(!doc["runs"][0]["results"].as_array().unwrap().is_empty());
 }
