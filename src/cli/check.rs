@@ -43,19 +43,33 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         let checked = check_one(ctx, a, &cell, &a.programs[0], &mut out, &mut std::io::stderr(), false)?;
         return Ok(checked.code);
     }
+    let done = check_all(ctx, a, &cell)?;
+    let code = done.iter().map(|b| b.code).max().unwrap_or(exit::OK);
+    if ctx.format.is_ci() {
+        let results: Vec<FileResult> = done.into_iter().filter_map(|b| b.result).collect();
+        print_ci(ctx.format, "check", &results);
+    } else {
+        print_in_order(ctx, a, &done);
+    }
+    Ok(code)
+}
+
+/// Every program checked on `--jobs` threads, each into its own buffer,
+/// in input order.
+fn check_all(ctx: &Context, a: &CheckArgs, cell: &crate::cell::Cell) -> Result<Vec<Buffered>, Failure> {
     let threads = a.jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), usize::from);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.min(a.programs.len()))
         .build()
         .map_err(|e| Failure::Usage(format!("--jobs {threads}: cannot start the threads: {e}")))?;
     let multi = a.programs.len() > 1;
-    let done: Vec<Buffered> = pool.install(|| {
+    Ok(pool.install(|| {
         a.programs
             .par_iter()
             .map(|program| {
                 let mut b = Buffered { code: exit::OK, out: Vec::new(), err: Vec::new(), result: None };
                 let name = program.display().to_string();
-                match check_one(ctx, a, &cell, program, &mut b.out, &mut b.err, multi) {
+                match check_one(ctx, a, cell, program, &mut b.out, &mut b.err, multi) {
                     Ok(c) => {
                         b.code = c.code;
                         b.result = Some(FileResult { file: name, findings: c.findings, summary: c.summary });
@@ -70,13 +84,13 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
                 b
             })
             .collect()
-    });
-    let code = done.iter().map(|b| b.code).max().unwrap_or(exit::OK);
-    if ctx.format.is_ci() {
-        let results: Vec<FileResult> = done.into_iter().filter_map(|b| b.result).collect();
-        print_ci(ctx.format, "check", &results);
-        return Ok(code);
-    }
+    }))
+}
+
+/// The buffered outputs of several programs, each after its header (a
+/// file's messages before its listing, as one program prints them), then
+/// the closing count.
+fn print_in_order(ctx: &Context, a: &CheckArgs, done: &[Buffered]) {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let stderr = std::io::stderr();
@@ -95,7 +109,6 @@ pub fn run(ctx: &Context, a: &CheckArgs) -> Result<u8, Failure> {
         let clean = done.iter().filter(|b| b.code == exit::OK).count();
         let _ = writeln!(out, "\nchecked {} programs: {clean} clean, {} with problems", done.len(), done.len() - clean);
     }
-    Ok(code)
 }
 
 /// One program's output, kept until the programs before it are printed.
