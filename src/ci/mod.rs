@@ -152,3 +152,21 @@ pub struct Invocation<'a> {
     pub command: &'a str,
     pub files: &'a [FileResult],
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_finding_reads_as_the_human_headline() {
+        let mut f = Finding::error(Code::E0503, "unknown command `MOVJ`", "p.prg");
+        assert_eq!(f.headline(), "error[E0503]: p.prg: unknown command `MOVJ`");
+        (f.line, f.col, f.help) = (Some(2), Some(1), Some("did you mean `MOVEJ`?".into()));
+        assert_eq!(f.headline(), "error[E0503]: p.prg:2:1: unknown command `MOVJ`");
+        assert_eq!(f.text(), "unknown command `MOVJ`\nhelp: did you mean `MOVEJ`?");
+        let placed = Finding { place: Some("--positions".into()), line: None, help: None, ..f };
+        assert_eq!(placed.text(), "--positions: unknown command `MOVJ`");
+        let r = FileResult { file: "p.prg".into(), findings: vec![placed], summary: String::new() };
+        assert!(!r.ok());
+    }
+}
