@@ -107,6 +107,9 @@ codes! {
         E0324 => "the gripper on an output `io.outputs` does not map",
         E0325 => "tool offset or obstacle coordinate or size not finite within ±10000 mm, or tool angle not within ±360 deg",
         E0326 => "I/O number not in 1..64",
+        E0327 => "reference settings for a joint the scheme does not have, or given twice",
+        E0328 => "reference speed not above 0 and within the joint's max speed, or the switch's joint value outside the joint's limits",
+        E0329 => "reference order that does not list each joint with reference settings once",
     }
     "positions file and input script" {
         E0401 => "positions element with another number of joint values than the scheme's joints (same matrix)",
@@ -147,6 +150,7 @@ codes! {
         E0603 => "a line of an `ik --batch` file is not a pose (exit 1)",
         E0604 => "a command of the teach pendant's line mode was refused",
         E0605 => "a program's I/O command has no mapping onto the drives (`run`)",
+        E0606 => "drives not referenced since they powered up (`run`, `bus move`, `teach --port`: run `bus zero` or `bus reference`)",
     }
 }
 

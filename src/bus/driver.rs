@@ -523,6 +523,22 @@ impl<T: Transport> Driver<T> {
         Ok(self.value(Command::get_io(address, port, 0))? != 0)
     }
 
+    /// SGP: global parameter `p` of `bank` to `v`.
+    pub fn set_global(&mut self, address: u8, p: u8, bank: u8, v: i32) -> Result<(), BusError> {
+        self.value(Command::set_global(address, p, bank, v)).map(|_| ())
+    }
+
+    /// GGP: global parameter `p` of `bank`.
+    pub fn get_global(&mut self, address: u8, p: u8, bank: u8) -> Result<i32, BusError> {
+        self.value(Command::get_global(address, p, bank))
+    }
+
+    /// RFS of type `kind` (`tmcl::rfs`): the reply value (STATUS: non-zero
+    /// while the search runs).
+    pub fn reference_search(&mut self, address: u8, kind: u8) -> Result<i32, BusError> {
+        self.value(Command::reference(address, kind))
+    }
+
     /// Reads back digital output `port` (GIO bank 2).
     pub fn output(&mut self, address: u8, port: u8) -> Result<bool, BusError> {
         Ok(self.value(Command::get_io(address, port, 2))? != 0)
@@ -537,6 +553,10 @@ fn plausible_version(b: &[u8]) -> bool {
 fn cmd_text(cmd: &Command) -> String {
     match cmd.op {
         op::GAP | op::SAP => format!("{} {} (value {})", tmcl::op_name(cmd.op), cmd.kind, cmd.value),
+        op::GGP | op::SGP => {
+            format!("{} {}, bank {} (value {})", tmcl::op_name(cmd.op), cmd.kind, cmd.motor, cmd.value)
+        }
+        op::RFS => format!("RFS {}", ["START", "STOP", "STATUS"].get(cmd.kind as usize).unwrap_or(&"?")),
         op::FIRMWARE => format!("firmware version (136 type {})", cmd.kind),
         _ => format!("{} {}", tmcl::op_name(cmd.op), cmd.value),
     }

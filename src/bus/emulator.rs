@@ -18,13 +18,29 @@
 //! - `stall:A`        drive A never moves (so never reaches a new target)
 //! - `drift:A:R`      while drive A moves, its actual position drifts from
 //!   its commanded path by R counts/s (may be negative)
+//! - `reset:A:T`      drive A is power-cycled T seconds after its first
+//!   frame: it stops, its position counter reads 0 where the joint stands,
+//!   and its parameters and user variables are back at their power-up
+//!   values (so the referencing marker is gone)
+//!
+//! Reference switches (`--switch ADDR:COUNTS[:POLARITY]`, one per drive):
+//! the switch is pressed at COUNTS and below (polarity `-`, the default)
+//! or at COUNTS and above (`+`), COUNTS being where the motor stands as
+//! counted from power-up (a SAP 1 moves the counter, not the switch). RFS
+//! START (13 type 0) searches in the direction of the search mode (axis
+//! parameter 193: 1 left stop switch and 8 home switch, negative; 7 home
+//! switch, positive) at the search speed (194) until the switch is
+//! pressed, backs off at the switch speed (195) until it is released, and
+//! stops there with the counter set to 0 (at that edge, exactly); RFS
+//! STATUS reads non-zero while the search runs, RFS STOP and MST end it.
 
 use std::io::{Read, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use super::tmcl::{self, op, param, status, Command, Reply, FRAME_LEN, HOST_ADDRESS};
+use super::marker;
+use super::tmcl::{self, bank, op, param, rfs, status, Command, Reply, FRAME_LEN, HOST_ADDRESS};
 use super::transport::FrameHandler;
 
 /// The firmware string the emulated drives report (a TMCM-1140 style
@@ -35,6 +51,11 @@ pub const FIRMWARE_BINARY: i32 = (1140 << 16) | (1 << 8);
 /// Defaults until the host sets parameters 4 and 5.
 pub const DEFAULT_SPEED: i32 = 51_200;
 pub const DEFAULT_ACCEL: i32 = 51_200;
+/// Power-up reference search settings: mode 1 (left stop switch), search
+/// and switch speeds in counts/s.
+pub const DEFAULT_REFERENCE_MODE: i32 = 1;
+pub const DEFAULT_REFERENCE_SPEED: i32 = 12_800;
+pub const DEFAULT_SWITCH_SPEED: i32 = 1_600;
 
 /// A fault to inject.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,11 +66,12 @@ pub enum Fault {
     Silent { address: u8, after: f64 },
     Stall { address: u8 },
     Drift { address: u8, rate: f64 },
+    Reset { address: u8, after: f64 },
 }
 
 impl Fault {
     pub const SYNTAX: &'static str =
-        "drop:K | corrupt:K | delay:MS[:K] | silent:ADDR:SECONDS | stall:ADDR | drift:ADDR:COUNTS_PER_S";
+        "drop:K | corrupt:K | delay:MS[:K] | silent:ADDR:SECONDS | stall:ADDR | drift:ADDR:COUNTS_PER_S | reset:ADDR:SECONDS";
 
     pub fn parse(spec: &str) -> Result<Fault, String> {
         let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
@@ -78,7 +100,8 @@ impl Fault {
             ["silent", a, t] => Ok(Fault::Silent { address: addr(a)?, after: num(t)?.max(0.0) }),
             ["stall", a] => Ok(Fault::Stall { address: addr(a)? }),
             ["drift", a, r] => Ok(Fault::Drift { address: addr(a)?, rate: num(r)? }),
-            [kind, ..] if ["drop", "corrupt", "delay", "silent", "stall", "drift"].contains(kind) => {
+            ["reset", a, t] => Ok(Fault::Reset { address: addr(a)?, after: num(t)?.max(0.0) }),
+            [kind, ..] if ["drop", "corrupt", "delay", "silent", "stall", "drift", "reset"].contains(kind) => {
                 Err(bad("wrong number of fields"))
             }
             _ => Err(bad("unknown kind")),
@@ -122,6 +145,54 @@ impl InputChange {
     }
 }
 
+/// A drive's reference switch: `ADDR:COUNTS[:POLARITY]`, pressed at
+/// COUNTS and below (`-`, the default) or at COUNTS and above (`+`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Switch {
+    pub address: u8,
+    /// Motor position of the switch edge, counted from power-up.
+    pub at: i32,
+    /// Pressed above the edge (`+`) rather than below (`-`).
+    pub above: bool,
+}
+
+impl Switch {
+    pub const SYNTAX: &'static str = "ADDR:COUNTS[:-|+], e.g. 3:-20000 or 1:5000:+";
+
+    pub fn parse(spec: &str) -> Result<Switch, String> {
+        let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
+        let bad = |what: &str| format!("switch `{spec}`: {what}; expected {}", Switch::SYNTAX);
+        if !(2..=3).contains(&parts.len()) {
+            return Err(bad("wrong number of fields"));
+        }
+        let address = parts[0].parse::<u8>().ok().filter(|a| *a >= 1).ok_or_else(|| bad("bad drive address"))?;
+        let at = parts[1].parse::<i32>().map_err(|_| bad(&format!("`{}` is not a whole number of counts", parts[1])))?;
+        let above = match parts.get(2).copied() {
+            None | Some("-") => false,
+            Some("+") => true,
+            Some(p) => return Err(bad(&format!("the polarity `{p}` is not - or +"))),
+        };
+        Ok(Switch { address, at, above })
+    }
+
+    /// Whether the switch is pressed with the motor at `physical`.
+    fn pressed(&self, physical: f64) -> bool {
+        if self.above {
+            physical >= self.at as f64
+        } else {
+            physical <= self.at as f64
+        }
+    }
+}
+
+/// A reference search in progress: towards the switch, or backing off it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Search {
+    Idle,
+    Seek { dir: f64 },
+    BackOff { dir: f64 },
+}
+
 /// One emulated single-axis drive.
 #[derive(Debug, Clone)]
 pub struct Drive {
@@ -144,6 +215,17 @@ pub struct Drive {
     drift_rate: f64,
     silent_after: Option<f64>,
     first_contact: Option<Instant>,
+    /// Motor position minus counter: moved by SAP 1 and power cycles.
+    shift: f64,
+    pub switch: Option<Switch>,
+    search: Search,
+    reference: [i32; 3],
+    /// Axis parameter 197: the counter at the switch edge before the last
+    /// search set it to 0.
+    last_reference: i32,
+    /// User variables (global parameter bank 2), 0 at power-up.
+    pub user: [i32; 256],
+    reset_after: Option<f64>,
 }
 
 impl Drive {
@@ -163,6 +245,78 @@ impl Drive {
             drift_rate: 0.0,
             silent_after: None,
             first_contact: None,
+            shift: 0.0,
+            switch: None,
+            search: Search::Idle,
+            reference: [DEFAULT_REFERENCE_MODE, DEFAULT_REFERENCE_SPEED, DEFAULT_SWITCH_SPEED],
+            last_reference: 0,
+            user: [0; 256],
+            reset_after: None,
+        }
+    }
+
+    /// What a power cycle does: the motor stops where it stands, the
+    /// counter reads 0 there, every parameter and variable is back at its
+    /// power-up value. The switch and the faults are hardware: they stay.
+    fn power_cycle(&mut self) {
+        let physical = self.physical();
+        let keep = (self.switch, self.stalled, self.drift_rate, self.silent_after, self.first_contact, self.clock);
+        let inputs = std::mem::take(&mut self.inputs);
+        *self = Drive::new(self.address);
+        self.shift = physical;
+        (self.switch, self.stalled, self.drift_rate, self.silent_after, self.first_contact, self.clock) = keep;
+        self.inputs = inputs;
+    }
+
+    /// Where the motor is, counted from power-up (the switch's frame).
+    pub fn physical(&self) -> f64 {
+        self.position + self.shift
+    }
+
+    /// Whether a reference search runs.
+    pub fn searching(&self) -> bool {
+        self.search != Search::Idle
+    }
+
+    /// One step of `h` s of a reference search: velocity towards the
+    /// switch, then slowly off it; the release edge is found exactly.
+    fn search_step(&mut self, h: f64) {
+        let a = self.max_accel.max(1) as f64;
+        let Some(sw) = self.switch else {
+            // No switch: the motor runs on, as a real one would.
+            if let Search::Seek { dir } = self.search {
+                let want = dir * self.reference[1].max(1) as f64;
+                self.velocity += (want - self.velocity).clamp(-a * h, a * h);
+                self.position += self.velocity * h;
+            }
+            return;
+        };
+        match self.search {
+            Search::Idle => {}
+            Search::Seek { dir } => {
+                let want = dir * self.reference[1].max(1) as f64;
+                self.velocity += (want - self.velocity).clamp(-a * h, a * h);
+                self.position += self.velocity * h;
+                if sw.pressed(self.physical()) {
+                    self.search = Search::BackOff { dir: -dir };
+                    self.velocity = 0.0;
+                }
+            }
+            Search::BackOff { dir } => {
+                self.velocity = dir * self.reference[2].max(1) as f64;
+                let next = self.position + self.velocity * h;
+                if sw.pressed(next + self.shift) {
+                    self.position = next;
+                    return;
+                }
+                // Released within this step: stop at the edge, counter 0.
+                self.last_reference = (sw.at as f64 - self.shift).round() as i32;
+                self.shift = sw.at as f64;
+                self.position = 0.0;
+                self.target = 0;
+                self.velocity = 0.0;
+                self.search = Search::Idle;
+            }
         }
     }
 
@@ -172,12 +326,20 @@ impl Drive {
     }
 
     pub fn reached(&self) -> bool {
-        self.velocity == 0.0 && self.position == self.target as f64
+        !self.searching() && self.velocity == 0.0 && self.position == self.target as f64
     }
 
     fn advance(&mut self, mut dt: f64) {
         if self.stalled {
             self.velocity = 0.0;
+            return;
+        }
+        if self.searching() {
+            while dt > 0.0 && self.searching() {
+                let h = dt.min(0.001);
+                dt -= h;
+                self.search_step(h);
+            }
             return;
         }
         let vmax = self.max_speed.max(1) as f64;
@@ -216,36 +378,78 @@ impl Drive {
         }
     }
 
+    /// MST: the motor stops where it is, any search ends.
+    fn halt(&mut self) {
+        self.search = Search::Idle;
+        self.velocity = 0.0;
+        self.position = self.position.round();
+        self.target = self.position as i32;
+    }
+
     fn execute(&mut self, c: &Command) -> (u8, i32) {
-        if c.motor != 0 && matches!(c.op, op::MVP | op::MST | op::SAP | op::GAP) {
+        if c.motor != 0 && matches!(c.op, op::MVP | op::MST | op::SAP | op::GAP | op::RFS) {
             return (status::BAD_VALUE, 0);
         }
         match c.op {
             op::MVP => match c.kind {
                 0 => {
+                    self.search = Search::Idle;
                     self.target = c.value;
                     (status::OK, c.value)
                 }
                 1 => {
+                    self.search = Search::Idle;
                     self.target = self.target.saturating_add(c.value);
                     (status::OK, self.target)
                 }
                 _ => (status::BAD_TYPE, 0),
             },
             op::MST => {
-                self.velocity = 0.0;
-                self.position = self.position.round();
-                self.target = self.position as i32;
+                self.halt();
                 (status::OK, 0)
             }
+            op::RFS => match c.kind {
+                rfs::START => {
+                    let dir = match self.reference[0] {
+                        7 => 1.0,
+                        _ => -1.0,
+                    };
+                    self.search = Search::Seek { dir };
+                    (status::OK, 0)
+                }
+                rfs::STOP => {
+                    self.halt();
+                    (status::OK, 0)
+                }
+                rfs::STATUS => (status::OK, self.searching() as i32),
+                _ => (status::BAD_TYPE, 0),
+            },
+            op::SGP | op::GGP if c.motor != bank::USER => (status::BAD_VALUE, 0),
+            op::SGP => {
+                self.user[c.kind as usize] = c.value;
+                (status::OK, c.value)
+            }
+            op::GGP => (status::OK, self.user[c.kind as usize]),
             op::SAP => match c.kind {
                 param::TARGET => {
                     self.target = c.value;
                     (status::OK, c.value)
                 }
                 param::ACTUAL => {
+                    // The counter moves, the motor (and its switch) not.
+                    self.shift += self.position - c.value as f64;
                     self.position = c.value as f64;
+                    self.target = c.value;
                     self.drift = 0.0;
+                    (status::OK, c.value)
+                }
+                // The search modes emulated: see the module comment.
+                param::REFERENCE_MODE if ![1, 7, 8].contains(&c.value) => (status::BAD_VALUE, c.value),
+                param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED if c.value <= 0 => {
+                    (status::BAD_VALUE, c.value)
+                }
+                param::REFERENCE_MODE | param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED => {
+                    self.reference[(c.kind - param::REFERENCE_MODE) as usize] = c.value;
                     (status::OK, c.value)
                 }
                 param::MAX_SPEED | param::MAX_ACCEL if c.value <= 0 => (status::BAD_VALUE, c.value),
@@ -266,6 +470,10 @@ impl Drive {
                 param::MAX_SPEED => (status::OK, self.max_speed),
                 param::MAX_ACCEL => (status::OK, self.max_accel),
                 param::REACHED => (status::OK, self.reached() as i32),
+                param::REFERENCE_MODE | param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED => {
+                    (status::OK, self.reference[(c.kind - param::REFERENCE_MODE) as usize])
+                }
+                super::reference::LAST_REFERENCE_POSITION => (status::OK, self.last_reference),
                 _ => (status::BAD_TYPE, 0),
             },
             op::SIO => match (c.kind, c.motor) {
@@ -328,6 +536,9 @@ impl Bank {
                 Fault::Silent { address, after } => {
                     drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.silent_after = Some(after))
                 }
+                Fault::Reset { address, after } => {
+                    drives.iter_mut().filter(|d| d.address == address).for_each(|d| d.reset_after = Some(after))
+                }
                 _ => {}
             }
         }
@@ -341,6 +552,27 @@ impl Bank {
             if let Some(d) = self.drives.iter_mut().find(|d| d.address == i.address) {
                 d.inputs.push((i.port, i.on, i.after));
             }
+        }
+        self
+    }
+
+    /// Gives drives their reference switches; switches for addresses not
+    /// emulated are ignored.
+    pub fn with_switches(mut self, switches: &[Switch]) -> Bank {
+        for s in switches {
+            if let Some(d) = self.drives.iter_mut().find(|d| d.address == s.address) {
+                d.switch = Some(*s);
+            }
+        }
+        self
+    }
+
+    /// Every drive starts with the referencing marker set, as if `modarm
+    /// bus zero` had run at the joints' zero since power-up (`bus emulate
+    /// --referenced`: for trying programs without referencing first).
+    pub fn referenced(mut self) -> Bank {
+        for d in &mut self.drives {
+            d.user[marker::VARIABLE as usize] = marker::VALUE;
         }
         self
     }
@@ -370,6 +602,9 @@ impl Bank {
         };
         let first = *drive.first_contact.get_or_insert(now);
         drive.clock = now.duration_since(first).as_secs_f64();
+        if drive.reset_after.is_some_and(|t| drive.clock >= t) {
+            drive.power_cycle();
+        }
         if let Some(after) = drive.silent_after {
             if now.duration_since(first).as_secs_f64() >= after {
                 return silent;

@@ -1,9 +1,15 @@
 //! The serial bus: TMCL codec, transports, the driver with retries, joint
-//! mapping, the drive emulator and the motion executor behind `modarm run`.
+//! mapping, the drive emulator, the motion executor behind `modarm run`,
+//! and referencing: setting the counters (zero.rs), the drives' own
+//! switch search (reference.rs) and the referenced-since-power-up marker
+//! (marker.rs).
 
 pub mod driver;
 pub mod emulator;
 pub mod executor;
 pub mod mapping;
+pub mod marker;
+pub mod reference;
 pub mod tmcl;
 pub mod transport;
+pub mod zero;

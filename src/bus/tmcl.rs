@@ -22,6 +22,12 @@ pub mod op {
     pub const SAP: u8 = 5;
     /// Get axis parameter.
     pub const GAP: u8 = 6;
+    /// Set global parameter.
+    pub const SGP: u8 = 9;
+    /// Get global parameter.
+    pub const GGP: u8 = 10;
+    /// Reference search (type [`super::rfs`] START, STOP, STATUS).
+    pub const RFS: u8 = 13;
     /// Set output.
     pub const SIO: u8 = 14;
     /// Get input/output.
@@ -38,6 +44,28 @@ pub mod param {
     pub const MAX_SPEED: u8 = 4;
     pub const MAX_ACCEL: u8 = 5;
     pub const REACHED: u8 = 8;
+    /// Reference search mode (1 left stop switch, 7 home switch in the
+    /// positive direction, 8 home switch in the negative direction, ...).
+    pub const REFERENCE_MODE: u8 = 193;
+    /// Speed of the search for the switch.
+    pub const REFERENCE_SPEED: u8 = 194;
+    /// Speed of the slow approach to the switch edge.
+    pub const REFERENCE_SWITCH_SPEED: u8 = 195;
+}
+
+/// Types of RFS (13).
+pub mod rfs {
+    pub const START: u8 = 0;
+    pub const STOP: u8 = 1;
+    /// Reply value 0: no search active (finished or never started).
+    pub const STATUS: u8 = 2;
+}
+
+/// Global parameter banks.
+pub mod bank {
+    /// User variables: RAM, 0 after power-up unless stored with STGP
+    /// (which only the lowest ones can be, and modarm never does).
+    pub const USER: u8 = 2;
 }
 
 /// Reply status codes.
@@ -75,6 +103,9 @@ pub fn op_name(op: u8) -> &'static str {
         op::MVP => "MVP",
         op::SAP => "SAP",
         op::GAP => "GAP",
+        op::SGP => "SGP",
+        op::GGP => "GGP",
+        op::RFS => "RFS",
         op::SIO => "SIO",
         op::GIO => "GIO",
         op::FIRMWARE => "FIRMWARE",
@@ -126,6 +157,21 @@ impl Command {
 
     pub fn get_param(address: u8, param: u8) -> Command {
         Command::new(address, op::GAP, param, 0, 0)
+    }
+
+    /// SGP: set global parameter `p` of `bank`.
+    pub fn set_global(address: u8, p: u8, bank: u8, value: i32) -> Command {
+        Command::new(address, op::SGP, p, bank, value)
+    }
+
+    /// GGP: read global parameter `p` of `bank`.
+    pub fn get_global(address: u8, p: u8, bank: u8) -> Command {
+        Command::new(address, op::GGP, p, bank, 0)
+    }
+
+    /// RFS of type `kind` ([`rfs`]).
+    pub fn reference(address: u8, kind: u8) -> Command {
+        Command::new(address, op::RFS, kind, 0, 0)
     }
 
     /// SIO: set output `port` of bank 2 (digital outputs) to 0/1.

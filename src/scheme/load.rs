@@ -11,7 +11,7 @@ use crate::ron_tree;
 
 use super::matrix::Matrix;
 use super::validate;
-use super::{CollisionSettings, Io, JointOverride, ModuleRef, Obstacle, Scheme, Tool};
+use super::{CollisionSettings, Io, JointOverride, ModuleRef, Obstacle, Reference, Scheme, Tool};
 use crate::field_path::{FieldPath, Seg};
 
 /// The file form: `modules` or `matrix` (exactly one of them).
@@ -37,6 +37,8 @@ struct SchemeFile {
     obstacles: Vec<Obstacle>,
     #[serde(default)]
     io: Io,
+    #[serde(default)]
+    reference: Reference,
 }
 
 /// Parses a scheme: syntax, fields and types, and the modules/matrix
@@ -92,6 +94,7 @@ pub fn parse(source: &Source) -> Result<Scheme, Report> {
         collision: file.collision,
         obstacles: file.obstacles,
         io: file.io,
+        reference: file.reference,
     })
 }
 

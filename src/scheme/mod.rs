@@ -6,4 +6,7 @@ mod model;
 pub mod validate;
 
 pub use load::{decode, decode_checked, load, located, parse, to_ron};
-pub use model::{CollisionSettings, Grip, Io, IoPort, JointOverride, Level, ModuleRef, Obstacle, Scheme, Tool};
+pub use model::{
+    CollisionSettings, Grip, Io, IoPort, JointOverride, JointReference, Level, ModuleRef, Obstacle, Reference, Scheme,
+    SearchMode, Tool,
+};

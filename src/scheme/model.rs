@@ -30,6 +30,88 @@ pub struct Scheme {
     /// mapped onto the drives' TMCL ports; absent = no I/O on hardware.
     #[serde(default, skip_serializing_if = "Io::is_empty")]
     pub io: Io,
+    /// Reference search with the drives' own switches (`bus reference`).
+    #[serde(default, skip_serializing_if = "Reference::is_empty")]
+    pub reference: Reference,
+}
+
+/// How `modarm bus reference` finds each joint's switch.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// Joints (1-based) in search order; empty = every joint of `joints`
+    /// from the tool towards the base.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub order: Vec<usize>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub joints: Vec<JointReference>,
+}
+
+impl Reference {
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty() && self.joints.is_empty()
+    }
+
+    /// The joints (1-based) in search order.
+    pub fn sequence(&self) -> Vec<usize> {
+        if !self.order.is_empty() {
+            return self.order.clone();
+        }
+        let mut j: Vec<usize> = self.joints.iter().map(|r| r.joint).collect();
+        j.sort_unstable_by(|a, b| b.cmp(a));
+        j
+    }
+
+    pub fn joint(&self, joint: usize) -> Option<&JointReference> {
+        self.joints.iter().find(|r| r.joint == joint)
+    }
+}
+
+/// One joint's reference search: the drive's search mode, speeds (deg/s
+/// or mm/s) and the joint value (deg / mm) where the switch is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointReference {
+    pub joint: usize,
+    #[serde(default)]
+    pub mode: SearchMode,
+    /// Speed of the search for the switch.
+    pub speed: f64,
+    /// Speed of the slow approach to the switch edge; default speed / 8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub switch_speed: Option<f64>,
+    /// The joint value at the switch edge.
+    pub at: f64,
+}
+
+impl JointReference {
+    pub fn switch_speed(&self) -> f64 {
+        self.switch_speed.unwrap_or(self.speed / 8.0)
+    }
+}
+
+/// TMCL reference search modes (axis parameter 193) modarm offers: each
+/// searches one switch in one direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum SearchMode {
+    /// 1: the left stop switch, moving negative.
+    #[default]
+    LeftSwitch,
+    /// 8: the home switch, moving negative, end switches ignored.
+    HomeNegative,
+    /// 7: the home switch, moving positive, end switches ignored.
+    HomePositive,
+}
+
+impl SearchMode {
+    /// The value of axis parameter 193.
+    pub fn tmcl(self) -> i32 {
+        match self {
+            SearchMode::LeftSwitch => 1,
+            SearchMode::HomeNegative => 8,
+            SearchMode::HomePositive => 7,
+        }
+    }
 }
 
 /// The program's numbered outputs and inputs, each wired to one port of
@@ -211,6 +293,7 @@ impl Scheme {
             collision: CollisionSettings::default(),
             obstacles: Vec::new(),
             io: Io::default(),
+            reference: Reference::default(),
         }
     }
 }

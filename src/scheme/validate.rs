@@ -201,6 +201,7 @@ pub fn check(scheme: &Scheme, catalog: &Catalog) -> Vec<Problem> {
     }
 
     io_rules(scheme, &addresses, &mut out);
+    reference_rules(scheme, &actuated, &mut out);
 
     // Home pose.
     if !scheme.home.is_empty() {
@@ -383,6 +384,81 @@ fn io_rules(scheme: &Scheme, addresses: &[(u8, usize, FieldPath)], out: &mut Vec
                 } else {
                     format!("mapped outputs: {}", mapped.join(", "))
                 },
+            ));
+        }
+    }
+}
+
+/// The `reference` section: settings for joints the scheme has, once
+/// each; speeds above 0 within the joint's max speed; the switch within
+/// the joint's limits; an order listing each configured joint once.
+fn reference_rules(scheme: &Scheme, actuated: &[(usize, &ModuleType)], out: &mut Vec<Problem>) {
+    let section = FieldPath::field("reference");
+    let n = actuated.len();
+    let mut seen: Vec<usize> = Vec::new();
+    for (k, r) in scheme.reference.joints.iter().enumerate() {
+        let at = section.clone().f("joints").i(k);
+        let Some((min, max, unit)) = limits(scheme, actuated, r.joint.wrapping_sub(1)) else {
+            out.push(problem(
+                Code::E0327,
+                at.f("joint"),
+                format!("reference settings for joint {}, which the scheme does not have", r.joint),
+                format!("the scheme's joints are 1..{n}"),
+            ));
+            continue;
+        };
+        if seen.contains(&r.joint) {
+            out.push(problem(
+                Code::E0327,
+                at.clone().f("joint"),
+                format!("reference settings for joint {} are given twice", r.joint),
+                "give every joint one entry".into(),
+            ));
+        }
+        seen.push(r.joint);
+        let top = actuated[r.joint - 1].1.joint.as_ref().map_or(0.0, |j| j.max_speed);
+        for (field, v) in [("speed", Some(r.speed)), ("switch_speed", r.switch_speed)] {
+            if let Some(v) = v.filter(|v| !(in_range(*v, 0.0, top) && *v > 0.0)) {
+                out.push(problem(
+                    Code::E0328,
+                    at.clone().f(field),
+                    format!("J{} reference {field} {} {unit}/s is out of range", r.joint, Num(v)),
+                    format!("give a speed above 0 and at most the joint's max speed, {} {unit}/s", Num(top)),
+                ));
+            }
+        }
+        if !in_range(r.at, min, max) {
+            out.push(problem(
+                Code::E0328,
+                at.f("at"),
+                format!("J{} switch at {} {unit} is outside the joint's limits", r.joint, Num(r.at)),
+                format!("the joint moves in {}..{} {unit}", Num(min), Num(max)),
+            ));
+        }
+    }
+    let order = &scheme.reference.order;
+    let mut listed: Vec<usize> = Vec::new();
+    for (k, j) in order.iter().enumerate() {
+        let at = section.clone().f("order").i(k);
+        let why = if scheme.reference.joint(*j).is_none() {
+            Some(format!("reference order names joint {j}, which has no reference settings"))
+        } else if listed.contains(j) {
+            Some(format!("reference order names joint {j} twice"))
+        } else {
+            None
+        };
+        if let Some(message) = why {
+            out.push(problem(Code::E0329, at, message, "list each joint of `reference.joints` once".into()));
+        }
+        listed.push(*j);
+    }
+    if !order.is_empty() {
+        for r in scheme.reference.joints.iter().filter(|r| !order.contains(&r.joint)) {
+            out.push(problem(
+                Code::E0329,
+                section.clone().f("order"),
+                format!("reference order leaves out joint {}", r.joint),
+                "list each joint of `reference.joints` once, or leave `order` out (tool towards base)".into(),
             ));
         }
     }
