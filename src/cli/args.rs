@@ -119,7 +119,8 @@ pub enum Command {
     /// watched live (collisions, path, stalls, bus); emergency stop on
     /// danger, Ctrl-C or a bus fault (exit 3 bus fault, 4 safety stop).
     Run(RunArgs),
-    /// The TMCL drive bus: scan, status, move, and a drive emulator.
+    /// The TMCL drive bus: scan, status, zero, reference, move, and a drive
+    /// emulator.
     #[command(subcommand)]
     Bus(BusCommand),
     /// Generate man pages or shell completions.
@@ -198,6 +199,8 @@ impl Command {
             Command::Run(a) => (a.out.format, None),
             Command::Bus(BusCommand::Scan { out, .. } | BusCommand::Status { out, .. }) => (out.format, None),
             Command::Bus(BusCommand::Move(a)) => (a.out.format, None),
+            Command::Bus(BusCommand::Zero(a)) => (a.out.format, None),
+            Command::Bus(BusCommand::Reference(a)) => (a.out.format, None),
         }
     }
 }
@@ -471,6 +474,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
     pub tolerance: f64,
     #[command(flatten)]
+    pub unreferenced: UnreferencedArg,
+    #[command(flatten)]
     pub port: PortArgs,
     #[command(flatten)]
     pub limits: LimitArgs,
@@ -484,7 +489,8 @@ speed 1/4|1/2|3/4|1, jog AXIS ±AMOUNT (j1..jN, x, y, z in mm, rx, ry, rz in deg
 coord NAME, hold [N], goto NAME[i], list, show, save, snap FILE.png, quit.\n\
 With --program, a program with static errors (as `modarm check` finds them) is refused before the pendant opens.\n\
 The positions file is rewritten atomically after every HOLD.\n\
-Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault.")]
+Exit codes: 0 ok; 1 a command was wrong or the input invalid; 2 usage error or unreadable file; 3 bus fault; \
+4 with --port, drives not zeroed or referenced since power-up (`modarm bus zero`, `modarm bus reference`).")]
 pub struct TeachArgs {
     /// Scheme file (RON).
     #[arg(value_name = "SCHEME")]
@@ -514,6 +520,10 @@ pub struct TeachArgs {
     /// at most 250 ms after its first unanswered frame.
     #[arg(long, default_value_t = 3, requires = "port", value_parser = clap::value_parser!(u32).range(0..=50))]
     pub retries: u32,
+    /// With --port: jog drives not zeroed or referenced since they powered
+    /// up (a bench test); warns loudly.
+    #[arg(long, requires = "port")]
+    pub unreferenced_ok: bool,
     /// Start pose "j1 j2 ..." (deg / mm) on the model (default home);
     /// on the bus the drives' actual positions are used.
     #[arg(long, short, allow_hyphen_values = true, conflicts_with = "port")]
@@ -555,6 +565,17 @@ pub enum BusCommand {
         #[command(flatten)]
         out: FormatArg,
     },
+    /// Set the drives' position counters: the arm stands at the given joint
+    /// values (aligned to its marks, or at a stop); each drive's actual
+    /// position becomes their counts, read back, and the drive is marked
+    /// referenced until it powers off. Refused while any drive moves.
+    Zero(ZeroArgs),
+    /// Reference search with the drives' own switches (TMCL RFS), one joint
+    /// at a time from the tool towards the base (or the scheme's
+    /// `reference.order`), each watched like `modarm run`; after it each
+    /// counter equals the joint value at its switch (`reference` in the
+    /// scheme).
+    Reference(ReferenceArgs),
     /// Move the scheme's joints to given values over the bus, watched like
     /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
     Move(MoveArgs),
@@ -564,7 +585,9 @@ pub enum BusCommand {
     /// reply damaged), delay:MS[:K] (every K-th reply MS ms late),
     /// silent:ADDR:SECONDS (drive stops answering that long after its first
     /// frame), stall:ADDR (drive never moves), drift:ADDR:COUNTS_PER_S
-    /// (actual position drifts from the commanded path while moving).
+    /// (actual position drifts from the commanded path while moving),
+    /// reset:ADDR:SECONDS (drive power-cycled that long after its first
+    /// frame: counter 0, parameters and user variables at power-up).
     Emulate {
         /// Number of drives, at addresses 1..N.
         #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(1..=8))]
@@ -580,6 +603,15 @@ pub enum BusCommand {
         /// inputs read back the output of the same port.
         #[arg(long = "input", value_name = "SPEC")]
         inputs: Vec<String>,
+        /// A reference switch (repeatable): ADDR:COUNTS[:-|+], pressed at
+        /// COUNTS (motor position counted from power-up) and below (-, the
+        /// default) or above (+); found by RFS.
+        #[arg(long = "switch", value_name = "SPEC")]
+        switches: Vec<String>,
+        /// Start every drive referenced, as if `modarm bus zero` had run at
+        /// the joints' zero (to try programs without referencing first).
+        #[arg(long)]
+        referenced: bool,
         #[command(flatten)]
         out: FormatArg,
         #[command(flatten)]
@@ -608,6 +640,44 @@ pub struct PortArgs {
     pub trace: Option<PathBuf>,
 }
 
+/// `--unreferenced-ok` of the commands that move drives.
+#[derive(Debug, Clone, Copy, Default, Args)]
+pub struct UnreferencedArg {
+    /// Move drives even though they were not zeroed or referenced since
+    /// they powered up (a bench test: joint values and collision checks
+    /// are then guesses); warns loudly.
+    #[arg(long)]
+    pub unreferenced_ok: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ZeroArgs {
+    /// Scheme file (RON).
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// The joint values "j1 j2 ..." (deg / mm) the arm stands at now.
+    #[arg(long, short, allow_hyphen_values = true)]
+    pub joints: String,
+    #[command(flatten)]
+    pub port: PortArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
+}
+
+#[derive(Debug, Args)]
+pub struct ReferenceArgs {
+    /// Scheme file (RON) with `reference` settings.
+    #[arg(value_name = "SCHEME")]
+    pub scheme: PathBuf,
+    /// Only these joints, e.g. 1,3 (default every joint with settings).
+    #[arg(long, short, value_name = "J1,J2", value_delimiter = ',', value_parser = clap::value_parser!(u8).range(1..=8))]
+    pub joints: Option<Vec<u8>>,
+    #[command(flatten)]
+    pub port: PortArgs,
+    #[command(flatten)]
+    pub out: FormatArg,
+}
+
 #[derive(Debug, Args)]
 pub struct MoveArgs {
     /// Scheme file (RON).
@@ -622,6 +692,8 @@ pub struct MoveArgs {
     /// Largest allowed deviation from the planned path, 0.01..=10 deg / mm.
     #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
     pub tolerance: f64,
+    #[command(flatten)]
+    pub unreferenced: UnreferencedArg,
     #[command(flatten)]
     pub port: PortArgs,
     #[command(flatten)]

@@ -2,19 +2,22 @@
 //! emulate them on a pseudo-terminal.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use crate::bus::driver::{BusError, Driver, Policy};
-use crate::bus::emulator::{self, Bank, Fault, InputChange};
+use crate::bus::emulator::{self, Bank, Fault, InputChange, Switch};
+use crate::bus::transport::Transport;
+use crate::bus::zero::ZeroError;
+use crate::bus::{marker, reference, zero};
 use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
 use crate::exit;
 use crate::kinematics::Chain;
 
-use super::args::{BusCommand, MoveArgs, PortArgs};
+use super::args::{BusCommand, MoveArgs, PortArgs, ReferenceArgs, ZeroArgs};
 use super::progress::Progress;
 use super::run::Live;
 use super::{Context, Failure};
@@ -35,8 +38,10 @@ pub fn run(ctx: &Context, cmd: &BusCommand) -> Result<u8, Failure> {
         BusCommand::Scan { port, scheme, up_to, .. } => scan(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Status { port, scheme, up_to, .. } => status(ctx, port, scheme.as_ref(), *up_to),
         BusCommand::Move(a) => move_joints(ctx, a),
-        BusCommand::Emulate { drives, link, faults, inputs, .. } => {
-            emulate(ctx, *drives, link.as_ref(), faults, inputs)
+        BusCommand::Zero(a) => zero_drives(ctx, a),
+        BusCommand::Reference(a) => reference_search(ctx, a),
+        BusCommand::Emulate { drives, link, faults, inputs, switches, referenced, .. } => {
+            emulate(ctx, *drives, link.as_ref(), faults, inputs, switches, *referenced)
         }
     }
 }
@@ -216,6 +221,9 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     let settings = settings(a.tolerance)?;
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
+    if let Some(code) = refuse_unreferenced(ctx, &mut d, chain, a.unreferenced.unreferenced_ok, &a.scheme, &a.port.port) {
+        return Ok(code);
+    }
     let mut collision = cell.checker();
     // The motion from where the drives are, checked before it starts (a
     // drive that does not answer is left to the executor's preflight).
@@ -332,13 +340,20 @@ fn emulate(
     link: Option<&PathBuf>,
     faults: &[String],
     inputs: &[String],
+    switches: &[String],
+    referenced: bool,
 ) -> Result<u8, Failure> {
     let faults: Vec<Fault> =
         faults.iter().map(|s| Fault::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let inputs: Vec<InputChange> =
         inputs.iter().map(|s| InputChange::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
+    let switches: Vec<Switch> =
+        switches.iter().map(|s| Switch::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let stop = catch_signals()?;
-    let bank = Bank::new(drives, &faults).with_inputs(&inputs);
+    let mut bank = Bank::new(drives, &faults).with_inputs(&inputs).with_switches(&switches);
+    if referenced {
+        bank = bank.referenced();
+    }
     let result = emulator::serve(bank, link.map(PathBuf::as_path), stop, |path| {
         if ctx.json() {
             println!(
@@ -356,6 +371,12 @@ fn emulate(
         for f in &faults {
             eprintln!("  fault: {f:?}");
         }
+        for s in &switches {
+            eprintln!("  switch: drive {} at {} counts, pressed {}", s.address, s.at, if s.above { "above" } else { "below" });
+        }
+        if referenced {
+            eprintln!("  every drive starts referenced");
+        }
         for i in &inputs {
             eprintln!(
                 "  input: drive {} port {} {} after {} s",
@@ -369,4 +390,206 @@ fn emulate(
     });
     result.map_err(|e| Failure::Usage(format!("emulator: {e}")))?;
     Ok(exit::OK)
+}
+
+/// The joints of `addresses`, as "J2 (drive 2)".
+fn drive_list(chain: &Chain, addresses: &[u8]) -> String {
+    let name = |a: &u8| match chain.joints.iter().position(|j| j.address == *a) {
+        Some(i) => format!("J{} (drive {a})", i + 1),
+        None => format!("drive {a}"),
+    };
+    addresses.iter().map(name).collect::<Vec<_>>().join(", ")
+}
+
+/// Refuses (Some(exit code)) when a drive of `chain` answers without the
+/// referencing marker, naming them and the commands that fix it; with
+/// `ok` (`--unreferenced-ok`) warns loudly instead. Drives that do not
+/// answer are left to the executor's preflight.
+pub(crate) fn refuse_unreferenced<T: Transport>(
+    ctx: &Context,
+    d: &mut Driver<T>,
+    chain: &Chain,
+    ok: bool,
+    scheme: &Path,
+    port: &str,
+) -> Option<u8> {
+    let addresses: Vec<u8> = chain.joints.iter().map(|j| j.address).collect();
+    let missing = marker::unreferenced(d, &addresses);
+    if missing.is_empty() {
+        return None;
+    }
+    let drives = drive_list(chain, &missing);
+    if ok {
+        eprintln!(
+            "WARNING: --unreferenced-ok: moving drives not zeroed or referenced since they powered up: {drives}. \
+             Their counters need not be where the joints are: joint values, limits and collision checks are guesses. \
+             Keep clear of the arm."
+        );
+        return None;
+    }
+    d.flush_trace();
+    let code = crate::codes::Code::E0606;
+    let message = format!("drives not zeroed or referenced since they powered up: {drives}; nothing was moved");
+    let help = format!(
+        "stand the arm at known joint values and run `modarm bus zero {s} --port {port} --joints \"...\"`, \
+         or find the switches with `modarm bus reference {s} --port {port}` (`--unreferenced-ok` moves anyway, for a bench test)",
+        s = scheme.display()
+    );
+    if ctx.json() {
+        println!("{}", crate::json::Error { help: Some(&help), ..crate::json::Error::new(code.as_str(), &message) }.record());
+    }
+    eprintln!("error[{code}]: {message}\n  help: {help}");
+    Some(exit::SAFETY)
+}
+
+/// Exit code and message of a zero or reference that set nothing.
+fn zero_failure(e: &ZeroError) -> u8 {
+    match e {
+        ZeroError::Moving(_) => exit::SAFETY,
+        ZeroError::Bus(_) | ZeroError::ReadBack { .. } => exit::BUS,
+    }
+}
+
+fn zero_drives(ctx: &Context, a: &ZeroArgs) -> Result<u8, Failure> {
+    let cell = ctx.cell(&a.scheme)?;
+    let chain = &cell.chain;
+    let q = ctx.joints(chain, Some(&a.joints))?;
+    let mut d = open(&a.port)?;
+    let mapping = Mapping::from_chain(chain);
+    let result = zero::zero(&mut d, &mapping, &q);
+    d.flush_trace();
+    let zeroed = match result {
+        Ok(z) => z,
+        Err(e) => {
+            if ctx.json() {
+                let out = serde_json::json!({"ok": false, "reason": e.to_string(), "drives": []});
+                println!("{}", crate::json::record("bus_zero", out));
+            }
+            eprintln!("error: not zeroed: {e}");
+            return Ok(zero_failure(&e));
+        }
+    };
+    let value = |z: &zero::Zeroed| chain.joints[z.joint].to_user(q[z.joint]);
+    if ctx.json() {
+        let drives: Vec<_> = zeroed
+            .iter()
+            .map(|z| {
+                serde_json::json!({"joint": z.joint + 1, "address": z.address, "value": value(z),
+                    "before_counts": z.before, "counts": z.counts})
+            })
+            .collect();
+        println!("{}", crate::json::record("bus_zero", serde_json::json!({"ok": true, "drives": drives})));
+    } else {
+        println!("joint  address  before       now          value");
+        for z in &zeroed {
+            let j = &chain.joints[z.joint];
+            println!(
+                "J{:<5} {:<8} {:<12} {:<12} {} {}",
+                z.joint + 1,
+                z.address,
+                z.before,
+                z.counts,
+                crate::kinematics::pose::fmt_num(value(z)),
+                j.unit()
+            );
+        }
+        eprintln!("{} drive(s) zeroed and marked referenced (until they power off)", zeroed.len());
+    }
+    Ok(exit::OK)
+}
+
+fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
+    let cell = ctx.cell(&a.scheme)?;
+    let chain = &cell.chain;
+    let only: Option<Vec<usize>> = a.joints.as_ref().map(|js| js.iter().map(|j| *j as usize).collect());
+    let searches = reference::plan(chain, &cell.scheme.reference, only.as_deref()).map_err(Failure::Usage)?;
+    let interrupt = catch_signals()?;
+    let mut d = open(&a.port)?;
+    let stats0 = d.stats;
+    let mut live = Live { collision: cell.watch(), step: false, progress: Progress::new(0, true) };
+    let json = ctx.json();
+    let t0 = std::time::Instant::now();
+    let result = reference::run(&mut d, chain, &searches, &Settings::default(), interrupt, &mut live, |s| {
+        if !json {
+            eprintln!("J{} (drive {}): searching its switch", s.joint + 1, s.address);
+        }
+    });
+    d.flush_trace();
+    let r = match result {
+        Ok(r) => r,
+        Err(e) => {
+            if json {
+                let out = serde_json::json!({"ok": false, "outcome": "refused", "reason": e.to_string(), "joints": []});
+                println!("{}", crate::json::record("bus_reference", out));
+            }
+            eprintln!("error: not referenced, nothing moved: {e}");
+            return Ok(zero_failure(&e));
+        }
+    };
+    let value = |f: &reference::Found| {
+        let j = &chain.joints[f.joint];
+        j.to_user(f.counts as f64 / j.counts_per_unit)
+    };
+    if json {
+        let joints: Vec<_> = r
+            .found
+            .iter()
+            .map(|f| {
+                serde_json::json!({"joint": f.joint + 1, "address": f.address, "switch_counts": f.switch_counts,
+                    "counts": f.counts, "value": value(f), "elapsed_s": f.seconds})
+            })
+            .collect();
+        let halt = r.halt.as_ref().map(|h| {
+            serde_json::json!({"stopped": h.stopped,
+                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "reason": w})).collect::<Vec<_>>()})
+        });
+        let out = serde_json::json!({
+            "ok": r.stop.is_none(),
+            "outcome": if r.stop.is_none() { "done" } else if r.exit_code() == exit::BUS { "bus fault" } else { "safety stop" },
+            "reason": r.stop.as_ref().map(|s| s.to_string()),
+            "joint": r.joint.map(|j| j + 1),
+            "joints": joints,
+            "polls": r.polls,
+            "halt": halt,
+        });
+        println!("{}", crate::json::record("bus_reference", out));
+        return Ok(r.exit_code());
+    }
+    for f in &r.found {
+        let j = &chain.joints[f.joint];
+        let at = f.switch_counts.map(|c| format!("switch at {c} counts, ")).unwrap_or_default();
+        println!(
+            "J{} (drive {}): {at}counter now {} = {} {} ({:.2} s)",
+            f.joint + 1,
+            f.address,
+            f.counts,
+            crate::kinematics::pose::fmt_num((value(f) * 1000.0).round() / 1000.0),
+            j.unit(),
+            f.seconds
+        );
+    }
+    if r.stop.is_none() {
+        eprintln!("{} joint(s) referenced in {:.2} s ({} polls)", r.found.len(), t0.elapsed().as_secs_f64(), r.polls);
+        return Ok(exit::OK);
+    }
+    if let Some(j) = r.joint {
+        eprintln!("while searching J{}'s switch:", j + 1);
+    }
+    let bus = d.stats;
+    let report = Report {
+        stop: r.stop.clone(),
+        halt: r.halt.clone(),
+        segment: None,
+        last_q: r.last_q.clone(),
+        polls: r.polls,
+        elapsed: t0.elapsed().as_secs_f64(),
+        bus: crate::bus::driver::Stats {
+            transactions: bus.transactions - stats0.transactions,
+            retries: bus.retries - stats0.retries,
+            timeouts: bus.timeouts - stats0.timeouts,
+            bad_replies: bus.bad_replies - stats0.bad_replies,
+        },
+    };
+    print_report(ctx, chain, &report);
+    Ok(r.exit_code())
 }

@@ -74,6 +74,10 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
 
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
+    let ok = a.unreferenced.unreferenced_ok;
+    if let Some(code) = super::bus::refuse_unreferenced(ctx, &mut d, chain, ok, &a.scheme, &a.port.port) {
+        return Ok(code);
+    }
     let mut ex = Executor::new(&mut d, chain, interrupt);
     ex.settings = settings;
     ex.expect_start = rec.start.clone();

@@ -81,7 +81,10 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
     if let Some(port) = &a.port {
         crate::teach::drives::catch_signals().map_err(Failure::Usage)?;
         let pa = PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: a.retries, trace: None };
-        let driver = super::bus::open(&pa)?;
+        let mut driver = super::bus::open(&pa)?;
+        if let Some(code) = super::bus::refuse_unreferenced(ctx, &mut driver, &chain, a.unreferenced_ok, &a.scheme, port) {
+            return Ok(code);
+        }
         let watch = crate::collision::Watch::new(pendant.geometry().clone());
         let drives = BusDrives::new(driver, chain, watch, port.clone());
         if let Err(e) = pendant.attach(Box::new(drives)) {

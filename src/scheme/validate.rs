@@ -453,7 +453,8 @@ fn reference_rules(scheme: &Scheme, actuated: &[(usize, &ModuleType)], out: &mut
         listed.push(*j);
     }
     if !order.is_empty() {
-        for r in scheme.reference.joints.iter().filter(|r| !order.contains(&r.joint)) {
+        // Settings of joints the scheme lacks are E0327 already.
+        for r in scheme.reference.joints.iter().filter(|r| (1..=n).contains(&r.joint) && !order.contains(&r.joint)) {
             out.push(problem(
                 Code::E0329,
                 section.clone().f("order"),

@@ -8,6 +8,7 @@ mod bad_numbers;
 mod bus;
 mod bus_io;
 mod bus_safety;
+mod bus_zero;
 mod cell;
 mod check;
 mod check_limits;

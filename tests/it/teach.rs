@@ -416,7 +416,7 @@ impl Emulator {
         let dir = tempfile::tempdir().unwrap();
         let link = dir.path().join("bus");
         let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("modarm"))
-            .args(["bus", "emulate", "--drives", "6", "--link"])
+            .args(["bus", "emulate", "--drives", "6", "--referenced", "--link"])
             .arg(&link)
             .stdout(Stdio::null())
             .stderr(Stdio::null())

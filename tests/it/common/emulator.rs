@@ -12,16 +12,25 @@ pub struct Emulator {
 }
 
 impl Emulator {
-    /// `bus emulate --drives N --link TMP` with `flag VALUE` for each value
-    /// (e.g. `--fault drop:7` or `--input 2:0:ON`).
+    /// `bus emulate --drives N --link TMP --referenced` with `flag VALUE`
+    /// for each value (e.g. `--fault drop:7` or `--input 2:0:ON`). The
+    /// drives start referenced: these tests are about what happens once the
+    /// arm may move (the referencing tests use [`Emulator::with`]).
     pub fn start(drives: u8, flag: &str, values: &[&str]) -> Emulator {
+        let mut args = vec!["--referenced"];
+        for v in values {
+            args.extend([flag, v]);
+        }
+        Emulator::with(drives, &args)
+    }
+
+    /// `bus emulate --drives N --link TMP ARGS...`: drives as after
+    /// power-up unless ARGS say `--referenced`.
+    pub fn with(drives: u8, args: &[&str]) -> Emulator {
         let dir = tempfile::tempdir().unwrap();
         let link = dir.path().join("bus");
         let mut cmd = Std::new(assert_cmd::cargo::cargo_bin("modarm"));
-        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"]).arg(&link);
-        for v in values {
-            cmd.args([flag, v]);
-        }
+        cmd.args(["bus", "emulate", "--drives", &drives.to_string(), "--link"]).arg(&link).args(args);
         let child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
         let t0 = Instant::now();
         while !link.exists() {
