@@ -3,9 +3,9 @@
 //! joint at a time in the scheme's order (default from the tool towards
 //! the base), each search supervised like any motion: every poll reads
 //! all counters, rebuilds the pose and hands it to the monitor (the
-//! collision watch), a search that stops making progress or runs past the
-//! joint's whole travel is a stall, Ctrl-C stops it; every stop is MST to
-//! every drive. After a search the drive stands at its switch edge; its
+//! collision watch); the joint leaving its limits or running its whole
+//! travel without a switch is a danger, one that stops making progress a
+//! stall, Ctrl-C stops it; every stop is MST to every drive. After a search the drive stands at its switch edge; its
 //! counter is set to the counts of the joint value there and verified
 //! ([`zero::set_counter`], which also leaves the referencing marker).
 
@@ -119,6 +119,13 @@ impl Report {
     }
 }
 
+/// What [`run`] tells its caller as it goes.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    Searching(&'a Search),
+    Found(&'a Found),
+}
+
 /// Runs `searches` in order. Before anything moves: every drive must
 /// answer and stand still (else `Err`, nothing sent but reads).
 pub fn run<T: Transport>(
@@ -128,7 +135,7 @@ pub fn run<T: Transport>(
     settings: &Settings,
     interrupt: &AtomicBool,
     monitor: &mut dyn Monitor,
-    mut starting: impl FnMut(&Search),
+    mut event: impl FnMut(Event),
 ) -> Result<Report, ZeroError> {
     let mapping = Mapping::from_chain(chain);
     for a in mapping.addresses() {
@@ -138,7 +145,7 @@ pub fn run<T: Transport>(
     let mut report = Report::default();
     let mut frames = Frames::new(chain);
     for s in searches {
-        starting(s);
+        event(Event::Searching(s));
         report.joint = Some(s.joint);
         let t0 = Instant::now();
         match search(d, chain, &mapping, s, settings, interrupt, monitor, &mut frames, &mut report) {
@@ -166,7 +173,10 @@ pub fn run<T: Transport>(
             Ok(Found { joint: s.joint, address: s.address, switch_counts, counts, seconds: t0.elapsed().as_secs_f64() })
         })();
         match set {
-            Ok(f) => report.found.push(f),
+            Ok(f) => {
+                event(Event::Found(&f));
+                report.found.push(f);
+            }
             Err(ZeroError::Bus(e)) => {
                 report.stop = Some(StopReason::Bus(e));
                 return Ok(report);
@@ -223,6 +233,19 @@ fn search<T: Transport>(
         }
         if !active {
             return Ok(());
+        }
+        let j = &chain.joints[s.joint];
+        let value = j.to_user(counts[s.joint] as f64 / mapping.axes[s.joint].counts_per_unit);
+        if !(j.to_user(j.min)..=j.to_user(j.max)).contains(&value) {
+            return Err(StopReason::Danger(format!(
+                "J{} at {value:.3} {} left its limits {}..{} {} searching its switch (if the counters are off, \
+                 `modarm bus zero` the arm roughly first)",
+                s.joint + 1,
+                j.unit(),
+                j.to_user(j.min),
+                j.to_user(j.max),
+                j.unit()
+            )));
         }
         let at = counts[s.joint];
         if at != last {
@@ -286,7 +309,7 @@ mod tests {
         let c = chain();
         let p = plan(&c, &settings(), None).unwrap();
         let flag = AtomicBool::new(false);
-        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| {}).unwrap();
+        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| ()).unwrap();
         assert_eq!(r.stop, None, "{r:?}");
         let m = Mapping::from_chain(&c);
         let found: Vec<(u8, Option<i32>)> = r.found.iter().map(|f| (f.address, f.switch_counts)).collect();
@@ -298,6 +321,20 @@ mod tests {
     }
 
     #[test]
+    fn a_search_leaving_the_joint_limits_is_stopped() {
+        let mut d = Driver::new(Loopback::new(Bank::new(2, &[])));
+        let c = chain();
+        let m = Mapping::from_chain(&c);
+        d.set_param(2, param::ACTUAL, m.counts(1, 169.95f64.to_radians())).unwrap();
+        let p = plan(&c, &settings(), Some(&[2])).unwrap();
+        let flag = AtomicBool::new(false);
+        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| ()).unwrap();
+        assert!(matches!(&r.stop, Some(StopReason::Danger(m)) if m.contains("left its limits -170..170 deg")), "{r:?}");
+        let at = d.link().handler.drive(2).unwrap().actual();
+        assert!(at < m.counts(1, 170.5f64.to_radians()), "stopped at {at}");
+    }
+
+    #[test]
     fn a_missing_switch_is_stopped_within_the_travel() {
         let mut d = Driver::new(Loopback::new(Bank::new(2, &[])));
         let c = chain();
@@ -305,7 +342,7 @@ mod tests {
         // A short travel so the test is quick: 200 counts at 20 deg/s.
         p[0].travel_counts = 200.0;
         let flag = AtomicBool::new(false);
-        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| {}).unwrap();
+        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| ()).unwrap();
         assert!(matches!(&r.stop, Some(StopReason::Danger(m)) if m.contains("whole travel")), "{r:?}");
         assert_eq!(r.halt.unwrap().stopped, vec![1, 2]);
         assert!(!d.link().handler.drive(2).unwrap().searching());

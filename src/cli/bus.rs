@@ -509,9 +509,24 @@ fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
     let mut live = Live { collision: cell.watch(), step: false, progress: Progress::new(0, true) };
     let json = ctx.json();
     let t0 = std::time::Instant::now();
-    let result = reference::run(&mut d, chain, &searches, &Settings::default(), interrupt, &mut live, |s| {
-        if !json {
-            eprintln!("J{} (drive {}): searching its switch", s.joint + 1, s.address);
+    let value = |f: &reference::Found| {
+        let j = &chain.joints[f.joint];
+        j.to_user(f.counts as f64 / j.counts_per_unit)
+    };
+    let result = reference::run(&mut d, chain, &searches, &Settings::default(), interrupt, &mut live, |e| match e {
+        _ if json => {}
+        reference::Event::Searching(s) => eprintln!("J{} (drive {}): searching its switch", s.joint + 1, s.address),
+        reference::Event::Found(f) => {
+            let at = f.switch_counts.map(|c| format!("switch at {c} counts, ")).unwrap_or_default();
+            println!(
+                "J{} (drive {}): {at}counter now {} = {:.3} {} ({:.2} s)",
+                f.joint + 1,
+                f.address,
+                f.counts,
+                value(f),
+                chain.joints[f.joint].unit(),
+                f.seconds
+            );
         }
     });
     d.flush_trace();
@@ -525,10 +540,6 @@ fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
             eprintln!("error: not referenced, nothing moved: {e}");
             return Ok(zero_failure(&e));
         }
-    };
-    let value = |f: &reference::Found| {
-        let j = &chain.joints[f.joint];
-        j.to_user(f.counts as f64 / j.counts_per_unit)
     };
     if json {
         let joints: Vec<_> = r
@@ -554,19 +565,6 @@ fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
         });
         println!("{}", crate::json::record("bus_reference", out));
         return Ok(r.exit_code());
-    }
-    for f in &r.found {
-        let j = &chain.joints[f.joint];
-        let at = f.switch_counts.map(|c| format!("switch at {c} counts, ")).unwrap_or_default();
-        println!(
-            "J{} (drive {}): {at}counter now {} = {} {} ({:.2} s)",
-            f.joint + 1,
-            f.address,
-            f.counts,
-            crate::kinematics::pose::fmt_num((value(f) * 1000.0).round() / 1000.0),
-            j.unit(),
-            f.seconds
-        );
     }
     if r.stop.is_none() {
         eprintln!("{} joint(s) referenced in {:.2} s ({} polls)", r.found.len(), t0.elapsed().as_secs_f64(), r.polls);
