@@ -78,12 +78,14 @@ numbers, out-of-limit joints, collisions, unreachable targets, a dry run that is
 const USAGE: (u8, &str) = (2, "usage error (a flag out of its range, named in the message) or unreadable file");
 const BUS: (u8, &str) = (3, "bus fault: a drive missing, lost or refusing a command");
 const SAFETY: (u8, &str) =
-    (4, "stopped for safety: collision, path deviation, stall, Ctrl-C/SIGTERM, not at the start pose");
+    (4, "stopped for safety: collision, path deviation, stall, Ctrl-C/SIGTERM, not at the start pose, drives not referenced since power-up");
 
 fn exit_codes(name: &str) -> &'static [(u8, &'static str)] {
     match name {
-        "modarm" | "modarm-bus" | "modarm-run" | "modarm-bus-move" => &[OK, INVALID, USAGE, BUS, SAFETY],
-        "modarm-teach" => &[OK, INVALID, USAGE, BUS],
+        "modarm" | "modarm-bus" | "modarm-run" | "modarm-bus-move" | "modarm-bus-zero" | "modarm-bus-reference" => {
+            &[OK, INVALID, USAGE, BUS, SAFETY]
+        }
+        "modarm-teach" => &[OK, INVALID, USAGE, BUS, SAFETY],
         "modarm-bus-scan" | "modarm-bus-status" => &[OK, USAGE, BUS],
         "modarm-bus-emulate" | "modarm-generate" | "modarm-generate-man" | "modarm-generate-completions" => {
             &[OK, USAGE]
@@ -193,6 +195,14 @@ fn example_list(name: &str) -> &'static [(&'static str, &'static str)] {
             "The drives' positions as joint values:",
             "modarm bus status --port /dev/ttyUSB0 --scheme tests/data/bus3.ron",
         )],
+        "modarm-bus-zero" => &[(
+            "The arm stands at its home: set the counters there:",
+            "modarm bus zero tests/data/bus3.ron --port /dev/ttyUSB0 -j \"0 0 0\"",
+        )],
+        "modarm-bus-reference" => &[
+            ("Find every joint's switch:", "modarm bus reference tests/data/bus3_ref.ron --port /dev/ttyUSB0"),
+            ("J1 and J3 only:", "modarm bus reference tests/data/bus3_ref.ron --port /dev/ttyUSB0 --joints 1,3"),
+        ],
         "modarm-bus-move" => &[(
             "One watched joint move (e.g. to a program's start):",
             "modarm bus move tests/data/bus3.ron --port /dev/ttyUSB0 -j \"4 4 4\"",
@@ -221,8 +231,10 @@ fn see_also(cmd: &clap::Command, name: &str) -> String {
     pages.extend(cmd.get_subcommands().filter(|s| s.get_name() != "help").map(|s| format!("{name}-{}", s.get_name())));
     let related: &[&str] = match name {
         "modarm-check" => &["modarm-run", "modarm-render", "modarm-teach"],
-        "modarm-run" => &["modarm-check", "modarm-bus-move", "modarm-bus-emulate"],
-        "modarm-teach" => &["modarm-check", "modarm-bus-emulate"],
+        "modarm-run" => &["modarm-check", "modarm-bus-zero", "modarm-bus-move", "modarm-bus-emulate"],
+        "modarm-teach" => &["modarm-check", "modarm-bus-zero", "modarm-bus-emulate"],
+        "modarm-bus-zero" => &["modarm-bus-reference", "modarm-run"],
+        "modarm-bus-reference" => &["modarm-bus-zero", "modarm-run"],
         "modarm-fk" => &["modarm-ik"],
         "modarm-ik" => &["modarm-fk"],
         "modarm-collide" => &["modarm-render"],
