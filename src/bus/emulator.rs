@@ -166,7 +166,8 @@ impl Switch {
             return Err(bad("wrong number of fields"));
         }
         let address = parts[0].parse::<u8>().ok().filter(|a| *a >= 1).ok_or_else(|| bad("bad drive address"))?;
-        let at = parts[1].parse::<i32>().map_err(|_| bad(&format!("`{}` is not a whole number of counts", parts[1])))?;
+        let at =
+            parts[1].parse::<i32>().map_err(|_| bad(&format!("`{}` is not a whole number of counts", parts[1])))?;
         let above = match parts.get(2).copied() {
             None | Some("-") => false,
             Some("+") => true,
@@ -445,9 +446,7 @@ impl Drive {
                 }
                 // The search modes emulated: see the module comment.
                 param::REFERENCE_MODE if ![1, 7, 8].contains(&c.value) => (status::BAD_VALUE, c.value),
-                param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED if c.value <= 0 => {
-                    (status::BAD_VALUE, c.value)
-                }
+                param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED if c.value <= 0 => (status::BAD_VALUE, c.value),
                 param::REFERENCE_MODE | param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED => {
                     self.reference[(c.kind - param::REFERENCE_MODE) as usize] = c.value;
                     (status::OK, c.value)
@@ -473,7 +472,7 @@ impl Drive {
                 param::REFERENCE_MODE | param::REFERENCE_SPEED | param::REFERENCE_SWITCH_SPEED => {
                     (status::OK, self.reference[(c.kind - param::REFERENCE_MODE) as usize])
                 }
-                super::reference::LAST_REFERENCE_POSITION => (status::OK, self.last_reference),
+                param::LAST_REFERENCE_POSITION => (status::OK, self.last_reference),
                 _ => (status::BAD_TYPE, 0),
             },
             op::SIO => match (c.kind, c.motor) {
@@ -785,6 +784,38 @@ mod tests {
         assert_eq!(d.velocity, 0.0);
         assert!(d.reached());
         assert!(bank.handle(&Command::stop(3).encode(), t0).bytes.is_empty());
+    }
+
+    #[test]
+    fn a_power_cycle_forgets_the_counter_parameters_and_user_variables() {
+        let mut bank = Bank::new(1, &[Fault::Reset { address: 1, after: 0.5 }]).referenced();
+        let t0 = Instant::now();
+        bank.handle(&Command::set_param(1, param::ACTUAL, 4000).encode(), t0);
+        bank.handle(&Command::set_param(1, param::MAX_SPEED, 100).encode(), t0);
+        let ggp = Command::get_global(1, marker::VARIABLE, bank::USER).encode();
+        let value = |r: Response| Reply::decode(r.bytes.as_slice().try_into().unwrap()).unwrap().value;
+        assert_eq!(value(bank.handle(&ggp, t0 + Duration::from_millis(400))), marker::VALUE);
+        assert_eq!(value(bank.handle(&ggp, t0 + Duration::from_millis(600))), 0);
+        let d = bank.drive(1).unwrap();
+        assert_eq!((d.actual(), d.max_speed), (0, DEFAULT_SPEED));
+        // The motor did not move: the switch frame still says where it is.
+        assert_eq!(d.physical(), 0.0);
+    }
+
+    #[test]
+    fn switches_parse_and_stay_where_the_motor_is_when_the_counter_is_set() {
+        assert_eq!(Switch::parse("3:-20000"), Ok(Switch { address: 3, at: -20000, above: false }));
+        assert_eq!(Switch::parse("1:5:+"), Ok(Switch { address: 1, at: 5, above: true }));
+        assert!(Switch::parse("1:5:x").unwrap_err().contains("polarity"));
+        let mut bank = Bank::new(1, &[]).with_switches(&[Switch { address: 1, at: -100, above: false }]);
+        let t0 = Instant::now();
+        bank.handle(&Command::set_param(1, param::ACTUAL, 1000).encode(), t0);
+        bank.handle(&Command::set_param(1, param::REFERENCE_MODE, 8).encode(), t0);
+        bank.handle(&Command::reference(1, tmcl::rfs::START).encode(), t0);
+        bank.advance_to(t0 + Duration::from_secs(1));
+        let d = bank.drive(1).unwrap();
+        assert!(!d.searching());
+        assert_eq!((d.actual(), d.physical(), d.last_reference), (0, -100.0, 900));
     }
 
     #[test]

@@ -22,10 +22,6 @@ use super::tmcl::{param, rfs};
 use super::transport::Transport;
 use super::zero::{self, ZeroError};
 
-/// Axis parameter 197: the counter at the switch before the search set it
-/// to 0 (read-only on TMCL drives).
-pub const LAST_REFERENCE_POSITION: u8 = 197;
-
 /// A search waits at most this long without the counter changing.
 pub const NO_PROGRESS: Duration = Duration::from_millis(500);
 
@@ -166,7 +162,7 @@ pub fn run<T: Transport>(
         }
         // At the edge: the counter is 0 there, plus where the drive stopped.
         let set = (|| -> Result<Found, ZeroError> {
-            let switch_counts = d.get_param(s.address, LAST_REFERENCE_POSITION).ok();
+            let switch_counts = d.get_param(s.address, param::LAST_REFERENCE_POSITION).ok();
             let past = d.actual(s.address)?;
             let counts = s.at_counts.saturating_add(past);
             zero::set_counter(d, s.address, counts)?;
@@ -222,7 +218,8 @@ fn search<T: Transport>(
             return Err(StopReason::Interrupted);
         }
         let active = d.reference_search(s.address, rfs::STATUS).map_err(bus)? != 0;
-        let counts: Vec<i32> = mapping.addresses().iter().map(|a| d.actual(*a)).collect::<Result<_, _>>().map_err(bus)?;
+        let counts: Vec<i32> =
+            mapping.addresses().iter().map(|a| d.actual(*a)).collect::<Result<_, _>>().map_err(bus)?;
         report.polls += 1;
         let q = mapping.to_joints(&counts);
         chain.fk_all(&q, frames);
@@ -272,7 +269,7 @@ fn search<T: Transport>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bus::emulator::{Bank, Switch};
+    use crate::bus::emulator::{Bank, Fault, Switch};
     use crate::bus::executor::NoMonitor;
     use crate::bus::marker;
     use crate::bus::transport::Loopback;
@@ -286,7 +283,10 @@ mod tests {
 
     fn settings() -> Reference {
         let r = |joint, mode, at| JointReference { joint, mode, speed: 20.0, switch_speed: Some(2.0), at };
-        Reference { order: Vec::new(), joints: vec![r(1, SearchMode::HomeNegative, -1.0), r(2, SearchMode::HomePositive, 2.0)] }
+        Reference {
+            order: Vec::new(),
+            joints: vec![r(1, SearchMode::HomeNegative, -1.0), r(2, SearchMode::HomePositive, 2.0)],
+        }
     }
 
     #[test]
@@ -332,6 +332,22 @@ mod tests {
         assert!(matches!(&r.stop, Some(StopReason::Danger(m)) if m.contains("left its limits -170..170 deg")), "{r:?}");
         let at = d.link().handler.drive(2).unwrap().actual();
         assert!(at < m.counts(1, 170.5f64.to_radians()), "stopped at {at}");
+    }
+
+    #[test]
+    fn ctrl_c_and_a_stalled_drive_stop_the_search() {
+        let c = chain();
+        let p = plan(&c, &settings(), Some(&[1])).unwrap();
+        let flag = AtomicBool::new(true);
+        let mut d = Driver::new(Loopback::new(Bank::new(2, &[])));
+        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| ()).unwrap();
+        assert_eq!(r.stop, Some(StopReason::Interrupted));
+        assert!(!d.link().handler.drive(1).unwrap().searching());
+        let mut d = Driver::new(Loopback::new(Bank::new(2, &[Fault::Stall { address: 1 }])));
+        let flag = AtomicBool::new(false);
+        let r = run(&mut d, &c, &p, &Settings::default(), &flag, &mut NoMonitor, |_| ()).unwrap();
+        assert!(matches!(&r.stop, Some(StopReason::Stall { waiting_for, .. }) if waiting_for == &vec![1]), "{r:?}");
+        assert_eq!(r.halt.unwrap().stopped, vec![1, 2]);
     }
 
     #[test]

@@ -51,6 +51,9 @@ pub mod param {
     pub const REFERENCE_SPEED: u8 = 194;
     /// Speed of the slow approach to the switch edge.
     pub const REFERENCE_SWITCH_SPEED: u8 = 195;
+    /// The counter at the switch before the search set it to 0
+    /// (read-only).
+    pub const LAST_REFERENCE_POSITION: u8 = 197;
 }
 
 /// Types of RFS (13).

@@ -8,12 +8,12 @@ use std::time::Duration;
 
 use crate::bus::driver::{BusError, Driver, Policy};
 use crate::bus::emulator::{self, Bank, Fault, InputChange, Switch};
-use crate::bus::transport::Transport;
-use crate::bus::zero::ZeroError;
-use crate::bus::{marker, reference, zero};
 use crate::bus::executor::{Executor, Report, Segment, Settings, StopReason, Waypoint};
 use crate::bus::tmcl::param;
 use crate::bus::transport::SerialTransport;
+use crate::bus::transport::Transport;
+use crate::bus::zero::ZeroError;
+use crate::bus::{marker, reference, zero};
 use crate::exit;
 use crate::kinematics::Chain;
 
@@ -221,7 +221,8 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
     let settings = settings(a.tolerance)?;
     let interrupt = catch_signals()?;
     let mut d = open(&a.port)?;
-    if let Some(code) = refuse_unreferenced(ctx, &mut d, chain, a.unreferenced.unreferenced_ok, &a.scheme, &a.port.port) {
+    if let Some(code) = refuse_unreferenced(ctx, &mut d, chain, a.unreferenced.unreferenced_ok, &a.scheme, &a.port.port)
+    {
         return Ok(code);
     }
     let mut collision = cell.checker();
@@ -372,7 +373,12 @@ fn emulate(
             eprintln!("  fault: {f:?}");
         }
         for s in &switches {
-            eprintln!("  switch: drive {} at {} counts, pressed {}", s.address, s.at, if s.above { "above" } else { "below" });
+            eprintln!(
+                "  switch: drive {} at {} counts, pressed {}",
+                s.address,
+                s.at,
+                if s.above { "above" } else { "below" }
+            );
         }
         if referenced {
             eprintln!("  every drive starts referenced");
@@ -436,7 +442,10 @@ pub(crate) fn refuse_unreferenced<T: Transport>(
         s = scheme.display()
     );
     if ctx.json() {
-        println!("{}", crate::json::Error { help: Some(&help), ..crate::json::Error::new(code.as_str(), &message) }.record());
+        println!(
+            "{}",
+            crate::json::Error { help: Some(&help), ..crate::json::Error::new(code.as_str(), &message) }.record()
+        );
     }
     eprintln!("error[{code}]: {message}\n  help: {help}");
     Some(exit::SAFETY)

@@ -82,7 +82,9 @@ pub fn run(ctx: &Context, a: &TeachArgs) -> Result<u8, Failure> {
         crate::teach::drives::catch_signals().map_err(Failure::Usage)?;
         let pa = PortArgs { port: port.clone(), baud: a.baud, timeout: a.timeout, retries: a.retries, trace: None };
         let mut driver = super::bus::open(&pa)?;
-        if let Some(code) = super::bus::refuse_unreferenced(ctx, &mut driver, &chain, a.unreferenced_ok, &a.scheme, port) {
+        if let Some(code) =
+            super::bus::refuse_unreferenced(ctx, &mut driver, &chain, a.unreferenced_ok, &a.scheme, port)
+        {
             return Ok(code);
         }
         let watch = crate::collision::Watch::new(pendant.geometry().clone());

@@ -178,10 +178,8 @@ fn reference_finds_each_switch_and_leaves_the_counters_at_the_joint_values() {
 fn a_reference_search_into_a_collision_is_stopped_by_the_supervision() {
     // J1 searches moving positive; its switch is past the wall.
     let emu = Emulator::with(3, &["--switch", "1:140000:+"]);
-    let out = modarm()
-        .args(["bus", "reference", "tests/data/bus3_wall_ref.ron", "--port", emu.port()])
-        .output()
-        .unwrap();
+    let out =
+        modarm().args(["bus", "reference", "tests/data/bus3_wall_ref.ron", "--port", emu.port()]).output().unwrap();
     assert_eq!(out.status.code(), Some(4), "{}", text(&out.stderr));
     let err = text(&out.stderr);
     assert!(err.contains("danger: collision") && err.contains("\"wall\""), "{err}");
