@@ -173,12 +173,13 @@ pub fn run<T: Transport>(
                 event(Event::Found(&f));
                 report.found.push(f);
             }
+            // The search ended, nothing moves: a bus fault, no stop needed.
             Err(ZeroError::Bus(e)) => {
                 report.stop = Some(StopReason::Bus(e));
                 return Ok(report);
             }
             Err(e) => {
-                report.stop = Some(StopReason::Danger(e.to_string()));
+                report.stop = Some(StopReason::Bus(super::driver::BusError::Io(e.to_string())));
                 return Ok(report);
             }
         }
