@@ -565,16 +565,21 @@ pub enum BusCommand {
         #[command(flatten)]
         out: FormatArg,
     },
-    /// Set the drives' position counters: the arm stands at the given joint
-    /// values (aligned to its marks, or at a stop); each drive's actual
-    /// position becomes their counts, read back, and the drive is marked
-    /// referenced until it powers off. Refused while any drive moves.
+    /// Set the drives' position counters to the joint values the arm
+    /// stands at.
+    ///
+    /// The arm stands at known joint values (aligned to its marks, or at a
+    /// stop); each drive's actual position (SAP 1) becomes their counts, is
+    /// read back, and the drive is marked referenced until it powers off.
+    /// Refused while any drive moves (exit 4); nothing moves.
     Zero(ZeroArgs),
-    /// Reference search with the drives' own switches (TMCL RFS), one joint
-    /// at a time from the tool towards the base (or the scheme's
-    /// `reference.order`), each watched like `modarm run`; after it each
-    /// counter equals the joint value at its switch (`reference` in the
-    /// scheme).
+    /// Find the joints' switches with the drives' own reference search.
+    ///
+    /// TMCL RFS, one joint at a time from the tool towards the base (or the
+    /// scheme's `reference.order`), each search watched like `modarm run`
+    /// (collisions, joint limits, stall, Ctrl-C: every drive stopped);
+    /// after it each counter equals the joint value at its switch (the
+    /// scheme's `reference` settings) and the drive is marked referenced.
     Reference(ReferenceArgs),
     /// Move the scheme's joints to given values over the bus, watched like
     /// `modarm run` (deviation, stall, bus faults, Ctrl-C: emergency stop).
