@@ -486,7 +486,7 @@ type Answer = Result<Result<(), String>, String>;
 fn worker() -> (mpsc::Sender<Job>, mpsc::Receiver<Answer>) {
     let (jobs, rx) = mpsc::channel::<Job>();
     let (tx, answers) = mpsc::channel::<Answer>();
-    std::thread::spawn(move || {
+    let spawned = std::thread::Builder::new().name(WORKER.into()).spawn(move || {
         let world = world();
         for (format, seed, bytes) in rx {
             let r = std::panic::catch_unwind(AssertUnwindSafe(|| check(&world, format, &seed, bytes))).map_err(|p| {
@@ -500,6 +500,7 @@ fn worker() -> (mpsc::Sender<Job>, mpsc::Receiver<Answer>) {
             }
         }
     });
+    spawned.expect("a worker thread");
     (jobs, answers)
 }
 
@@ -563,21 +564,56 @@ fn report(findings: &[Finding]) -> String {
     s
 }
 
+/// The fuzz workers' thread name: their panics are findings, reported
+/// once at the end.
+const WORKER: &str = "mutation-worker";
+
 fn quiet_panics() {
-    // Caught panics are findings, reported once at the end.
-    std::panic::set_hook(Box::new(|_| {}));
+    // One hook for the whole test binary, silent on the workers only, so a
+    // failing test elsewhere still prints its panic.
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if std::thread::current().name() != Some(WORKER) {
+                default(info);
+            }
+        }));
+    });
+}
+
+/// Every mutated input of `format` answered in time, located when refused.
+fn mutated(format: Format) {
+    quiet_panics();
+    let mut findings = Vec::new();
+    let total = fuzz(format, &mut findings);
+    assert!(findings.is_empty(), "of {total} mutated inputs, {}", report(&findings));
+}
+
+// One test per format: they run in parallel, each a few seconds.
+#[test]
+fn mutated_schemes_never_panic_hang_or_go_unlocated() {
+    mutated(Format::Scheme);
 }
 
 #[test]
-fn mutated_inputs_never_panic_hang_or_go_unlocated() {
-    quiet_panics();
-    let mut findings = Vec::new();
-    let mut total = 0;
-    for format in [Format::Scheme, Format::Catalog, Format::Positions, Format::Inputs, Format::Program] {
-        total += fuzz(format, &mut findings);
-    }
-    let _ = std::panic::take_hook();
-    assert!(findings.is_empty(), "of {total} mutated inputs, {}", report(&findings));
+fn mutated_catalogues_never_panic_hang_or_go_unlocated() {
+    mutated(Format::Catalog);
+}
+
+#[test]
+fn mutated_positions_never_panic_hang_or_go_unlocated() {
+    mutated(Format::Positions);
+}
+
+#[test]
+fn mutated_input_scripts_never_panic_hang_or_go_unlocated() {
+    mutated(Format::Inputs);
+}
+
+#[test]
+fn mutated_programs_never_panic_hang_or_go_unlocated() {
+    mutated(Format::Program);
 }
 
 /// A sample through the real binary: whatever the input, a located
