@@ -239,12 +239,13 @@ fn move_joints(ctx: &Context, a: &MoveArgs) -> Result<u8, Failure> {
                 .filter(|c| collision.is_collision(c))
                 .map(|c| collision.record(c).line())
                 .collect();
-            eprintln!(
-                "error: not moved: the motion collides at {:.0}% of the way: {}",
+            // A failure like any other: its `error:` line, and under JSON
+            // its E0602 record.
+            return Err(Failure::Wrong(format!(
+                "not moved: the motion collides at {:.0}% of the way: {}",
                 first.fraction * 100.0,
                 what.join("; ")
-            );
-            return Ok(exit::INVALID);
+            )));
         }
     }
     let seg = Segment {
