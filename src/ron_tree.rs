@@ -59,6 +59,15 @@ impl Node {
         }
     }
 
+    /// The first name given twice among this node's own fields or map
+    /// keys, with the span of its second occurrence. serde refuses a
+    /// struct field given twice, but a map keeps the last value silently.
+    pub fn repeated_key(&self) -> Option<(&str, Range<usize>)> {
+        let Kind::Fields(f) = &self.kind else { return None };
+        let mut seen = std::collections::HashSet::new();
+        f.iter().find(|(name, _, _)| !seen.insert(name.as_str())).map(|(name, span, _)| (name.as_str(), span.clone()))
+    }
+
     fn child(&self, step: Step) -> Option<&Node> {
         match (&self.kind, step) {
             (Kind::Fields(f), Step::Key(name)) => f.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v),

@@ -287,22 +287,24 @@ fn summary_record(s: &Summary, ran: bool) -> serde_json::Value {
 
 /// One `command` record: written straight from a borrowed struct, so the
 /// line of every executed command (up to --max-commands) needs no tree.
+/// The fields are in alphabetical order of their JSON names, as every
+/// record's keys are (docs/JSON.md).
 #[derive(serde::Serialize)]
 struct CommandLine<'a> {
-    schema: u32,
-    #[serde(rename = "type")]
-    kind: &'static str,
+    col: usize,
+    depth: usize,
+    duration_s: f64,
     /// Only when several programs share the output.
     #[serde(skip_serializing_if = "Option::is_none")]
     file: Option<&'a str>,
     line: usize,
-    col: usize,
-    text: &'a str,
-    depth: usize,
-    time_s: f64,
-    duration_s: f64,
-    outcome: &'a str,
     ok: bool,
+    outcome: &'a str,
+    schema: u32,
+    text: &'a str,
+    time_s: f64,
+    #[serde(rename = "type")]
+    kind: &'static str,
 }
 
 /// A run-time problem of the dry run as a `problem` record: the error shape

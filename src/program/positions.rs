@@ -129,6 +129,15 @@ impl Positions {
         let tree = ron_tree::parse(&source.text);
         let dof = on.filter(|(scheme, _)| positions.matches(scheme)).map(|(_, chain)| chain.dof());
         let mut items = Vec::new();
+        let arrays = tree.as_ref().map(|t| t.walk([ron_tree::Step::Key("arrays")]));
+        if let Some((name, span)) = arrays.and_then(ron_tree::Node::repeated_key) {
+            items.push(
+                Diagnostic::error(Code::E0104, format!("array `{name}` is given twice"))
+                    .at(span)
+                    .label("again here")
+                    .help("each array once: merge the two, or rename one"),
+            );
+        }
         for (name, elements) in &positions.arrays {
             for (i, t) in elements.iter().enumerate() {
                 let Some(t) = t else { continue };
@@ -254,5 +263,14 @@ mod tests {
             let err = Positions::parse(&text).unwrap_err();
             assert_eq!(err, format!("4:{col}: [E0402] PICK[2]: world rz is inf deg"), "{text}");
         }
+    }
+
+    /// A map keeps the last of two equal keys; the file is refused instead,
+    /// at the second one, so a taught array is never silently dropped.
+    #[test]
+    fn an_array_given_twice_is_refused_at_its_second_name() {
+        let text = "(\n  arrays: {\n    \"PICK\": [None],\n    \"PICK\": [None, None],\n  },\n)\n";
+        let err = Positions::parse(text).unwrap_err();
+        assert_eq!(err, "4:5: [E0104] array `PICK` is given twice");
     }
 }
