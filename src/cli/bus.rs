@@ -276,10 +276,7 @@ pub(crate) fn print_report(ctx: &Context, chain: &Chain, r: &Report) {
         .map(|q| chain.to_user(q).into_iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<f64>>());
     let fmt_q = |u: &Vec<f64>| u.iter().map(|v| crate::kinematics::pose::fmt_num(*v)).collect::<Vec<_>>().join(" ");
     if ctx.json() {
-        let halt = r.halt.as_ref().map(|h| {
-            serde_json::json!({"stopped": h.stopped,
-                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "reason": w})).collect::<Vec<_>>()})
-        });
+        let halt = r.halt.as_ref().map(halt_record);
         let out = serde_json::json!({
             "ok": r.stop.is_none(),
             "outcome": if r.stop.is_none() { "done" } else if r.exit_code() == exit::BUS { "bus fault" } else { "safety stop" },
@@ -560,10 +557,7 @@ fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
                     "counts": f.counts, "value": value(f), "elapsed_s": f.seconds})
             })
             .collect();
-        let halt = r.halt.as_ref().map(|h| {
-            serde_json::json!({"stopped": h.stopped,
-                "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "reason": w})).collect::<Vec<_>>()})
-        });
+        let halt = r.halt.as_ref().map(halt_record);
         let out = serde_json::json!({
             "ok": r.stop.is_none(),
             "outcome": if r.stop.is_none() { "done" } else if r.exit_code() == exit::BUS { "bus fault" } else { "safety stop" },
@@ -600,4 +594,11 @@ fn reference_search(ctx: &Context, a: &ReferenceArgs) -> Result<u8, Failure> {
     };
     print_report(ctx, chain, &report);
     Ok(r.exit_code())
+}
+
+/// The emergency stop's outcome in a run's or a search's JSON record: the
+/// drives stopped, and those that never confirmed with the reason.
+fn halt_record(h: &crate::bus::executor::Halt) -> serde_json::Value {
+    serde_json::json!({"stopped": h.stopped,
+        "unconfirmed": h.unconfirmed.iter().map(|(a, w)| serde_json::json!({"address": a, "reason": w})).collect::<Vec<_>>()})
 }

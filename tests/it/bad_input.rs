@@ -5,30 +5,14 @@
 //! count of command-line joint values is a usage error.
 
 use crate::common::{modarm, root};
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
+use crate::common::{write, Out};
 
 fn run_with(args: &[&str], stdin: &[u8]) -> Out {
-    let o = modarm().args(args).write_stdin(stdin).output().expect("runs");
-    Out {
-        code: o.status.code().expect("exited, not killed by a signal"),
-        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
-    }
+    Out::of(modarm().args(args).write_stdin(stdin).output().expect("runs"))
 }
 
 fn run(args: &[&str]) -> Out {
     run_with(args, b"")
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, bytes: &[u8]) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, bytes).expect("write");
-    p.display().to_string()
 }
 
 /// 1-based line and column of the first occurrence of `needle` in `text`.

@@ -6,27 +6,7 @@
 
 use crate::common;
 use crate::common::{modarm, root};
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Out {
-    let o = modarm().args(args).output().expect("runs");
-    Out {
-        code: o.status.code().expect("exited, not killed by a signal"),
-        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
-    }
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).expect("write");
-    p.display().to_string()
-}
+use crate::common::{run, write};
 
 fn planar3_with(from: &str, to: &str) -> String {
     let text = std::fs::read_to_string(root().join("schemes/planar3.ron")).unwrap();

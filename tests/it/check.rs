@@ -2,17 +2,12 @@
 //! syntax errors, teaching, collisions, JSON output.
 
 use crate::common::modarm;
+use crate::common::write;
 use predicates::prelude::*;
 use serde_json::Value;
 
 fn json_lines(out: &[u8]) -> Vec<Value> {
     String::from_utf8_lossy(out).lines().map(|l| serde_json::from_str(l).expect("every line is JSON")).collect()
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).expect("write");
-    p.display().to_string()
 }
 
 #[test]

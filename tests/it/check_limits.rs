@@ -8,29 +8,14 @@ use std::time::Duration;
 use serde_json::Value;
 
 use crate::common::modarm;
+use crate::common::{write, Out};
 
 /// Generous against a loaded machine; a dry run that never ends fails.
 const QUICK: Duration = Duration::from_secs(60);
 
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).expect("write");
-    p.display().to_string()
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
 fn check(args: &[&str]) -> Out {
-    let out = modarm().arg("check").arg("schemes/arm6.ron").args(args).timeout(QUICK).output().expect("runs");
-    Out {
-        code: out.status.code().expect("exited, not killed by the timeout"),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    // A run killed by the timeout has no exit code: `Out::of` fails it.
+    Out::of(modarm().arg("check").arg("schemes/arm6.ron").args(args).timeout(QUICK).output().expect("runs"))
 }
 
 fn program(text: &str) -> (tempfile::TempDir, String) {

@@ -6,29 +6,9 @@
 
 use std::collections::BTreeSet;
 
-use crate::common::{json_lines, modarm, root};
+use crate::common::{json_lines, root};
+use crate::common::{run, write};
 use serde_json::Value;
-
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).expect("write");
-    p.display().to_string()
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Out {
-    let o = modarm().args(args).output().expect("runs");
-    Out {
-        code: o.status.code().expect("exit code"),
-        stdout: String::from_utf8(o.stdout).expect("utf-8"),
-        stderr: String::from_utf8(o.stderr).expect("utf-8"),
-    }
-}
 
 /// Programs with every kind of outcome: clean, a run-time error, a
 /// warning, static errors, unreadable.

@@ -5,13 +5,8 @@
 use std::time::Instant;
 
 use crate::common::modarm;
+use crate::common::write;
 use serde_json::Value;
-
-fn write(dir: &tempfile::TempDir, name: &str, bytes: &[u8]) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, bytes).expect("write");
-    p.display().to_string()
-}
 
 /// miette's graphical handler panicked on any column past 65,535.
 #[test]

@@ -57,6 +57,35 @@ pub fn json_lines(out: &[u8]) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// A finished run of the binary: its exit code and both streams as text.
+pub struct Out {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Out {
+    pub fn of(o: std::process::Output) -> Out {
+        Out {
+            code: o.status.code().expect("exited, not killed by a signal"),
+            stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+        }
+    }
+}
+
+/// `modarm ARGS`, run to its end.
+pub fn run(args: &[&str]) -> Out {
+    Out::of(modarm().args(args).output().expect("runs"))
+}
+
+/// `text` written to `dir/name`; the file's path.
+pub fn write(dir: &tempfile::TempDir, name: &str, text: impl AsRef<[u8]>) -> String {
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).expect("write");
+    p.display().to_string()
+}
+
 pub fn modarm() -> assert_cmd::Command {
     let mut c = assert_cmd::Command::cargo_bin("modarm").expect("binary");
     c.current_dir(root()).env("NO_COLOR", "1");
