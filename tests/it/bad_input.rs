@@ -231,7 +231,7 @@ fn non_utf8_input_is_located_wherever_it_is_read() {
     let mut bytes = text.clone().into_bytes();
     bytes[text.find("PICK").unwrap() + 1] = 0xff;
     let pos = write(&dir, "pick_place.positions.ron", &bytes);
-    let prog = write(&dir, "pick_place.prg", &std::fs::read(root().join("programs/pick_place.prg")).unwrap());
+    let prog = write(&dir, "pick_place.prg", std::fs::read(root().join("programs/pick_place.prg")).unwrap());
     let want = format!("error[E0100]: {pos}:{l}:{}: not UTF-8 text", c + 1);
     let gif = dir.path().join("x.gif").display().to_string();
     for args in [

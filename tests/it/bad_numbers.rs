@@ -50,7 +50,7 @@ fn nan_and_huge_tool_offsets_are_refused_at_the_offset() {
         assert!(String::from_utf8_lossy(&check.stderr).contains("E0325"));
     }
     // A huge number is shown as such, not as 309 digits.
-    let file = write(&dir, "s.ron", &planar3_with("offset: (0, 0, 50)", "offset: (0, 1e308, 50)"));
+    let file = write(&dir, "s.ron", planar3_with("offset: (0, 0, 50)", "offset: (0, 1e308, 50)"));
     assert!(run(&["scheme", "validate", &file]).stderr.contains("is 1e308 mm"));
 }
 
@@ -283,7 +283,7 @@ fn input_script_times_are_finite_bounded_and_located() {
         ("2 IN 65 ON", "E0412", 6),
         ("2 IN 3 MAYBE", "E0410", 8),
     ] {
-        let inputs = write(&dir, "in.txt", &format!("; script\n{line}\n"));
+        let inputs = write(&dir, "in.txt", format!("; script\n{line}\n"));
         let o = run(&["check", "schemes/arm6.ron", &prog, "--inputs", &inputs]);
         assert_eq!(o.code, 1, "{line}: {}", o.stderr);
         assert!(o.stderr.contains(&format!("error[{code}]: {inputs}:2:{col}:")), "{line}: {}", o.stderr);
