@@ -348,6 +348,18 @@ fn emulate(
         inputs.iter().map(|s| InputChange::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let switches: Vec<Switch> =
         switches.iter().map(|s| Switch::parse(s)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
+    // A switch on a drive the bus does not have would never be found.
+    for (k, sw) in switches.iter().enumerate() {
+        if !(1..=drives).contains(&sw.address) {
+            return Err(Failure::Usage(format!(
+                "--switch {}:{}: no drive {} on this bus; the drives are 1..={drives}",
+                sw.address, sw.at, sw.address
+            )));
+        }
+        if switches[..k].iter().any(|o| o.address == sw.address) {
+            return Err(Failure::Usage(format!("--switch: drive {} is given two switches; give one", sw.address)));
+        }
+    }
     let stop = catch_signals()?;
     let mut bank = Bank::new(drives, &faults).with_inputs(&inputs).with_switches(&switches);
     if referenced {

@@ -236,4 +236,10 @@ fn bad_switch_and_reset_specs_are_usage_errors_with_the_syntax() {
     let out = modarm().args(["bus", "emulate", "--fault", "reset:1"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("reset:ADDR:SECONDS"), "{}", text(&out.stderr));
+    // A switch on a drive the bus does not have, or two on one drive.
+    for args in [["--switch", "9:5", "--switch", "1:0"], ["--switch", "1:5", "--switch", "1:7"]] {
+        let out = modarm().args(["bus", "emulate", "--drives", "3"]).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(text(&out.stderr).contains("--switch"), "{}", text(&out.stderr));
+    }
 }
