@@ -30,10 +30,7 @@ impl<'a> Machine<'a> {
         let speed = self.speed_of(speed);
         match self.goal(target, cmd, sink) {
             Some(Goal::Joints(q)) => self.joint_move(q, speed, cmd, sink),
-            Some(Goal::Pose(p)) => match self.solve(&p, cmd, sink) {
-                Some(q) => self.joint_move(q, speed, cmd, sink),
-                None => "not moved".into(),
-            },
+            Some(Goal::Pose(p)) => self.cartesian(&p, false, speed, cmd, sink),
             None => "not moved".into(),
         }
     }
@@ -47,12 +44,8 @@ impl<'a> Machine<'a> {
         sink: &mut dyn Sink,
     ) -> String {
         let speed = self.speed_of(speed);
-        match self.goal(target, cmd, sink) {
-            Some(Goal::Joints(q)) => {
-                let p = self.chain.fk_tool(&q);
-                self.line_move(&p, speed, cmd, sink)
-            }
-            Some(Goal::Pose(p)) => self.line_move(&p, speed, cmd, sink),
+        match self.goal_pose(target, cmd, sink) {
+            Some(p) => self.line_move(&p, speed, cmd, sink),
             None => "not moved".into(),
         }
     }
@@ -69,12 +62,7 @@ impl<'a> Machine<'a> {
     ) -> String {
         let speed = self.speed_of(speed);
         let d = self.value(distance, &numbers::DISTANCE, cmd, sink);
-        let pose = match self.goal(target, cmd, sink) {
-            Some(Goal::Joints(q)) => Some(self.chain.fk_tool(&q)),
-            Some(Goal::Pose(p)) => Some(p),
-            None => None,
-        };
-        match (pose, d) {
+        match (self.goal_pose(target, cmd, sink), d) {
             (Some(p), Some(d)) => {
                 let back = p * Translation3::new(0.0, 0.0, -d);
                 self.cartesian(&back, straight, speed, cmd, sink)
@@ -168,6 +156,14 @@ impl<'a> Machine<'a> {
     pub(super) fn home(&mut self, speed: &Option<Speed>, cmd: &Command, sink: &mut dyn Sink) -> String {
         let speed = self.speed_of(speed);
         self.joint_move(self.chain.home(), speed, cmd, sink)
+    }
+
+    /// The target as a tool pose (a joint target's FK).
+    fn goal_pose(&mut self, target: &Target, cmd: &Command, sink: &mut dyn Sink) -> Option<Iso> {
+        match self.goal(target, cmd, sink)? {
+            Goal::Joints(q) => Some(self.chain.fk_tool(&q)),
+            Goal::Pose(p) => Some(p),
+        }
     }
 
     fn goal(&mut self, target: &Target, cmd: &Command, sink: &mut dyn Sink) -> Option<Goal> {
