@@ -203,29 +203,37 @@ fn committed_man_pages_are_current() {
     assert_eq!(committed, generated.len(), "man/ holds pages for commands that no longer exist");
 }
 
-/// `--format` is refused, not ignored, where a command has no JSON output,
-/// before or after the subcommand; it is not offered in that command's help.
-#[test]
-fn format_is_refused_where_it_does_not_apply() {
-    for cmd in [
-        vec!["scheme", "urdf", "schemes/arm6.ron"],
-        vec!["generate", "man", "/nonexistent/never-written"],
-        vec!["generate", "completions", "bash"],
-    ] {
+/// `flag VALUE` before or after each of `cmds` is exit 2 with "FLAG does
+/// not apply to `modarm CMD SUB`", nothing on stdout, and the flag is not
+/// in that command's help.
+fn refused_where_it_does_not_apply(flag: [&str; 2], cmds: &[&[&str]]) {
+    for cmd in cmds {
         let name = format!("`modarm {} {}`", cmd[0], cmd[1]);
-        let after = [cmd.clone(), vec!["--format", "json"]].concat();
-        let before = [vec!["--format", "json"], cmd.clone()].concat();
-        for args in [after, before] {
+        for args in [[*cmd, &flag[..]].concat(), [&flag[..], *cmd].concat()] {
             modarm()
                 .args(&args)
                 .assert()
                 .code(2)
                 .stdout("")
-                .stderr(predicate::str::contains(format!("--format does not apply to {name}")));
+                .stderr(predicate::str::contains(format!("{} does not apply to {name}", flag[0])));
         }
         let help = modarm().args([cmd[0], cmd[1], "--help"]).output().unwrap();
-        assert!(!String::from_utf8_lossy(&help.stdout).contains("--format"), "{name} --help offers --format");
+        assert!(!String::from_utf8_lossy(&help.stdout).contains(flag[0]), "{name} --help offers {}", flag[0]);
     }
+}
+
+/// `--format` is refused, not ignored, where a command has no JSON output,
+/// before or after the subcommand; it is not offered in that command's help.
+#[test]
+fn format_is_refused_where_it_does_not_apply() {
+    refused_where_it_does_not_apply(
+        ["--format", "json"],
+        &[
+            &["scheme", "urdf", "schemes/arm6.ron"],
+            &["generate", "man", "/nonexistent/never-written"],
+            &["generate", "completions", "bash"],
+        ],
+    );
     let help = modarm().args(["fk", "--help"]).output().unwrap();
     assert!(String::from_utf8_lossy(&help.stdout).contains("--format <FORMAT>"));
     // Where it applies, both places work.
@@ -316,24 +324,13 @@ fn man_pages_have_exit_status_examples_and_see_also() {
 /// or after the subcommand, and not offered in their help.
 #[test]
 fn catalog_is_refused_where_it_does_not_apply() {
-    for cmd in [
-        vec!["bus", "emulate", "--drives", "1"],
-        vec!["generate", "man", "/nonexistent/never-written"],
-        vec!["generate", "completions", "bash"],
-    ] {
-        let name = format!("`modarm {} {}`", cmd[0], cmd[1]);
-        let after = [cmd.clone(), vec!["--catalog", "src/catalog/default.ron"]].concat();
-        let before = [vec!["--catalog", "src/catalog/default.ron"], cmd.clone()].concat();
-        for args in [after, before] {
-            modarm()
-                .args(&args)
-                .assert()
-                .code(2)
-                .stdout("")
-                .stderr(predicate::str::contains(format!("--catalog does not apply to {name}")));
-        }
-        let help = modarm().args([cmd[0], cmd[1], "--help"]).output().unwrap();
-        assert!(!String::from_utf8_lossy(&help.stdout).contains("--catalog"), "{name} --help offers --catalog");
-    }
+    refused_where_it_does_not_apply(
+        ["--catalog", "src/catalog/default.ron"],
+        &[
+            &["bus", "emulate", "--drives", "1"],
+            &["generate", "man", "/nonexistent/never-written"],
+            &["generate", "completions", "bash"],
+        ],
+    );
     modarm().args(["scheme", "show", "schemes/arm6.ron", "--catalog", "src/catalog/default.ron"]).assert().success();
 }
