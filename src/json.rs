@@ -98,9 +98,9 @@ pub struct Error<'a> {
 }
 
 impl Error<'_> {
-    /// An error with only a code and a message.
-    pub fn new<'a>(code: &'a str, message: &'a str) -> Error<'a> {
-        Error { code, message, file: None, line: None, col: None, help: None }
+    /// An error with only a registry code and a message.
+    pub fn new(code: crate::codes::Code, message: &str) -> Error<'_> {
+        Error { code: code.as_str(), message, file: None, line: None, col: None, help: None }
     }
 
     /// The fields, as nested in a `validation` record's `diagnostics`.
@@ -143,7 +143,7 @@ mod tests {
 
     #[test]
     fn an_error_has_the_full_shape() {
-        let v = Error::new(crate::codes::Code::E0601.as_str(), "bad").record();
+        let v = Error::new(crate::codes::Code::E0601, "bad").record();
         for k in ["code", "severity", "message", "file", "line", "col", "help"] {
             assert!(v.get(k).is_some(), "{k} missing in {v}");
         }

@@ -452,10 +452,7 @@ pub(crate) fn refuse_unreferenced<T: Transport>(
         s = scheme.display()
     );
     if ctx.json() {
-        println!(
-            "{}",
-            crate::json::Error { help: Some(&help), ..crate::json::Error::new(code.as_str(), &message) }.record()
-        );
+        println!("{}", crate::json::Error { help: Some(&help), ..crate::json::Error::new(code, &message) }.record());
     }
     eprintln!("error[{code}]: {message}\n  help: {help}");
     Some(exit::SAFETY)

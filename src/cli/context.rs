@@ -126,7 +126,7 @@ impl Context {
     /// (one of several programs of `check`).
     pub fn write_failure(&self, f: Failure, file: Option<&str>, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         fn record<'a>(code: crate::codes::Code, m: &'a str, file: Option<&'a str>) -> crate::json::Error<'a> {
-            crate::json::Error { file, ..crate::json::Error::new(code.as_str(), m) }
+            crate::json::Error { file, ..crate::json::Error::new(code, m) }
         }
         match f {
             Failure::Usage(m) => {

@@ -139,7 +139,7 @@ fn batch(
                         line: Some(number),
                         col: Some(col),
                         help: Some("give `x y z rx ry rz` (mm, deg) on each line; `#` starts a comment"),
-                        ..crate::json::Error::new(crate::codes::Code::E0603.as_str(), &e)
+                        ..crate::json::Error::new(crate::codes::Code::E0603, &e)
                     };
                     writeln!(out, "{}", e.record())
                 } else {

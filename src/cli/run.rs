@@ -62,7 +62,7 @@ pub fn run(ctx: &Context, a: &RunArgs) -> Result<u8, Failure> {
                     file: Some(&job.source.name),
                     line: Some(*line),
                     col: Some(*col),
-                    ..crate::json::Error::new(code.as_str(), &message)
+                    ..crate::json::Error::new(code, &message)
                 };
                 println!("{}", e.record());
             }

@@ -85,10 +85,8 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
                     eprintln!("error: {m}");
                 }
                 let name = file.display().to_string();
-                let e = crate::json::Error {
-                    file: Some(&name),
-                    ..crate::json::Error::new(crate::codes::Code::E0601.as_str(), &m)
-                };
+                let e =
+                    crate::json::Error { file: Some(&name), ..crate::json::Error::new(crate::codes::Code::E0601, &m) };
                 record(json!({ "file": name, "ok": false, "diagnostics": [e.fields()] }));
                 ci(&name, vec![Finding::error(crate::codes::Code::E0601, &m, &name)], format!("error: {m}"));
                 code = code.max(exit::USAGE);

@@ -299,7 +299,7 @@ pub fn run(p: &mut Pendant, input: impl BufRead, out: &mut dyn Write, err: &mut 
                         file: Some("<stdin>"),
                         line: Some(n),
                         col: Some(1),
-                        ..crate::json::Error::new(crate::codes::Code::E0604.as_str(), &e.0)
+                        ..crate::json::Error::new(crate::codes::Code::E0604, &e.0)
                     }
                     .record();
                     v["command"] = json!(text);
