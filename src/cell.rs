@@ -42,13 +42,7 @@ impl Cell {
     /// problem of the scheme, as every other rule's.
     pub fn load(source: &Source, catalog: Catalog) -> Result<Cell, CellError> {
         let scheme = crate::scheme::load(source, &catalog).map_err(|r| CellError::Invalid(Box::new(r)))?;
-        let cell = Cell::new(catalog, scheme).map_err(CellError::Chain)?;
-        let problems = home::problems(&cell.geometry);
-        if problems.is_empty() {
-            Ok(cell)
-        } else {
-            Err(CellError::Invalid(Box::new(crate::scheme::located(source, problems))))
-        }
+        Cell::checked(catalog, scheme, |problems| crate::scheme::located(source, problems))
     }
 
     /// The cell of a bare 3-row matrix (`scheme decode`): the module rules
@@ -56,12 +50,22 @@ impl Cell {
     pub fn decode(source: &Source, catalog: Catalog, name: &str) -> Result<Cell, CellError> {
         let (scheme, spans) =
             crate::scheme::decode_spanned(source, &catalog, name).map_err(|r| CellError::Invalid(Box::new(r)))?;
+        Cell::checked(catalog, scheme, |problems| crate::scheme::on_matrix(source, &spans, problems))
+    }
+
+    /// The cell of a scheme that passed its rules, then the home-pose
+    /// rules on its geometry, their problems reported by `locate`.
+    fn checked(
+        catalog: Catalog,
+        scheme: Scheme,
+        locate: impl FnOnce(Vec<crate::rules::Problem>) -> Report,
+    ) -> Result<Cell, CellError> {
         let cell = Cell::new(catalog, scheme).map_err(CellError::Chain)?;
         let problems = home::problems(&cell.geometry);
         if problems.is_empty() {
             Ok(cell)
         } else {
-            Err(CellError::Invalid(Box::new(crate::scheme::on_matrix(source, &spans, problems))))
+            Err(CellError::Invalid(Box::new(locate(problems))))
         }
     }
 
