@@ -478,6 +478,10 @@ pub struct DesignArgs {
     /// outputs into the unsharded result.
     #[arg(long, value_name = "K/N", conflicts_with = "merge")]
     pub shard: Option<String>,
+    /// Stop after this many seconds with the best arms seen so far (then
+    /// not proved the fewest; the output depends on the machine's speed).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, conflicts_with_all = ["merge", "shard"])]
+    pub time_limit: Option<f64>,
     /// Merge the JSON outputs of shards (`--format json`) instead of
     /// searching.
     #[arg(long, value_name = "FILES", num_args = 1.., conflicts_with = "targets")]

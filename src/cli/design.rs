@@ -54,6 +54,10 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
     let types = a.types.as_deref().map(types).transpose()?;
     let joints = a.joints.as_deref().map(super::space::joints).transpose()?;
     let shard = a.shard.as_deref().map(super::space::shard).transpose()?.unwrap_or((1, 1));
+    let limit = a.time_limit.map(time_limit).transpose()?;
+    let started = std::time::Instant::now();
+    // "Best so far" and the level on a terminal only: a pipe gets the result.
+    let live = std::io::stderr().is_terminal();
     let req = Request {
         targets,
         position_only: a.position_only,
@@ -63,19 +67,23 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
         joints,
         top: a.top,
         shard,
+        // A head start is worth its seconds to someone watching or to a
+        // search that may be stopped; otherwise only the exact result counts.
+        scout: live || limit.is_some(),
+        deadline: limit.map(|d| started + d),
     };
     let design = Design::new(ctx.catalog()?, req).map_err(failure)?;
     if a.payload.is_some() && !design.rated() {
         eprintln!("note: no joint of the catalogue has a rated torque: the payload is not checked");
     }
-    let started = std::time::Instant::now();
-    // "Best so far" and the level on a terminal only: a pipe gets the result.
-    let live = std::io::stderr().is_terminal();
     let outcome = design.run(|p| {
         if !live {
             return;
         }
         match p {
+            Progress::Scout { modules, samples } => {
+                eprintln!("scouting: up to {samples} arms of {modules} modules, for an early best")
+            }
             Progress::Level { modules, subtrees } => {
                 eprintln!("searching {modules} modules ({subtrees} subtrees)")
             }
@@ -104,6 +112,17 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             started.elapsed().as_secs_f64()
         );
     }
+    if let Some(level) = outcome.stopped {
+        eprintln!(
+            "stopped by --time-limit after {:.1} s in the {level}-module level: {}",
+            started.elapsed().as_secs_f64(),
+            if outcome.found.is_empty() {
+                "no arm found so far"
+            } else {
+                "the arms below are the best seen, not proved the fewest"
+            }
+        );
+    }
     if outcome.found.is_empty() && shard.1 > 1 {
         // A shard without arms is no failure: the merge decides.
         eprintln!("shard {}/{}: no arm in this part of the space", shard.0, shard.1);
@@ -116,6 +135,15 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
         );
     }
     finish(ctx, a, &outcome.found)
+}
+
+/// `--time-limit SECONDS`: finite, positive, at most a day.
+fn time_limit(s: f64) -> Result<std::time::Duration, Failure> {
+    if s.is_finite() && s > 0.0 && s <= 86_400.0 {
+        Ok(std::time::Duration::from_secs_f64(s))
+    } else {
+        Err(Failure::Usage(format!("--time-limit {s}: give seconds in (0, 86400]")))
+    }
 }
 
 /// `--types 1,2`: type numbers (none is E0420, from the request).

@@ -4,10 +4,12 @@
 //! lowest torque utilisation, then the shortest cycle. A branch and bound
 //! over the exact enumeration of `space` ([`search`]); the ranking and the
 //! records shards write and `--merge` reads are in [`result`], the
-//! targets file in [`targets`].
+//! targets file in [`targets`], the head start that shows a good arm
+//! early in [`scout`].
 
 pub mod orient;
 pub mod result;
+pub mod scout;
 pub mod search;
 pub mod targets;
 
@@ -39,6 +41,11 @@ pub struct Request {
     pub top: usize,
     /// Shard K of N (1-based).
     pub shard: (usize, usize),
+    /// Sample the space for a good arm before the exact levels
+    /// ([`scout`]): for someone watching, or a time limit.
+    pub scout: bool,
+    /// Stop the exact levels then, with the best arms seen.
+    pub deadline: Option<std::time::Instant>,
 }
 
 /// An impossible request, each with its stable code.

@@ -51,11 +51,13 @@ const RETRIES: u64 = 8;
 /// What the search reports while it runs (on the caller's thread).
 #[derive(Debug, Clone)]
 pub enum Progress<'a> {
+    /// The scout begins: it samples up to `samples` arms of `modules`.
+    Scout { modules: usize, samples: usize },
     /// A level begins: `modules`, its subtrees for this shard.
     Level { modules: usize, subtrees: usize },
     /// Subtrees of the level done so far.
     Done(usize),
-    /// A new best arm.
+    /// A new best arm (the scout's or the exact levels').
     Best(&'a Found),
 }
 
@@ -75,12 +77,16 @@ pub struct Outcome {
     pub candidates: u64,
     /// The most modules searched.
     pub modules: usize,
+    /// The level the time limit stopped (its arms and those of the
+    /// levels after it unsearched); `found` is then the best seen, the
+    /// scout's included, not proved the fewest.
+    pub stopped: Option<usize>,
 }
 
 /// A checked request, ready to search.
 pub struct Design {
-    catalog: Catalog,
-    req: Request,
+    pub(super) catalog: Catalog,
+    pub(super) req: Request,
     /// Per level 1..=N: its space, or None when no arm of that many
     /// modules has a joint count asked for.
     spaces: Vec<Option<Space>>,
@@ -144,12 +150,17 @@ impl Design {
         self.catalog.modules.iter().any(|m| m.joint.as_ref().is_some_and(|j| j.rated_effort.is_some()))
     }
 
-    /// Runs the search, reporting to `progress`.
+    /// Runs the search, reporting to `progress`: the scout first when the
+    /// request asks for it (one unsharded search), then the exact levels.
     pub fn run(&self, mut progress: impl FnMut(Progress<'_>)) -> Outcome {
         let mut out = Outcome::default();
+        let scouted = if self.req.scout && self.req.shard == (1, 1) { self.scout(&mut progress) } else { None };
+        // The best arm shown so far: a level's arm is news only when it
+        // ranks before it.
+        let mut shown = scouted.clone();
         let mut found: Vec<Found> = Vec::new();
         let (k, n) = self.req.shard;
-        for (level, space) in self.spaces.iter().enumerate() {
+        'levels: for (level, space) in self.spaces.iter().enumerate() {
             let Some(space) = space else { continue };
             let modules = level + 1;
             out.modules = modules;
@@ -161,7 +172,6 @@ impl Design {
             progress(Progress::Level { modules, subtrees: roots.len() });
             let batch = (rayon::current_num_threads() * 4).max(1);
             let mut done = 0;
-            let mut best_name = found.first().map(|f| f.name.clone());
             for chunk in roots.chunks(batch) {
                 let results: Vec<Walk> = chunk.par_iter().map(|r| self.subtree(space, r)).collect();
                 for w in results {
@@ -174,24 +184,43 @@ impl Design {
                 done += chunk.len();
                 found = best(found, self.req.top);
                 if let Some(b) = found.first() {
-                    if best_name.as_deref() != Some(b.name.as_str()) {
-                        best_name = Some(b.name.clone());
+                    if shown.as_ref().is_none_or(|s| b.rank(s).is_lt()) {
+                        shown = Some(b.clone());
                         progress(Progress::Best(b));
                     }
                 }
                 progress(Progress::Done(done));
+                if self.late() {
+                    out.stopped = Some(modules);
+                    break 'levels;
+                }
             }
             if found.len() >= self.req.top {
                 break;
             }
         }
+        if out.stopped.is_some() {
+            found.extend(scouted);
+            found = best(found, self.req.top);
+        }
         out.found = found;
         out
     }
 
+    /// Whether the request's time limit has passed.
+    pub(super) fn late(&self) -> bool {
+        self.req.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
+    /// A walk that tests complete arms of `modules` modules as the search
+    /// does (the scout's too).
+    pub(super) fn walker(&self, modules: usize) -> Walk<'_> {
+        Walk { design: Some(self), modules, ..Walk::default() }
+    }
+
     /// One root's subtree: the arms found in it.
     fn subtree(&self, space: &Space, root: &[ModuleRef]) -> Walk<'_> {
-        let mut w = Walk { design: Some(self), modules: space.modules(), ..Walk::default() };
+        let mut w = self.walker(space.modules());
         if root.len() == space.modules() {
             if let Some((scheme, geometry)) = space.check(root, true) {
                 w.scheme(scheme, geometry);
@@ -209,12 +238,12 @@ impl Design {
 
     /// Whether some arm grown from `prefix` by `remaining` modules could
     /// reach the farthest target.
-    fn may_reach(&self, prefix: &Scheme, remaining: usize) -> bool {
+    pub(super) fn may_reach(&self, prefix: &Scheme, remaining: usize) -> bool {
         Chain::build(&self.catalog, prefix).is_ok_and(|chain| self.may_reach_chain(&chain, remaining))
     }
 
     /// [`Design::may_reach`] of a prefix's built chain.
-    fn may_reach_chain(&self, chain: &Chain, remaining: usize) -> bool {
+    pub(super) fn may_reach_chain(&self, chain: &Chain, remaining: usize) -> bool {
         let grown = if remaining == 0 {
             crate::reach::bound_of(&self.catalog, chain, false)
         } else {
@@ -225,7 +254,7 @@ impl Design {
 
     /// Whether the arm may turn its tool to every target's orientation
     /// (always, for positions only).
-    fn may_orient(&self, chain: &Chain) -> bool {
+    pub(super) fn may_orient(&self, chain: &Chain) -> bool {
         // Twice the IK's tolerance: a cut must never drop an arm IK
         // would accept.
         self.req.position_only || super::orient::may_orient(chain, &self.targets, 2.0 * TOL_RAD)
@@ -240,9 +269,17 @@ impl Design {
 
     /// [`Design::evaluate`] with the scheme's chain built.
     fn evaluate_chain(&self, scheme: &Scheme, chain: &Chain, geometry: &Arc<Geometry>) -> Option<Found> {
+        self.assess(scheme, chain, geometry, false).found
+    }
+
+    /// How far the arm gets at each target, every start tried in turn:
+    /// the exact search's test (`all` false: it stops at the first target
+    /// not held) and the scout's grade (`all` true: every target graded).
+    pub(super) fn assess(&self, scheme: &Scheme, chain: &Chain, geometry: &Arc<Geometry>, all: bool) -> Assessment {
+        let mut out = Assessment::default();
         let n = chain.dof();
         if n == 0 {
-            return None;
+            return out;
         }
         let opts = IkOptions {
             mask: if self.req.position_only { Mask::POSITION } else { Mask::FULL },
@@ -253,7 +290,7 @@ impl Design {
             ..IkOptions::default()
         };
         let seed_base = opts.rng_seed;
-        let mut solver = Solver::new(chain, opts).ok()?;
+        let Ok(mut solver) = Solver::new(chain, opts) else { return out };
         let mut checker = geometry.checker();
         let mut hold = crate::sim::hold::Hold::new(chain);
         let mut prev = chain.home();
@@ -262,7 +299,7 @@ impl Design {
         let mut cycle = 0.0;
         let mut solutions = Vec::with_capacity(self.targets.len());
         for (k, target) in self.targets.iter().enumerate() {
-            let mut ok = false;
+            let mut grade = Grade::Unreached;
             // Each target its own stream of starts, so the answer does not
             // depend on the thread or on what was solved before.
             let mut starts = SmallRng::seed_from_u64(seed_base ^ (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
@@ -274,39 +311,73 @@ impl Design {
                 let mut o = solver.options().clone();
                 o.rng_seed = seed_base.wrapping_add(attempt);
                 solver.set_options(o);
-                let Ok(report) = solver.solve_into(target, &seed, &mut q) else { return None };
+                let Ok(report) = solver.solve_into(target, &seed, &mut q) else { return out };
                 if !report.reached {
                     if attempt == 0 {
                         // The attempts are seeded restarts already: more
                         // would only repeat the bounded search.
-                        return None;
+                        break;
                     }
                     continue;
                 }
-                if chain.out_of_limits(&q).is_some() || checker.collides(&q) {
+                if chain.out_of_limits(&q).is_some() {
+                    grade = grade.max(Grade::Reached);
+                    continue;
+                }
+                if checker.collides(&q) {
+                    grade = grade.max(Grade::InLimits);
                     continue;
                 }
                 let held = hold.at(&q, self.payload.as_ref());
                 if !held.within_rated {
+                    grade = grade.max(Grade::Clear);
                     continue;
                 }
+                grade = Grade::Held;
                 let here = held.utilisation_pct;
                 worst = match (worst, here) {
                     (Some(a), Some(b)) => Some(a.max(b)),
                     (a, b) => a.or(b),
                 };
-                ok = true;
                 break;
             }
-            if !ok {
-                return None;
+            out.grade += grade as u32;
+            if grade != Grade::Held {
+                if !all {
+                    return out;
+                }
+                continue;
             }
             cycle += leg(chain, &prev, &q);
             solutions.push(chain.to_user(&q));
             prev.copy_from_slice(&q);
         }
-        Some(Found::new(scheme, worst, cycle, self.payload.map_or(0.0, |p| p.mass), solutions))
+        if solutions.len() == self.targets.len() {
+            out.found = Some(Found::new(scheme, worst, cycle, self.payload.map_or(0.0, |p| p.mass), solutions));
+        }
+        out
     }
+}
+
+/// How far the best start got at a target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Grade {
+    Unreached,
+    /// IK's tolerances met, beyond a joint's limits.
+    Reached,
+    /// Within limits, colliding.
+    InLimits,
+    /// Free of collisions, over a joint's rated effort.
+    Clear,
+    Held,
+}
+
+/// An arm's grade over the targets (the sum of [`Grade`]s; the scout
+/// climbs it) and, when every target is held, what the search keeps.
+#[derive(Debug, Default)]
+pub(super) struct Assessment {
+    pub grade: u32,
+    pub found: Option<Found>,
 }
 
 /// The time of a synchronised joint move from `a` to `b` at full speed
@@ -343,10 +414,10 @@ fn added_reach(t: &ModuleType) -> f64 {
 
 /// One subtree's walk.
 #[derive(Default)]
-struct Walk<'d> {
+pub(super) struct Walk<'d> {
     design: Option<&'d Design>,
     modules: usize,
-    found: Vec<Found>,
+    pub(super) found: Vec<Found>,
     solved: u64,
     cut: u64,
     unturned: u64,
@@ -361,6 +432,10 @@ impl<'d> Walk<'d> {
 
 impl Visit for Walk<'_> {
     fn prefix(&mut self, scheme: &Scheme, _: &Arc<Geometry>) -> bool {
+        // Past the time limit every subtree is cut (the outcome says so).
+        if self.d().late() {
+            return false;
+        }
         let keep = self.d().may_reach(scheme, self.modules - scheme.modules.len());
         self.cut += u64::from(!keep);
         keep

@@ -151,6 +151,11 @@ impl Space {
         &self.catalog
     }
 
+    /// The joint counts of the space's arms.
+    pub fn joints(&self) -> RangeInclusive<usize> {
+        self.joints.clone()
+    }
+
     /// The candidates for the column after `prefix`, in matrix order:
     /// type, then place, then orientation. Only what the catalogue
     /// describes: types of the space (first-only ones first), places of the
@@ -226,6 +231,19 @@ impl Space {
         let chain = Chain::build(&self.catalog, &scheme).ok()?;
         let geometry = Arc::new(Geometry::unproved(&self.catalog, &scheme, &chain));
         crate::cell::home::is_clean(&geometry).then_some((scheme, geometry))
+    }
+
+    /// The arm of `cols` (as many as the space's modules) in its canonical
+    /// form, when that is realisable and in the space (its tool where the
+    /// space puts it).
+    pub fn canonical(&self, cols: &[ModuleRef]) -> Option<(Scheme, Arc<Geometry>)> {
+        if cols.len() != self.modules {
+            return None;
+        }
+        let tool = self.tool_place(cols.last()?);
+        let (canon, at) = super::canon::canon(&self.sym, cols, tool, super::canon::Level::Same);
+        (at == self.tool_place(canon.last()?)).then_some(())?;
+        self.check(&canon, true)
     }
 
     /// Walks the subtree of `prefix` (itself already checked), depth first

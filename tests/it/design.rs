@@ -99,6 +99,8 @@ fn the_arm6_targets_are_poses_arm6_reaches_holds_and_clears() {
         joints: None,
         top: 1,
         shard: (1, 1),
+        scout: false,
+        deadline: None,
     };
     let design = Design::new(default_catalog(), req).unwrap();
     let arm6 = Cell::load(
@@ -382,4 +384,93 @@ fn a_payload_shrinks_the_reach_map_and_poses_over_rated_drop_out() {
     let out = run(&["reach", "schemes/planar3.ron", "--payload", "-2"]);
     assert_eq!(out.code, 2);
     assert!(out.stderr.contains("error[E0426]"), "{}", out.stderr);
+}
+
+#[test]
+fn the_scout_shows_early_an_arm_the_exact_search_accepts_and_changes_no_result() {
+    // The r3 targets (rotation, extension, crossed rotation): with the
+    // scout, a "best so far" comes before the first exact level; it is a
+    // canonical arm of the space that the exact search's own test
+    // accepts as it is; and the result is the same without the scout.
+    let dir = tempfile::tempdir().unwrap();
+    let scheme = write(
+        &dir,
+        "r3.ron",
+        "Scheme(name: \"r3\", modules: [(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)])",
+    );
+    let text = fk_targets(&scheme, 3, 5);
+    let targets = modarm::design::targets::read(&Source::new("t", text), false).unwrap();
+    let req = |scout: bool| Request {
+        targets: targets.clone(),
+        position_only: false,
+        payload: None,
+        max_modules: 3,
+        types: Some(vec![1, 2]),
+        joints: None,
+        top: 2,
+        shard: (1, 1),
+        scout,
+        deadline: None,
+    };
+    let scouted = Design::new(default_catalog(), req(true)).unwrap();
+    let mut events = Vec::new();
+    let with = scouted.run(|p| match p {
+        modarm::design::Progress::Best(f) => events.push(Some(f.clone())),
+        modarm::design::Progress::Level { .. } => events.push(None),
+        _ => {}
+    });
+    let early = events[0].clone().expect("a best so far before the first level");
+    let space = Space::new(default_catalog(), early.modules(), Some(&[1, 2]), None).unwrap();
+    let (scheme, geometry) = space.canonical(&early.scheme().modules).expect("realisable in the space");
+    assert_eq!(scheme.name, early.name, "the scout's arm is in canonical form");
+    assert_eq!(scouted.evaluate(&scheme, &geometry).as_ref(), Some(&early));
+    let without = Design::new(default_catalog(), req(false)).unwrap().run(|_| {});
+    assert_eq!(with.found, without.found);
+    assert!(!with.found.is_empty() && with.stopped.is_none());
+}
+
+#[test]
+fn a_time_limit_stops_the_search_with_the_best_seen() {
+    let dir = tempfile::tempdir().unwrap();
+    let targets = targets_file(&dir, &two_modules(&[[20.0, 30.0], [-30.0, 45.0]]), true);
+    // Seven modules of two types and a top no level fills: far more than
+    // two seconds of search.
+    let started = std::time::Instant::now();
+    let out = run(&[
+        "design",
+        "--targets",
+        &targets,
+        "--position-only",
+        "--types",
+        "1,2",
+        "--max-modules",
+        "7",
+        "--top",
+        "100000",
+        "--time-limit",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(started.elapsed().as_secs() < 60, "{:?}", started.elapsed());
+    assert!(out.stderr.contains("stopped by --time-limit after"), "{}", out.stderr);
+    // What was seen in the time (the scout's arm, or the first levels'),
+    // ranked as ever; a slow machine may have seen none yet.
+    let records = json_lines(out.stdout.as_bytes());
+    if out.code == 0 {
+        assert!(out.stderr.contains("not proved the fewest"), "{}", out.stderr);
+        let modules: Vec<u64> = records.iter().map(|r| r["modules"].as_u64().unwrap()).collect();
+        assert!(!modules.is_empty() && modules.windows(2).all(|w| w[0] <= w[1]) && modules[0] <= 7, "{modules:?}");
+    } else {
+        assert_eq!(out.code, 1, "{}", out.stderr);
+        assert!(out.stderr.contains("no arm found so far") && records.is_empty(), "{}", out.stderr);
+    }
+    // Bad limits are refused with what would be valid.
+    for bad in ["0", "-1", "nan", "inf", "1e9"] {
+        let out = run(&["design", "--targets", &targets, "--position-only", "--time-limit", bad]);
+        assert_eq!(out.code, 2, "{bad}: {}", out.stderr);
+        assert!(out.stderr.contains("give seconds in (0, 86400]"), "{bad}: {}", out.stderr);
+    }
+    let out = run(&["design", "--targets", &targets, "--time-limit", "5", "--shard", "1/2"]);
+    assert_eq!(out.code, 2, "{}", out.stderr);
 }

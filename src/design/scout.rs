@@ -1,0 +1,250 @@
+//! The scout: a goal-directed look at the space before the exact levels,
+//! so that an arm that does the task is on the screen in seconds while the
+//! proof that no arm of fewer modules does it takes its time (a level of 6
+//! or 7 modules holds millions of arms).
+//!
+//! It samples arms of the most modules asked for, where arms able to do a
+//! task are commonest, with the most joints first (a full pose wants 6;
+//! more leave IK room to clear the arm's own bodies): randomised
+//! depth-first descents through the same canonical tree the exact search
+//! walks, with the same reach cut, each arm tested as the exact search
+//! tests it. Then it shrinks the best arm found, a module at a time, while
+//! the smaller arm (in canonical form) still does the task.
+//!
+//! Its arms are only a head start for "best so far": the result is the
+//! exact search's, which finds every arm the scout can. Seeded per sample
+//! and taken in batches of a fixed size, so the same arms come out on any
+//! number of threads.
+
+use rand::rngs::SmallRng;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+use crate::kinematics::Chain;
+use crate::scheme::ModuleRef;
+use crate::space::{Space, Visit};
+
+use super::result::Found;
+use super::search::{Assessment, Design, Progress};
+
+/// Arms sampled at most (a task no arm does costs a bounded look).
+pub const SAMPLES: usize = 2048;
+/// Arms per batch: the unit of the stopping test, not of the threads.
+const BATCH: usize = 64;
+/// Nodes one descent may check before it gives up.
+const DESCENT_NODES: usize = 2000;
+/// Climbs at most, and steps per climb.
+const CLIMBS: usize = 16;
+const STEPS: usize = 16;
+/// The joints a full pose needs in general (three for the point, three
+/// for the turn); a position needs three.
+const FULL_POSE_JOINTS: usize = 6;
+const POSITION_JOINTS: usize = 3;
+
+/// An arm the scout holds: its columns and how it did.
+struct Graded {
+    cols: Vec<ModuleRef>,
+    grade: u32,
+    found: Option<Found>,
+}
+
+impl Design {
+    /// The scout's best arm, reported to `progress` as it improves: one
+    /// found at the most modules, shrunk while it can be, then a look at
+    /// one module fewer, and so on down while a look finds one.
+    pub(super) fn scout(&self, progress: &mut impl FnMut(Progress<'_>)) -> Option<Found> {
+        let mut best: Option<Graded> = None;
+        let mut modules = self.req.max_modules;
+        while modules >= 1 {
+            let Some(mut arm) = self.look(modules, progress) else { break };
+            progress(Progress::Best(arm.found.as_ref().expect("a found arm")));
+            while let Some(smaller) = self.shrink(&arm) {
+                arm = smaller;
+                progress(Progress::Best(arm.found.as_ref().expect("a found arm")));
+            }
+            modules = arm.cols.len() - 1;
+            best = Some(arm);
+        }
+        best?.found
+    }
+
+    /// Samples arms of `modules` modules and climbs from the promising
+    /// ones until one does the task.
+    fn look(&self, modules: usize, progress: &mut impl FnMut(Progress<'_>)) -> Option<Graded> {
+        let spaces = self.scout_spaces(modules);
+        let full =
+            Space::new(self.catalog.clone(), modules, self.req.types.as_deref(), self.req.joints.clone()).ok()?;
+        if spaces.is_empty() {
+            return None;
+        }
+        progress(Progress::Scout { modules, samples: SAMPLES });
+        // Climb from the best arm of each batch that gets every target
+        // within the limits on average, until one does the task.
+        let mut climbs = 0;
+        for start in (0..SAMPLES).step_by(BATCH) {
+            if self.late() || climbs == CLIMBS {
+                break;
+            }
+            // The richer joint counts first, in turn with the others.
+            let space = &spaces[(start / BATCH) % spaces.len()];
+            let batch: Vec<Option<Graded>> =
+                (start..start + BATCH).into_par_iter().map(|i| self.sample(space, modules, i)).collect();
+            let Some(top) = first_best(batch.into_iter().flatten().collect()) else { continue };
+            if top.found.is_none() && top.grade < 2 * self.targets_len() {
+                continue;
+            }
+            climbs += 1;
+            let top = self.climb(&full, top);
+            if top.found.is_some() {
+                return Some(top);
+            }
+        }
+        None
+    }
+
+    fn targets_len(&self) -> u32 {
+        self.req.targets.len() as u32
+    }
+
+    /// The spaces of `modules` modules the scout samples: joint counts
+    /// from the most the task may want up, then those the request allows.
+    fn scout_spaces(&self, modules: usize) -> Vec<Space> {
+        let want = if self.req.position_only { POSITION_JOINTS } else { FULL_POSE_JOINTS };
+        let (lo, hi) = self.req.joints.clone().map_or((0, usize::MAX), |r| (*r.start(), *r.end()));
+        let mut out = Vec::new();
+        for least in [want, lo] {
+            let least = least.clamp(lo, hi.max(lo));
+            let Ok(space) = Space::new(self.catalog.clone(), modules, self.req.types.as_deref(), Some(least..=hi))
+            else {
+                continue;
+            };
+            if !out.iter().any(|s: &Space| s.joints() == space.joints()) {
+                out.push(space);
+            }
+        }
+        out
+    }
+
+    /// Sample `i` of the look at `modules`: one random descent and its
+    /// arm, graded.
+    fn sample(&self, space: &Space, modules: usize, i: usize) -> Option<Graded> {
+        let stream = (modules * SAMPLES + i) as u64 + 1;
+        let mut rng = SmallRng::seed_from_u64(SCOUT_SEED ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut cols = Vec::with_capacity(space.modules());
+        let mut nodes = DESCENT_NODES;
+        let mut walk = self.walker(space.modules());
+        self.descend(space, &mut cols, &mut rng, &mut nodes, &mut walk)?;
+        self.grade(space, cols)
+    }
+
+    /// A depth-first descent in random order to the first complete arm
+    /// (its columns left in `cols`), cut where the search cuts; None when
+    /// `nodes` run out first.
+    fn descend(
+        &self,
+        space: &Space,
+        cols: &mut Vec<ModuleRef>,
+        rng: &mut SmallRng,
+        nodes: &mut usize,
+        walk: &mut super::search::Walk<'_>,
+    ) -> Option<()> {
+        let mut next = space.next_columns(cols);
+        next.shuffle(rng);
+        for c in next {
+            *nodes = nodes.checked_sub(1)?;
+            cols.push(c);
+            let complete = cols.len() == space.modules();
+            if complete && space.check(cols, true).is_some() {
+                return Some(());
+            }
+            if !complete {
+                if let Some((scheme, geometry)) = space.check(cols, false) {
+                    if walk.prefix(&scheme, &geometry) && self.descend(space, cols, rng, nodes, walk).is_some() {
+                        return Some(());
+                    }
+                }
+            }
+            cols.pop();
+        }
+        None
+    }
+
+    /// The arm of `cols` in its canonical form in `space`, graded at
+    /// every target (None when it is not realisable there).
+    fn grade(&self, space: &Space, cols: Vec<ModuleRef>) -> Option<Graded> {
+        let (scheme, geometry) = space.canonical(&cols)?;
+        let cols = scheme.modules.clone();
+        let a = match Chain::build(&self.catalog, &scheme) {
+            Ok(chain) if self.may_reach_chain(&chain, 0) && self.may_orient(&chain) => {
+                self.assess(&scheme, &chain, &geometry, true)
+            }
+            _ => Assessment::default(),
+        };
+        Some(Graded { cols, grade: a.grade, found: a.found })
+    }
+
+    /// Hill climbing in `space` from `arm`: each step takes the best arm
+    /// that differs in one column (type, place or orientation), while the
+    /// grade rises, until the arm does the task.
+    fn climb(&self, space: &Space, mut arm: Graded) -> Graded {
+        for _ in 0..STEPS {
+            if arm.found.is_some() || self.late() {
+                break;
+            }
+            let mut next: Vec<Vec<ModuleRef>> = Vec::new();
+            for i in 0..arm.cols.len() {
+                for c in space.next_columns(&arm.cols[..i]) {
+                    if c != arm.cols[i] {
+                        let mut n = arm.cols.clone();
+                        n[i] = c;
+                        next.push(n);
+                    }
+                }
+            }
+            let graded: Vec<Option<Graded>> = next.into_par_iter().map(|n| self.grade(space, n)).collect();
+            match first_best(graded.into_iter().flatten().collect()) {
+                Some(b) if b.grade > arm.grade => arm = b,
+                _ => break,
+            }
+        }
+        arm
+    }
+
+    /// An arm of one module fewer that does the task: `arm` less one of
+    /// its modules (in canonical form), the best of those climbed.
+    fn shrink(&self, arm: &Graded) -> Option<Graded> {
+        let n = arm.cols.len();
+        if n < 2 || self.late() {
+            return None;
+        }
+        let space = Space::new(self.catalog.clone(), n - 1, self.req.types.as_deref(), self.req.joints.clone()).ok()?;
+        let less: Vec<Option<Graded>> = (0..n)
+            .into_par_iter()
+            .map(|k| {
+                let mut c = arm.cols.clone();
+                c.remove(k);
+                self.grade(&space, c)
+            })
+            .collect();
+        let top = first_best(less.into_iter().flatten().collect())?;
+        let top = self.climb(&space, top);
+        top.found.is_some().then_some(top)
+    }
+}
+
+/// The arm of the highest grade (a found one first), the first in order
+/// among equals.
+fn first_best(arms: Vec<Graded>) -> Option<Graded> {
+    let mut best: Option<Graded> = None;
+    for a in arms {
+        let key = |g: &Graded| (g.found.is_some(), g.grade);
+        if best.as_ref().is_none_or(|b| key(&a) > key(b)) {
+            best = Some(a);
+        }
+    }
+    best
+}
+
+/// The scout's own stream of samples.
+const SCOUT_SEED: u64 = 0x5c07_d0e5_1ab5_0017;
