@@ -39,7 +39,7 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             texts.push((s.name.clone(), s.text.to_string()));
         }
         let found = crate::design::merge(&texts, a.top).map_err(Failure::Usage)?;
-        return finish(ctx, a, &found);
+        return finish(ctx, a, &found, true);
     }
     if let Some(kg) = a.payload {
         crate::design::check_payload(kg).map_err(failure)?;
@@ -117,7 +117,7 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             "stopped by --time-limit after {:.1} s in the {level}-module level: {}",
             started.elapsed().as_secs_f64(),
             if outcome.found.is_empty() {
-                "no arm found so far"
+                "no arm found so far: give it more time"
             } else {
                 "the arms below are the best seen, not proved the fewest"
             }
@@ -134,7 +134,7 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             outcome.modules, outcome.solved, outcome.cut, outcome.unturned
         );
     }
-    finish(ctx, a, &outcome.found)
+    finish(ctx, a, &outcome.found, outcome.stopped.is_none())
 }
 
 /// `--time-limit SECONDS`: finite, positive, at most a day.
@@ -168,8 +168,9 @@ fn utilisation(f: &Found) -> String {
     f.utilisation_pct.map_or_else(|| "no rating".into(), |u| format!("{u:.0}% of rated"))
 }
 
-/// Prints the ranked arms and writes their files.
-fn finish(ctx: &Context, a: &DesignArgs, found: &[Found]) -> Result<u8, Failure> {
+/// Prints the ranked arms and writes their files; `searched` says the
+/// whole space was (not stopped by a time limit).
+fn finish(ctx: &Context, a: &DesignArgs, found: &[Found], searched: bool) -> Result<u8, Failure> {
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     if ctx.json() {
         for (i, f) in found.iter().enumerate() {
@@ -188,6 +189,10 @@ fn finish(ctx: &Context, a: &DesignArgs, found: &[Found]) -> Result<u8, Failure>
         for f in found {
             write_arm(ctx, dir, f)?;
         }
+    }
+    if found.is_empty() && !searched {
+        // The stop's note said so: nothing is known of the rest.
+        return Ok(exit::INVALID);
     }
     if found.is_empty() {
         eprintln!(

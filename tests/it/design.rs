@@ -465,6 +465,24 @@ fn a_time_limit_stops_the_search_with_the_best_seen() {
         assert_eq!(out.code, 1, "{}", out.stderr);
         assert!(out.stderr.contains("no arm found so far") && records.is_empty(), "{}", out.stderr);
     }
+    // Nothing found in the time is no claim that nothing exists: a point
+    // under the floor, within reach (so not cut), found by no arm.
+    let under = write(&dir, "under.txt", "200 0 -100\n");
+    let out = run(&[
+        "design",
+        "--targets",
+        &under,
+        "--position-only",
+        "--types",
+        "1,2",
+        "--max-modules",
+        "7",
+        "--time-limit",
+        "1",
+    ]);
+    assert_eq!(out.code, 1, "{}", out.stderr);
+    assert!(out.stderr.contains("no arm found so far: give it more time"), "{}", out.stderr);
+    assert!(!out.stderr.contains("no arm of up to"), "{}", out.stderr);
     // Bad limits are refused with what would be valid.
     for bad in ["0", "-1", "nan", "inf", "1e9"] {
         let out = run(&["design", "--targets", &targets, "--position-only", "--time-limit", bad]);
