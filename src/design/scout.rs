@@ -3,13 +3,17 @@
 //! proof that no arm of fewer modules does it takes its time (a level of 6
 //! or 7 modules holds millions of arms).
 //!
-//! It samples arms of the most modules asked for, where arms able to do a
-//! task are commonest, with the most joints first (a full pose wants 6;
-//! more leave IK room to clear the arm's own bodies): randomised
-//! depth-first descents through the same canonical tree the exact search
-//! walks, with the same reach cut, each arm tested as the exact search
-//! tests it. Then it shrinks the best arm found, a module at a time, while
-//! the smaller arm (in canonical form) still does the task.
+//! A look samples arms of the most modules asked for, where arms able to
+//! do a task are commonest (at least the 6 joints a full pose wants, in
+//! turn with any count): randomised depth-first descents through the same
+//! canonical tree the exact search walks, with the same reach cut. Each
+//! arm is graded target by target by how far the exact test's own starts
+//! got (`Design::assess`: unreached, beyond limits, colliding, overloaded,
+//! held). From the best arm of a batch that does well enough it climbs:
+//! each step takes the best arm that differs in one column. An arm that
+//! does the task is shrunk a module at a time while a smaller one (in
+//! canonical form, climbed again) still does it; then a look at one module
+//! fewer.
 //!
 //! Its arms are only a head start for "best so far": the result is the
 //! exact search's, which finds every arm the scout can. Seeded per sample
@@ -49,29 +53,41 @@ struct Graded {
     found: Option<Found>,
 }
 
+/// An arm that does the task: its columns and what the search keeps.
+struct Arm {
+    cols: Vec<ModuleRef>,
+    found: Found,
+}
+
+impl Graded {
+    fn arm(self) -> Option<Arm> {
+        Some(Arm { found: self.found?, cols: self.cols })
+    }
+}
+
 impl Design {
     /// The scout's best arm, reported to `progress` as it improves: one
     /// found at the most modules, shrunk while it can be, then a look at
     /// one module fewer, and so on down while a look finds one.
     pub(super) fn scout(&self, progress: &mut impl FnMut(Progress<'_>)) -> Option<Found> {
-        let mut best: Option<Graded> = None;
+        let mut best: Option<Arm> = None;
         let mut modules = self.req.max_modules;
         while modules >= 1 {
             let Some(mut arm) = self.look(modules, progress) else { break };
-            progress(Progress::Best(arm.found.as_ref().expect("a found arm")));
+            progress(Progress::Best(&arm.found));
             while let Some(smaller) = self.shrink(&arm) {
                 arm = smaller;
-                progress(Progress::Best(arm.found.as_ref().expect("a found arm")));
+                progress(Progress::Best(&arm.found));
             }
             modules = arm.cols.len() - 1;
             best = Some(arm);
         }
-        best?.found
+        best.map(|a| a.found)
     }
 
     /// Samples arms of `modules` modules and climbs from the promising
     /// ones until one does the task.
-    fn look(&self, modules: usize, progress: &mut impl FnMut(Progress<'_>)) -> Option<Graded> {
+    fn look(&self, modules: usize, progress: &mut impl FnMut(Progress<'_>)) -> Option<Arm> {
         let spaces = self.scout_spaces(modules);
         let full =
             Space::new(self.catalog.clone(), modules, self.req.types.as_deref(), self.req.joints.clone()).ok()?;
@@ -95,9 +111,8 @@ impl Design {
                 continue;
             }
             climbs += 1;
-            let top = self.climb(&full, top);
-            if top.found.is_some() {
-                return Some(top);
+            if let Some(arm) = self.climb(&full, top).arm() {
+                return Some(arm);
             }
         }
         None
@@ -213,7 +228,7 @@ impl Design {
 
     /// An arm of one module fewer that does the task: `arm` less one of
     /// its modules (in canonical form), the best of those climbed.
-    fn shrink(&self, arm: &Graded) -> Option<Graded> {
+    fn shrink(&self, arm: &Arm) -> Option<Arm> {
         let n = arm.cols.len();
         if n < 2 || self.late() {
             return None;
@@ -228,8 +243,7 @@ impl Design {
             })
             .collect();
         let top = first_best(less.into_iter().flatten().collect())?;
-        let top = self.climb(&space, top);
-        top.found.is_some().then_some(top)
+        self.climb(&space, top).arm()
     }
 }
 
