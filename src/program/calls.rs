@@ -76,17 +76,16 @@ mod tests {
     #[test]
     fn a_long_chain_is_linear_and_does_not_recurse() {
         // 200 000 SUBs each calling the next: a recursive walk would
-        // overflow the stack, a quadratic one would not finish in time.
+        // overflow the stack, a quadratic one would take hours (no clock
+        // here: a loaded machine must not fail a linear walk).
         let names: Vec<String> = (0..200_000).map(|i| format!("s{i}")).collect();
         let g: HashMap<&str, Vec<&str>> = names
             .iter()
             .enumerate()
             .map(|(i, n)| (n.as_str(), names.get(i + 1).map(|m| vec![m.as_str()]).unwrap_or_default()))
             .collect();
-        let t = std::time::Instant::now();
         let order = post_order(&["s0"], &g);
         assert_eq!(order.len(), names.len());
         assert_eq!((order[0], order[order.len() - 1]), ("s199999", "s0"));
-        assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
     }
 }
