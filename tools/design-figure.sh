@@ -3,13 +3,12 @@
 # the search at --max-modules 8 on the five arm6 targets of
 # examples/arm6-targets.txt, release build, all cores, stopped by
 # --time-limit after LIMIT seconds (default 60). Run on a terminal (through
-# `script`) so the scout's "best so far" lines and the levels stream, each
-# with the seconds since the start; the load average is printed before and
+# `script`) so the scout's "best so far" lines and the levels show, each
+# with its time since the start; the load average is printed before and
 # after, since others share the machine.
 set -eu
 limit=${1:-60}
 bin=${MODARM:-target/release/modarm}
 uptime
-script -qec "$bin design --targets examples/arm6-targets.txt --max-modules 8 --time-limit $limit" /dev/null |
-    tr -d '\r' | awk -v t0="$(date +%s.%N)" '{ "date +%s.%N" | getline now; close("date +%s.%N"); printf "%6.1f %s\n", now - t0, $0 }'
+script -qec "$bin design --targets examples/arm6-targets.txt --max-modules 8 --time-limit $limit" /dev/null | tr -d '\r'
 uptime

@@ -81,12 +81,14 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             return;
         }
         match p {
-            Progress::Scout { modules, samples } => {
-                eprintln!("scouting: up to {samples} arms of {modules} modules, for an early best")
-            }
-            Progress::Level { modules, subtrees } => {
-                eprintln!("searching {modules} modules ({subtrees} subtrees)")
-            }
+            Progress::Scout { modules, samples } => eprintln!(
+                "scouting beside the search: up to {samples} arms of {modules} modules, after {:.1} s",
+                started.elapsed().as_secs_f64()
+            ),
+            Progress::Level { modules, subtrees } => eprintln!(
+                "searching {modules} modules ({subtrees} subtrees) after {:.1} s",
+                started.elapsed().as_secs_f64()
+            ),
             Progress::Done(_) => {}
             Progress::Best(f) => eprintln!(
                 "best so far after {:.1} s: {} ({} modules, {} joints, {}, cycle {} s)",

@@ -20,6 +20,8 @@
 //! and taken in batches of a fixed size, so the same arms come out on any
 //! number of threads.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use rand::rngs::SmallRng;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -30,7 +32,7 @@ use crate::scheme::ModuleRef;
 use crate::space::{Space, Visit};
 
 use super::result::Found;
-use super::search::{Assessment, Design, Progress};
+use super::search::{Assessment, Design, News};
 
 /// Arms sampled at most (a task no arm does costs a bounded look).
 pub const SAMPLES: usize = 2048;
@@ -66,52 +68,67 @@ impl Graded {
 }
 
 impl Design {
-    /// The scout's best arm, reported to `progress` as it improves: one
-    /// found at the most modules, shrunk while it can be, then a look at
-    /// one module fewer, and so on down while a look finds one.
-    pub(super) fn scout(&self, progress: &mut impl FnMut(Progress<'_>)) -> Option<Found> {
-        let mut best: Option<Arm> = None;
+    /// The scout: sends each arm it finds as it improves (one found at the
+    /// most modules, shrunk while it can be, then a look at one module
+    /// fewer, and so on down while a look finds one), until `halt`.
+    pub(super) fn scout(&self, halt: &AtomicBool, send: &mut impl FnMut(News)) {
         let mut modules = self.req.max_modules;
-        while modules >= 1 {
-            let Some(mut arm) = self.look(modules, progress) else { break };
-            progress(Progress::Best(&arm.found));
-            while let Some(smaller) = self.shrink(&arm) {
+        while modules >= 1 && !self.halted(halt) {
+            // A level without arms of the joint counts asked for: below.
+            let Some(full) = self.spaces[modules - 1].as_ref() else {
+                modules -= 1;
+                continue;
+            };
+            send(News::Look { modules, samples: SAMPLES });
+            let Some(mut arm) = self.look(full, halt) else { break };
+            send(News::Found(arm.found.clone()));
+            while let Some(smaller) = self.shrink(&arm, halt) {
                 arm = smaller;
-                progress(Progress::Best(&arm.found));
+                send(News::Found(arm.found.clone()));
             }
             modules = arm.cols.len() - 1;
-            best = Some(arm);
         }
-        best.map(|a| a.found)
     }
 
-    /// Samples arms of `modules` modules and climbs from the promising
-    /// ones until one does the task.
-    fn look(&self, modules: usize, progress: &mut impl FnMut(Progress<'_>)) -> Option<Arm> {
+    /// The scout's arms alone, in the order it finds them, without the
+    /// exact levels (to see what it finds, on the calling pool).
+    pub fn scout_alone(&self) -> Vec<Found> {
+        let mut arms = Vec::new();
+        self.scout(&AtomicBool::new(false), &mut |n| {
+            if let News::Found(f) = n {
+                arms.push(f);
+            }
+        });
+        arms
+    }
+
+    /// Whether the scout is to stop: the levels ended, or time is up.
+    fn halted(&self, halt: &AtomicBool) -> bool {
+        halt.load(Ordering::Relaxed) || self.late()
+    }
+
+    /// Samples arms of `full`'s modules and climbs from the promising ones
+    /// until one does the task.
+    fn look(&self, full: &Space, halt: &AtomicBool) -> Option<Arm> {
+        let modules = full.modules();
         let spaces = self.scout_spaces(modules);
-        let full =
-            Space::new(self.catalog.clone(), modules, self.req.types.as_deref(), self.req.joints.clone()).ok()?;
-        if spaces.is_empty() {
-            return None;
-        }
-        progress(Progress::Scout { modules, samples: SAMPLES });
         // Climb from the best arm of each batch that gets every target
         // within the limits on average, until one does the task.
         let mut climbs = 0;
         for start in (0..SAMPLES).step_by(BATCH) {
-            if self.late() || climbs == CLIMBS {
+            if self.halted(halt) || climbs == CLIMBS || spaces.is_empty() {
                 break;
             }
             // The richer joint counts first, in turn with the others.
             let space = &spaces[(start / BATCH) % spaces.len()];
             let batch: Vec<Option<Graded>> =
-                (start..start + BATCH).into_par_iter().map(|i| self.sample(space, modules, i)).collect();
+                (start..start + BATCH).into_par_iter().map(|i| self.sample(space, i, halt)).collect();
             let Some(top) = first_best(batch.into_iter().flatten().collect()) else { continue };
             if top.found.is_none() && top.grade < 2 * self.targets_len() {
                 continue;
             }
             climbs += 1;
-            if let Some(arm) = self.climb(&full, top).arm() {
+            if let Some(arm) = self.climb(full, top, halt).arm() {
                 return Some(arm);
             }
         }
@@ -141,16 +158,19 @@ impl Design {
         out
     }
 
-    /// Sample `i` of the look at `modules`: one random descent and its
-    /// arm, graded.
-    fn sample(&self, space: &Space, modules: usize, i: usize) -> Option<Graded> {
-        let stream = (modules * SAMPLES + i) as u64 + 1;
+    /// Sample `i` of the look at `space`'s modules: one random descent and
+    /// its arm, graded.
+    fn sample(&self, space: &Space, i: usize, halt: &AtomicBool) -> Option<Graded> {
+        if self.halted(halt) {
+            return None;
+        }
+        let stream = (space.modules() * SAMPLES + i) as u64 + 1;
         let mut rng = SmallRng::seed_from_u64(SCOUT_SEED ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut cols = Vec::with_capacity(space.modules());
         let mut nodes = DESCENT_NODES;
         let mut walk = self.walker(space.modules());
         self.descend(space, &mut cols, &mut rng, &mut nodes, &mut walk)?;
-        self.grade(space, cols)
+        self.grade(space, cols, halt)
     }
 
     /// A depth-first descent in random order to the first complete arm
@@ -187,12 +207,15 @@ impl Design {
 
     /// The arm of `cols` in its canonical form in `space`, graded at
     /// every target (None when it is not realisable there).
-    fn grade(&self, space: &Space, cols: Vec<ModuleRef>) -> Option<Graded> {
+    fn grade(&self, space: &Space, cols: Vec<ModuleRef>, halt: &AtomicBool) -> Option<Graded> {
+        if self.halted(halt) {
+            return None;
+        }
         let (scheme, geometry) = space.canonical(&cols)?;
         let cols = scheme.modules.clone();
         let a = match Chain::build(&self.catalog, &scheme) {
             Ok(chain) if self.may_reach_chain(&chain, 0) && self.may_orient(&chain) => {
-                self.assess(&scheme, &chain, &geometry, true)
+                self.assess(&scheme, &chain, &geometry, Some(halt))
             }
             _ => Assessment::default(),
         };
@@ -202,9 +225,9 @@ impl Design {
     /// Hill climbing in `space` from `arm`: each step takes the best arm
     /// that differs in one column (type, place or orientation), while the
     /// grade rises, until the arm does the task.
-    fn climb(&self, space: &Space, mut arm: Graded) -> Graded {
+    fn climb(&self, space: &Space, mut arm: Graded, halt: &AtomicBool) -> Graded {
         for _ in 0..STEPS {
-            if arm.found.is_some() || self.late() {
+            if arm.found.is_some() || self.halted(halt) {
                 break;
             }
             let mut next: Vec<Vec<ModuleRef>> = Vec::new();
@@ -217,7 +240,10 @@ impl Design {
                     }
                 }
             }
-            let graded: Vec<Option<Graded>> = next.into_par_iter().map(|n| self.grade(space, n)).collect();
+            let graded: Vec<Option<Graded>> = next.into_par_iter().map(|n| self.grade(space, n, halt)).collect();
+            if self.halted(halt) {
+                break;
+            }
             match first_best(graded.into_iter().flatten().collect()) {
                 Some(b) if b.grade > arm.grade => arm = b,
                 _ => break,
@@ -228,22 +254,22 @@ impl Design {
 
     /// An arm of one module fewer that does the task: `arm` less one of
     /// its modules (in canonical form), the best of those climbed.
-    fn shrink(&self, arm: &Arm) -> Option<Arm> {
+    fn shrink(&self, arm: &Arm, halt: &AtomicBool) -> Option<Arm> {
         let n = arm.cols.len();
-        if n < 2 || self.late() {
+        if n < 2 || self.halted(halt) {
             return None;
         }
-        let space = Space::new(self.catalog.clone(), n - 1, self.req.types.as_deref(), self.req.joints.clone()).ok()?;
+        let space = self.spaces[n - 2].as_ref()?;
         let less: Vec<Option<Graded>> = (0..n)
             .into_par_iter()
             .map(|k| {
                 let mut c = arm.cols.clone();
                 c.remove(k);
-                self.grade(&space, c)
+                self.grade(space, c, halt)
             })
             .collect();
         let top = first_best(less.into_iter().flatten().collect())?;
-        self.climb(&space, top).arm()
+        self.climb(space, top, halt).arm()
     }
 }
 

@@ -18,6 +18,7 @@
 //! results are ranked by a total order, so the output does not depend on
 //! the threads.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use nalgebra::Vector3;
@@ -47,6 +48,59 @@ const IK_ITERATIONS: usize = 160;
 /// Further starts (at random joints) when a solution collides or
 /// overloads.
 const RETRIES: u64 = 8;
+
+/// What the scout sends the caller's thread.
+pub(super) enum News {
+    Look { modules: usize, samples: usize },
+    Found(Found),
+}
+
+/// The caller's progress, the best arm shown to it, and the scout's news.
+struct Reporter<F> {
+    progress: F,
+    shown: Option<Found>,
+    /// Every arm the scout found, in its order.
+    scouted: Vec<Found>,
+    rx: std::sync::mpsc::Receiver<News>,
+}
+
+impl<F: FnMut(Progress<'_>)> Reporter<F> {
+    /// The scout's news so far, told.
+    fn news(&mut self) {
+        let all: Vec<News> = self.rx.try_iter().collect();
+        for n in all {
+            match n {
+                News::Look { modules, samples } => (self.progress)(Progress::Scout { modules, samples }),
+                News::Found(f) => {
+                    self.best(&f);
+                    self.scouted.push(f);
+                }
+            }
+        }
+    }
+
+    /// `f` as news when it ranks before what was shown.
+    fn best(&mut self, f: &Found) {
+        if self.shown.as_ref().is_none_or(|s| f.rank(s).is_lt()) {
+            (self.progress)(Progress::Best(f));
+            self.shown = Some(f.clone());
+        }
+    }
+
+    /// The scout's arms until it has ended, untold: the search is over.
+    fn drain(&mut self) {
+        for n in self.rx.iter() {
+            if let News::Found(f) = n {
+                self.scouted.push(f);
+            }
+        }
+    }
+
+    fn say(&mut self, p: Progress<'_>) {
+        self.news();
+        (self.progress)(p);
+    }
+}
 
 /// What the search reports while it runs (on the caller's thread).
 #[derive(Debug, Clone)]
@@ -89,7 +143,7 @@ pub struct Design {
     pub(super) req: Request,
     /// Per level 1..=N: its space, or None when no arm of that many
     /// modules has a joint count asked for.
-    spaces: Vec<Option<Space>>,
+    pub(super) spaces: Vec<Option<Space>>,
     targets: Vec<Iso>,
     /// The farthest target from the world origin (mm).
     far: f64,
@@ -150,14 +204,43 @@ impl Design {
         self.catalog.modules.iter().any(|m| m.joint.as_ref().is_some_and(|j| j.rated_effort.is_some()))
     }
 
-    /// Runs the search, reporting to `progress`: the scout first when the
-    /// request asks for it (one unsharded search), then the exact levels.
-    pub fn run(&self, mut progress: impl FnMut(Progress<'_>)) -> Outcome {
+    /// Runs the search, reporting to `progress` (on this thread): the exact
+    /// levels, and beside them, when the request asks for it (one unsharded
+    /// search), the scout on a thread of its own. The scout stops when the
+    /// levels end; its arms are news only when they rank before what was
+    /// shown, and they join the result only when the time limit stopped the
+    /// levels.
+    pub fn run(&self, progress: impl FnMut(Progress<'_>)) -> Outcome {
+        let halt = AtomicBool::new(false);
+        let (tx, rx) = std::sync::mpsc::channel::<News>();
+        std::thread::scope(|s| {
+            // The scout's own one-thread pool: in the levels' pool its
+            // batches would queue ahead of theirs and hold them up.
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().ok();
+            match pool.filter(|_| self.req.scout && self.req.shard == (1, 1)) {
+                Some(pool) => {
+                    let halt = &halt;
+                    s.spawn(move || pool.install(|| self.scout(halt, &mut |n| drop(tx.send(n)))));
+                }
+                None => drop(tx),
+            }
+            let mut r = Reporter { progress, shown: None, scouted: Vec::new(), rx };
+            let mut out = self.levels(&mut r);
+            // The scout ends at its next test of the flag; what it found
+            // by then still comes in.
+            halt.store(true, Ordering::Relaxed);
+            r.drain();
+            if out.stopped.is_some() {
+                out.found.append(&mut r.scouted);
+                out.found = best(std::mem::take(&mut out.found), self.req.top);
+            }
+            out
+        })
+    }
+
+    /// The exact levels, reporting to `r`.
+    fn levels(&self, r: &mut Reporter<impl FnMut(Progress<'_>)>) -> Outcome {
         let mut out = Outcome::default();
-        let scouted = if self.req.scout && self.req.shard == (1, 1) { self.scout(&mut progress) } else { None };
-        // The best arm shown so far: a level's arm is news only when it
-        // ranks before it.
-        let mut shown = scouted.clone();
         let mut found: Vec<Found> = Vec::new();
         let (k, n) = self.req.shard;
         'levels: for (level, space) in self.spaces.iter().enumerate() {
@@ -169,7 +252,7 @@ impl Design {
                 out.candidates += stats.candidates;
             }
             let roots = shard(&all, k, n);
-            progress(Progress::Level { modules, subtrees: roots.len() });
+            r.say(Progress::Level { modules, subtrees: roots.len() });
             let batch = (rayon::current_num_threads() * 4).max(1);
             let mut done = 0;
             for chunk in roots.chunks(batch) {
@@ -184,12 +267,9 @@ impl Design {
                 done += chunk.len();
                 found = best(found, self.req.top);
                 if let Some(b) = found.first() {
-                    if shown.as_ref().is_none_or(|s| b.rank(s).is_lt()) {
-                        shown = Some(b.clone());
-                        progress(Progress::Best(b));
-                    }
+                    r.best(b);
                 }
-                progress(Progress::Done(done));
+                r.say(Progress::Done(done));
                 if self.late() {
                     out.stopped = Some(modules);
                     break 'levels;
@@ -198,10 +278,6 @@ impl Design {
             if found.len() >= self.req.top {
                 break;
             }
-        }
-        if out.stopped.is_some() {
-            found.extend(scouted);
-            found = best(found, self.req.top);
         }
         out.found = found;
         out
@@ -269,13 +345,20 @@ impl Design {
 
     /// [`Design::evaluate`] with the scheme's chain built.
     fn evaluate_chain(&self, scheme: &Scheme, chain: &Chain, geometry: &Arc<Geometry>) -> Option<Found> {
-        self.assess(scheme, chain, geometry, false).found
+        self.assess(scheme, chain, geometry, None).found
     }
 
     /// How far the arm gets at each target, every start tried in turn:
-    /// the exact search's test (`all` false: it stops at the first target
-    /// not held) and the scout's grade (`all` true: every target graded).
-    pub(super) fn assess(&self, scheme: &Scheme, chain: &Chain, geometry: &Arc<Geometry>, all: bool) -> Assessment {
+    /// the exact search's test (`halt` None: it stops at the first target
+    /// not held) and the scout's grade (every target graded, until `halt`).
+    /// Past the time limit it stops with nothing found.
+    pub(super) fn assess(
+        &self,
+        scheme: &Scheme,
+        chain: &Chain,
+        geometry: &Arc<Geometry>,
+        halt: Option<&AtomicBool>,
+    ) -> Assessment {
         let mut out = Assessment::default();
         let n = chain.dof();
         if n == 0 {
@@ -299,6 +382,9 @@ impl Design {
         let mut cycle = 0.0;
         let mut solutions = Vec::with_capacity(self.targets.len());
         for (k, target) in self.targets.iter().enumerate() {
+            if self.late() || halt.is_some_and(|h| h.load(Ordering::Relaxed)) {
+                return Assessment::default();
+            }
             let mut grade = Grade::Unreached;
             // Each target its own stream of starts, so the answer does not
             // depend on the thread or on what was solved before.
@@ -343,7 +429,7 @@ impl Design {
             }
             out.grade += grade as u32;
             if grade != Grade::Held {
-                if !all {
+                if halt.is_none() {
                     return out;
                 }
                 continue;
@@ -443,6 +529,9 @@ impl Visit for Walk<'_> {
 
     fn scheme(&mut self, scheme: Scheme, geometry: Arc<Geometry>) {
         let d = self.d();
+        if d.late() {
+            return;
+        }
         // One chain for every test of the arm (an arm that does not build
         // is cut, as a prefix that does not is).
         let Some(chain) = Chain::build(&d.catalog, &scheme).ok().filter(|c| d.may_reach_chain(c, 0)) else {

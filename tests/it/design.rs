@@ -387,11 +387,11 @@ fn a_payload_shrinks_the_reach_map_and_poses_over_rated_drop_out() {
 }
 
 #[test]
-fn the_scout_shows_early_an_arm_the_exact_search_accepts_and_changes_no_result() {
-    // The r3 targets (rotation, extension, crossed rotation): with the
-    // scout, a "best so far" comes before the first exact level; it is a
-    // canonical arm of the space that the exact search's own test
-    // accepts as it is; and the result is the same without the scout.
+fn the_scout_finds_arms_the_exact_search_accepts_and_changes_no_result() {
+    // The r3 targets (rotation, extension, crossed rotation): the scout's
+    // arms are canonical arms of the space that the exact search's own
+    // test accepts as they are, the same on one thread as on two; and the
+    // search's result is the same with the scout beside it as without.
     let dir = tempfile::tempdir().unwrap();
     let scheme = write(
         &dir,
@@ -413,17 +413,17 @@ fn the_scout_shows_early_an_arm_the_exact_search_accepts_and_changes_no_result()
         deadline: None,
     };
     let scouted = Design::new(default_catalog(), req(true)).unwrap();
-    let mut events = Vec::new();
-    let with = scouted.run(|p| match p {
-        modarm::design::Progress::Best(f) => events.push(Some(f.clone())),
-        modarm::design::Progress::Level { .. } => events.push(None),
-        _ => {}
-    });
-    let early = events[0].clone().expect("a best so far before the first level");
-    let space = Space::new(default_catalog(), early.modules(), Some(&[1, 2]), None).unwrap();
-    let (scheme, geometry) = space.canonical(&early.scheme().modules).expect("realisable in the space");
-    assert_eq!(scheme.name, early.name, "the scout's arm is in canonical form");
-    assert_eq!(scouted.evaluate(&scheme, &geometry).as_ref(), Some(&early));
+    let arms = scouted.scout_alone();
+    assert!(!arms.is_empty());
+    for arm in &arms {
+        let space = Space::new(default_catalog(), arm.modules(), Some(&[1, 2]), None).unwrap();
+        let (scheme, geometry) = space.canonical(&arm.scheme().modules).expect("realisable in the space");
+        assert_eq!(scheme.name, arm.name, "the scout's arm is in canonical form");
+        assert_eq!(scouted.evaluate(&scheme, &geometry).as_ref(), Some(arm));
+    }
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    assert_eq!(one.install(|| scouted.scout_alone()), arms, "the same arms on one thread");
+    let with = scouted.run(|_| {});
     let without = Design::new(default_catalog(), req(false)).unwrap().run(|_| {});
     assert_eq!(with.found, without.found);
     assert!(!with.found.is_empty() && with.stopped.is_none());
