@@ -118,7 +118,11 @@ fn pretest(a: &Posed, b: &Posed, cutoff: f64) -> Pretest {
     // (it finds the overlap itself): two boxes apart took 2.3x as long
     // with them. A point inside both still saves GJK.
     let whole = cutoff == f64::INFINITY;
-    if (!boxes || whole) && a.margin() == 0.0 && b.margin() == 0.0 && overlap_witness(a, b) {
+    let witness = (!boxes || whole) && a.margin() == 0.0 && b.margin() == 0.0;
+    // A point inside both puts every axis gap below zero, so against a
+    // cutoff of zero or more the axes go first (most pairs they see are
+    // apart) and the answer is the same either way.
+    if witness && (whole || cutoff < 0.0) && overlap_witness(a, b) {
         return Pretest::Overlap;
     }
     if whole {
@@ -127,7 +131,7 @@ fn pretest(a: &Posed, b: &Posed, cutoff: f64) -> Pretest {
     let (gap, u) = axis_gap(a, b, cutoff);
     if gap >= cutoff {
         Pretest::Apart(Separation { distance: gap, pa: a.support(&u), pb: b.support(&-u) })
-    } else if boxes && gap < -OVERLAP_PROOF {
+    } else if (boxes && gap < -OVERLAP_PROOF) || (witness && cutoff >= 0.0 && overlap_witness(a, b)) {
         Pretest::Overlap
     } else {
         Pretest::Unknown
@@ -135,14 +139,32 @@ fn pretest(a: &Posed, b: &Posed, cutoff: f64) -> Pretest {
 }
 
 /// Whether a point deep inside both shapes is at hand: the closest
-/// points of their spines (axes or centres), or the midpoint between.
-/// Most overlaps of a random pose have one; none is a proof of nothing.
+/// points of their spines (axes or centres), the midpoint between, or
+/// the middle of the stretch that lies in both of the line between those
+/// points or between the centres (where shallow overlaps are: each
+/// shape's part of the line runs from its own point to where the line
+/// leaves it; the centres' line finds an end face pressed into a side).
+/// Most overlaps of a random pose have one, and need no GJK; none is a
+/// proof of nothing.
 #[inline]
 fn overlap_witness(a: &Posed, b: &Posed) -> bool {
     let ((p0, p1), (q0, q1)) = (a.spine(), b.spine());
     let (pa, pb) = segment_segment(p0, p1, q0, q1);
     let inside = |p: &Point3<f64>| a.contains(p, OVERLAP_PROOF) && b.contains(p, OVERLAP_PROOF);
-    inside(&pa) || inside(&pb) || inside(&nalgebra::center(&pa, &pb))
+    if inside(&pa) || inside(&pb) || inside(&nalgebra::center(&pa, &pb)) {
+        return true;
+    }
+    let across = |pa: Point3<f64>, pb: Point3<f64>| {
+        let d = pb - pa;
+        let len = d.norm();
+        if len < 1e-9 {
+            return false;
+        }
+        let u = d / len;
+        let (ea, eb) = (a.exit(&pa, &u), len - b.exit(&pb, &-u));
+        eb < ea && inside(&(pa + u * (0.5 * (ea + eb))))
+    };
+    across(pa, pb) || across(a.centre(), b.centre())
 }
 
 /// The largest gap between `a` and `b` along the candidate axes (the

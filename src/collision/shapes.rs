@@ -157,6 +157,49 @@ impl Posed {
         }
     }
 
+    /// How far from `p` (a point inside) along the unit vector `u` the
+    /// shape ends: a witness search's guess, not a bound (0 for the
+    /// rounded shapes, whose overlaps GJK's margins handle).
+    #[inline]
+    pub fn exit(&self, p: &Point3<f64>, u: &Vector3<f64>) -> f64 {
+        match self {
+            Posed::Sphere { .. } | Posed::Capsule { .. } => 0.0,
+            Posed::Cylinder { a, b, r } => {
+                let d = b - a;
+                let len = d.norm();
+                if len <= 0.0 {
+                    return 0.0;
+                }
+                let axis = d / len;
+                let w = p - a;
+                let (s, c) = (w.dot(&axis), u.dot(&axis));
+                // Through an end face, or through the side: where the part
+                // of p + t u across the axis reaches the radius.
+                let ends = if c > 0.0 {
+                    (len - s) / c
+                } else if c < 0.0 {
+                    -s / c
+                } else {
+                    f64::INFINITY
+                };
+                let (wp, up) = (w - axis * s, u - axis * c);
+                let (k2, k1, k0) = (up.norm_squared(), wp.dot(&up), wp.norm_squared() - r * r);
+                let side = if k2 > 0.0 { (-k1 + (k1 * k1 - k2 * k0).max(0.0).sqrt()) / k2 } else { f64::INFINITY };
+                ends.min(side).max(0.0)
+            }
+            Posed::Box { c, rot, half } => {
+                let (local, dir) = (rot.transpose() * (p - c), rot.transpose() * u);
+                let mut t = f64::INFINITY;
+                for i in 0..3 {
+                    if dir[i] != 0.0 {
+                        t = t.min((half[i].copysign(dir[i]) - local[i]) / dir[i]);
+                    }
+                }
+                t.max(0.0)
+            }
+        }
+    }
+
     /// The segment (or point) at the middle of the shape: a capsule's or
     /// cylinder's axis, a sphere's or box's centre.
     #[inline]
