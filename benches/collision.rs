@@ -1,7 +1,7 @@
-//! Collision benches: the paper's centre check, the full self-collision
-//! check and the early-exit query of the 8-DOF example at random poses
-//! (FK included), a swept 90-degree motion of every joint, and single
-//! primitive distances.
+//! Collision benches: the paper's centre check (with FK, and alone at
+//! frames computed beforehand), the full self-collision check and the
+//! early-exit query of the 8-DOF example at random poses (FK included), a
+//! swept 90-degree motion of every joint, and single primitive distances.
 //!
 //! Measured in CPU time of the benchmark thread (from the kernel's
 //! per-thread run time), not wall time: the build machine is shared, and
@@ -61,6 +61,11 @@ fn checks(c: &mut Criterion<CpuTime>) {
     };
     c.bench_function("centre check, arm8 random poses, with FK", |b| {
         b.iter(|| black_box(m.centre_check(black_box(&poses[next()])).len()))
+    });
+    // The same poses' joint frames, computed outside the timed loop.
+    let frames: Vec<Vec<Iso>> = poses.iter().map(|q| m.frames(q)).collect();
+    c.bench_function("centre check, arm8 random poses, frames given", |b| {
+        b.iter(|| black_box(m.centre_check_at(black_box(&frames[next()])).len()))
     });
     c.bench_function("full check, arm8 random poses, with FK", |b| {
         b.iter(|| black_box(m.check(black_box(&poses[next()])).len()))

@@ -7,8 +7,8 @@
 //! contiguous loop. The check at a pose (most poses are clear) first
 //! screens every pair at once in single precision, four centres to a
 //! SIMD lane group and two groups to a tile, with the minimum widened far
-//! beyond the rounding error; only a screen that finds something goes on
-//! to the exact pairs.
+//! beyond the rounding error; only the pairs the screen flags are posed
+//! and measured exactly (a flagged pose has a pair or two, of some 150).
 //! Pairs proved never to come below the minimum (see `apart`) are not
 //! screened at all.
 
@@ -17,7 +17,7 @@ use nalgebra::Point3;
 use crate::kinematics::Iso;
 use wide::{f32x4, CmpLt};
 
-use super::model::Checker;
+use super::model::{Checker, Geometry};
 use super::report::{Check, Contact, Member, Other};
 
 /// Centres per screening block.
@@ -52,24 +52,31 @@ pub(crate) struct Centres {
 }
 
 /// A checker's posed centres: world coordinates structure-of-arrays
-/// (exact), and single-precision blocks of four for the screen.
+/// (exact, for sweeps and listings), single-precision blocks of four for
+/// the screen, and the pairs the screen flagged.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PosedCentres {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
     blocks: Vec<Block>,
+    /// Per block its four turns (see `Tile`), made once per pose.
+    turned: Vec<[Block; LANES]>,
+    flagged: Vec<(usize, usize)>,
 }
 
 /// Two blocks `a <= b` screened against each other: the 16 pairs are
 /// four turns of b's lanes against a's, lane l of turn r pairing centre
 /// `4a + l` with `4b + (l + r) % 4`. `limits[r]`: the squared limits of
-/// turn r's lanes, 0 where the pair is not checked.
+/// turn r's lanes, 0 where the pair is not checked; `turns[..active]`:
+/// the turns with a lane checked.
 #[derive(Debug, Clone, Copy)]
 struct Tile {
     a: usize,
     b: usize,
     limits: [f32x4; LANES],
+    turns: [usize; LANES],
+    active: usize,
 }
 
 /// Four centres in single precision, aligned for SIMD loads.
@@ -116,10 +123,10 @@ fn first_in_tile(diagonal: bool, r: usize, l: usize) -> bool {
     !diagonal || r == 1 || (r == 2 && l < 2)
 }
 
-/// Lanes moved down by one, the first to the end.
+/// Lanes moved down by `r`, the first ones to the end.
 #[inline]
-fn turn(v: [f32; LANES]) -> [f32; LANES] {
-    [v[1], v[2], v[3], v[0]]
+fn turn(v: [f32; LANES], r: usize) -> [f32; LANES] {
+    [v[r % LANES], v[(r + 1) % LANES], v[(r + 2) % LANES], v[(r + 3) % LANES]]
 }
 
 impl Centres {
@@ -193,8 +200,14 @@ impl Centres {
                         }
                     }
                 }
-                if limits.iter().flatten().any(|&v| v > 0.0) {
-                    tiles.push(Tile { a, b, limits: limits.map(f32x4::new) });
+                let mut turns = [0; LANES];
+                let mut active = 0;
+                for r in (0..LANES).filter(|&r| limits[r].iter().any(|&v| v > 0.0)) {
+                    turns[active] = r;
+                    active += 1;
+                }
+                if active > 0 {
+                    tiles.push(Tile { a, b, limits: limits.map(f32x4::new), turns, active });
                 }
             }
         }
@@ -217,7 +230,14 @@ impl Centres {
     /// Buffers to pose these centres into.
     pub(crate) fn posed(&self) -> PosedCentres {
         let n = self.len();
-        PosedCentres { x: vec![0.0; n], y: vec![0.0; n], z: vec![0.0; n], blocks: self.blocks.clone() }
+        PosedCentres {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+            blocks: self.blocks.clone(),
+            turned: self.blocks.iter().map(|b| [*b; LANES]).collect(),
+            flagged: Vec::with_capacity(self.pairs.len()),
+        }
     }
 
     /// Poses the carried centres for the screen into `blocks`, for joint
@@ -241,39 +261,43 @@ impl Centres {
         }
     }
 
-    /// The screen at the posed centres: whether some checked pair may be
-    /// closer than the minimum (never false when one is).
+    /// The screen at the posed centres: every checked pair (i < j) that
+    /// may be closer than the minimum, into `flagged` in tile order (never
+    /// missing one that is). `turned` is scratch, one entry per block.
     #[inline]
-    fn may_be_below(&self, blocks: &[Block]) -> bool {
-        let mut hits = f32x4::ZERO;
-        for t in &self.tiles {
-            let (a, b) = (&blocks[t.a], &blocks[t.b]);
-            let (ax, ay, az) = (f32x4::new(a.x), f32x4::new(a.y), f32x4::new(a.z));
-            let (mut bx, mut by, mut bz) = (b.x, b.y, b.z);
-            for lim in &t.limits {
-                let (dx, dy, dz) = (f32x4::new(bx) - ax, f32x4::new(by) - ay, f32x4::new(bz) - az);
-                hits |= (dx * dx + dy * dy + dz * dz).cmp_lt(*lim);
-                (bx, by, bz) = (turn(bx), turn(by), turn(bz));
+    fn screen(&self, blocks: &[Block], turned: &mut [[Block; LANES]], flagged: &mut Vec<(usize, usize)>) {
+        flagged.clear();
+        // Each block's turns once, not once per tile.
+        for (b, t) in blocks.iter().zip(turned.iter_mut()) {
+            for (r, t) in t.iter_mut().enumerate() {
+                *t = Block { x: turn(b.x, r), y: turn(b.y, r), z: turn(b.z, r) };
             }
         }
-        hits.any()
-    }
-
-    /// How many checked pairs with centre `i` at `at` are closer than
-    /// `sqrt(min2)`.
-    #[inline]
-    fn count_below(&self, at: &PosedCentres, i: usize, min2: f64) -> usize {
-        let (px, py, pz) = (at.x[i], at.y[i], at.z[i]);
-        let s = self.start[i];
-        let n = at.x.len();
-        // Equal-length slices: no bounds checks, so the loop vectorises.
-        let (xs, ys, zs) = (&at.x[s..n], &at.y[s..n], &at.z[s..n]);
-        let mut count = 0u64;
-        for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
-            let (dx, dy, dz) = (x - px, y - py, z - pz);
-            count += u64::from(dx * dx + dy * dy + dz * dz < min2);
+        for t in &self.tiles {
+            let a = &blocks[t.a];
+            let (ax, ay, az) = (f32x4::new(a.x), f32x4::new(a.y), f32x4::new(a.z));
+            let near = |r: usize| {
+                let b = &turned[t.b][r];
+                let (dx, dy, dz) = (f32x4::new(b.x) - ax, f32x4::new(b.y) - ay, f32x4::new(b.z) - az);
+                (dx * dx + dy * dy + dz * dz).cmp_lt(t.limits[r])
+            };
+            let mut any = f32x4::ZERO;
+            for &r in &t.turns[..t.active] {
+                any |= near(r);
+            }
+            // Almost always no lane: one branch per tile the predictor
+            // learns, and the lanes found again only when there is one.
+            if any.move_mask() != 0 {
+                for &r in &t.turns[..t.active] {
+                    let mut lanes = near(r).move_mask();
+                    while lanes != 0 {
+                        let (i, j) = tile_pair(t.a, t.b, r, lanes.trailing_zeros() as usize);
+                        flagged.push((i.min(j), i.max(j)));
+                        lanes &= lanes - 1;
+                    }
+                }
+            }
         }
-        count as usize
     }
 }
 
@@ -287,28 +311,19 @@ impl Checker {
         &self.contacts
     }
 
+    /// [`Checker::centre_check`] at joint frames already computed (see
+    /// [`Checker::frames`]): the check without FK.
+    pub fn centre_check_at(&mut self, frames: &[Iso]) -> &[Contact] {
+        assert_eq!(frames.len(), self.joint.len(), "one frame per joint and the world");
+        self.contacts.clear();
+        self.geo.centre_contacts(frames, &mut self.centre_at, Some(&mut self.contacts));
+        &self.contacts
+    }
+
     /// Whether the centre check passes for the frames of the last FK
     /// (cheapest possible test; no contacts recorded).
     pub fn centres_clear(&mut self) -> bool {
-        let min2 = self.min_centre_distance * self.min_centre_distance;
-        if !self.screen() {
-            return true;
-        }
-        self.pose_centres();
-        let (c, at) = (&self.centres, &self.centre_at);
-        (0..c.len()).all(|i| c.count_below(at, i, min2) == 0 || self.only_allowed_below(i, min2))
-    }
-
-    fn only_allowed_below(&self, i: usize, min2: f64) -> bool {
-        let c = &self.centres;
-        (c.start[i]..c.len()).all(|j| self.centre_d2(i, j) >= min2 || c.allowed.contains(&(i, j)))
-    }
-
-    #[inline]
-    fn centre_d2(&self, i: usize, j: usize) -> f64 {
-        let c = &self.centre_at;
-        let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
-        dx * dx + dy * dy + dz * dz
+        !self.geo.centre_contacts(&self.joint, &mut self.centre_at, None)
     }
 
     /// World positions of the centres for the current frames.
@@ -320,44 +335,63 @@ impl Checker {
         }
     }
 
-    /// The screen at the current frames: whether some checked pair may
-    /// be closer than the minimum (never false when one is).
-    #[inline]
-    fn screen(&mut self) -> bool {
-        let c = &self.geo.centres;
-        c.screen_centres(&self.joint, &mut self.centre_at.blocks);
-        c.may_be_below(&self.centre_at.blocks)
-    }
-
-    /// World position of centre `k`, exact once `pose_centres` ran: for
-    /// a contact just found, or in listings (a clean screen poses none).
-    pub(crate) fn centre_point(&self, k: usize) -> [f64; 3] {
-        [self.centre_at.x[k], self.centre_at.y[k], self.centre_at.z[k]]
-    }
-
     /// Appends the centre contacts for the current frames.
     pub(crate) fn centre_contacts(&mut self) {
-        let min2 = self.min_centre_distance * self.min_centre_distance;
-        if !self.screen() {
-            return;
-        }
-        self.pose_centres();
-        let n = self.geo.centres.len();
-        for i in 0..n {
-            if self.geo.centres.count_below(&self.centre_at, i, min2) == 0 {
-                continue;
-            }
-            for j in self.geo.centres.start[i]..n {
-                let d2 = self.centre_d2(i, j);
-                if d2 < min2 && !self.geo.centres.allowed.contains(&(i, j)) {
-                    let c = self.centre_contact(i, j, d2.sqrt());
-                    self.contacts.push(c);
+        self.geo.centre_contacts(&self.joint, &mut self.centre_at, Some(&mut self.contacts));
+    }
+
+    /// Every checked centre pair with its distance (for listings), once
+    /// `pose_centres` ran.
+    pub(crate) fn all_centre_distances(&self, out: &mut Vec<Contact>) {
+        let (c, at) = (&self.centres, &self.centre_at);
+        let point = |k: usize| [at.x[k], at.y[k], at.z[k]];
+        for i in 0..c.len() {
+            for j in c.start[i]..c.len() {
+                if !c.allowed.contains(&(i, j)) {
+                    let (pi, pj) = (point(i), point(j));
+                    out.push(self.centre_contact(i, j, [pi, pj], distance2(pi, pj).sqrt()));
                 }
             }
         }
     }
+}
 
-    pub(crate) fn centre_contact(&self, i: usize, j: usize, distance: f64) -> Contact {
+impl Geometry {
+    /// The centre pairs closer than the minimum at joint frames `joint`:
+    /// screened, then only the flagged pairs posed and measured exactly.
+    /// Appends them to `out` in pair order (i, then j) when given, else
+    /// stops at the first; returns whether there is one.
+    fn centre_contacts(&self, joint: &[Iso], at: &mut PosedCentres, mut out: Option<&mut Vec<Contact>>) -> bool {
+        let c = &self.centres;
+        c.screen_centres(joint, &mut at.blocks);
+        c.screen(&at.blocks, &mut at.turned, &mut at.flagged);
+        if at.flagged.is_empty() {
+            return false;
+        }
+        at.flagged.sort_unstable();
+        let min2 = self.min_centre_distance * self.min_centre_distance;
+        let point = |k: usize| {
+            let (anchor, local) = &self.centre_local[k];
+            let p = joint[*anchor] * local;
+            [p.x, p.y, p.z]
+        };
+        let mut found = false;
+        for &(i, j) in &at.flagged {
+            let (pi, pj) = (point(i), point(j));
+            let d2 = distance2(pi, pj);
+            if d2 < min2 {
+                found = true;
+                match out.as_deref_mut() {
+                    Some(out) => out.push(self.centre_contact(i, j, [pi, pj], d2.sqrt())),
+                    None => return true,
+                }
+            }
+        }
+        found
+    }
+
+    /// The contact of centres `i` and `j` at world points `points`.
+    fn centre_contact(&self, i: usize, j: usize, points: [[f64; 3]; 2], distance: f64) -> Contact {
         let (ci, cj) = (&self.chain.centres[i], &self.chain.centres[j]);
         let member = |module: usize, item: usize| Member { module, type_id: self.chain.modules[module].type_id, item };
         Contact {
@@ -365,21 +399,16 @@ impl Checker {
             a: member(ci.module, i),
             b: Other::Module(member(cj.module, j)),
             distance,
-            points: [self.centre_point(i), self.centre_point(j)],
+            points,
         }
     }
+}
 
-    /// Every checked centre pair with its distance (for listings).
-    pub(crate) fn all_centre_distances(&self, out: &mut Vec<Contact>) {
-        let c = &self.centres;
-        for i in 0..c.len() {
-            for j in c.start[i]..c.len() {
-                if !c.allowed.contains(&(i, j)) {
-                    out.push(self.centre_contact(i, j, self.centre_d2(i, j).sqrt()));
-                }
-            }
-        }
-    }
+/// Squared distance of two points.
+#[inline]
+fn distance2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (dx, dy, dz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    dx * dx + dy * dy + dz * dz
 }
 
 #[cfg(test)]
@@ -404,7 +433,8 @@ mod tests {
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, min, far + 500.0);
         let mut at = c.posed();
         c.screen_centres(&[Iso::identity(), f1, f2], &mut at.blocks);
-        c.may_be_below(&at.blocks)
+        c.screen(&at.blocks, &mut at.turned, &mut at.flagged);
+        !at.flagged.is_empty()
     }
 
     #[test]
@@ -452,11 +482,15 @@ mod tests {
         let (a, b) = (Point3::new(0.0, 0.0, 0.0), Point3::new(10.0, 0.0, 0.0));
         let local = [(0, a), (0, b)];
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| true, 70.0, 100.0);
+        let mut at = c.posed();
         assert!(c.tiles.is_empty() && c.pairs.is_empty());
-        assert!(!c.may_be_below(&c.blocks));
+        c.screen(&c.blocks, &mut at.turned, &mut at.flagged);
+        assert!(at.flagged.is_empty());
         let c = Centres::new(&[0, 2], &local, &[], &|_, _| false, 70.0, 100.0);
+        let mut at = c.posed();
         assert_eq!((c.tiles.len(), c.pairs.as_slice()), (1, &[(0, 1)][..]));
-        assert!(c.may_be_below(&c.blocks));
+        c.screen(&c.blocks, &mut at.turned, &mut at.flagged);
+        assert_eq!(at.flagged, [(0, 1)]);
     }
 
     #[test]

@@ -85,8 +85,10 @@ pub struct Geometry {
     /// are proved apart over every configuration (see `apart`).
     pub(crate) near_pairs: Vec<(usize, usize)>,
     /// Per near pair: the distance between the group centres below which
-    /// the bounding spheres come within the clearance.
+    /// the bounding spheres come within the clearance, and its square
+    /// (what a check compares with).
     pub(crate) near_reach: Vec<f64>,
+    near_reach2: Vec<f64>,
     /// The paper's check: which centre pairs count, and the screen's tiles.
     pub(crate) centres: super::centre::Centres,
     /// Groups checked against the floor (the base stands on it).
@@ -125,6 +127,9 @@ pub struct Checker {
     pub(crate) posed_gen: Vec<u32>,
     pub(crate) generation: u32,
     pub(crate) contacts: Vec<Contact>,
+    /// The near pairs (indices) whose group spheres come within the
+    /// clearance at the current pose.
+    close: Vec<usize>,
     /// The centres posed: exact (f64) and for the screen (f32 blocks).
     pub(crate) centre_at: super::centre::PosedCentres,
     pub(crate) sweep_pref: Vec<f64>,
@@ -289,6 +294,7 @@ impl Geometry {
             bodies,
             groups,
             group_pairs,
+            near_reach2: near_reach.iter().map(|r| r * r).collect(),
             near_reach,
             near_pairs,
             centres,
@@ -353,6 +359,7 @@ impl Checker {
             posed_gen: vec![0; n],
             generation: 0,
             contacts: Vec::with_capacity(16),
+            close: vec![0; g.near_pairs.len()],
             centre_at: g.centres.posed(),
             geo: geometry,
         }
@@ -384,6 +391,15 @@ impl Checker {
     pub fn collides(&mut self, q: &[f64]) -> bool {
         self.fk(q);
         self.scan(Scan::First)
+    }
+
+    /// The joint frames the checks pose from at `q` (rad / mm): `[0]` the
+    /// world, `[k + 1]` joint k's frame after its motion. For checks at
+    /// frames computed apart ([`Checker::centre_check_at`]).
+    pub fn frames(&self, q: &[f64]) -> Vec<Iso> {
+        let mut out = vec![Iso::identity(); self.joint.len()];
+        joint_frames(&self.geo.chain, q, &mut out);
+        out
     }
 
     /// The joint frames for `q` (rad / mm), nothing else.
@@ -456,19 +472,18 @@ impl Checker {
         self.begin();
         match scan {
             Scan::All => self.centre_contacts(),
+            // The floor before the pairs: it is a few height tests, and
+            // random poses often end below it.
             Scan::First => {
-                if !self.centres_clear() {
+                if !self.centres_clear() || self.floor(scan) {
                     return true;
                 }
             }
         }
+        let close = self.close_pairs();
         let clearance = self.geo.clearance;
-        for p in 0..self.geo.near_pairs.len() {
-            let ((ga, gb), reach) = (self.geo.near_pairs[p], self.geo.near_reach[p]);
-            // Squared: most pairs are clear and need no square root.
-            if (self.group_c[gb] - self.group_c[ga]).norm_squared() >= reach * reach {
-                continue;
-            }
+        for k in 0..close {
+            let (ga, gb) = self.geo.near_pairs[self.close[k]];
             let (ra, rb) = self.pose_pair_centres(ga, gb);
             for ba in ra {
                 for bb in rb.clone() {
@@ -478,16 +493,8 @@ impl Checker {
                 }
             }
         }
-        for i in 0..self.geo.floor_groups.len() {
-            let g = self.geo.floor_groups[i];
-            if self.group_c[g].z - self.geo.groups[g].bound.1 >= -FLOOR_TOLERANCE {
-                continue;
-            }
-            for b in self.geo.groups[g].bodies.clone() {
-                if self.floor_body(b, scan) && scan == Scan::First {
-                    return true;
-                }
-            }
+        if scan == Scan::All {
+            self.floor(scan);
         }
         for o in 0..self.geo.obstacles.len() {
             let (oc, or) = self.geo.obstacles[o].bound;
@@ -504,6 +511,38 @@ impl Checker {
             }
         }
         !self.contacts.is_empty()
+    }
+
+    /// The bodies below the floor (recorded for `Scan::All`; for
+    /// `Scan::First` whether there is one).
+    fn floor(&mut self, scan: Scan) -> bool {
+        for i in 0..self.geo.floor_groups.len() {
+            let g = self.geo.floor_groups[i];
+            if self.group_c[g].z - self.geo.groups[g].bound.1 >= -FLOOR_TOLERANCE {
+                continue;
+            }
+            for b in self.geo.groups[g].bodies.clone() {
+                if self.floor_body(b, scan) && scan == Scan::First {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The near pairs whose group spheres come within the clearance at the
+    /// current pose, into `close[..n]`; returns n. A loop of its own, with
+    /// no branch: it runs over every pair (a hundred on arm8), and few
+    /// pass.
+    fn close_pairs(&mut self) -> usize {
+        let (c, reach2, close) = (&self.group_c, &self.geo.near_reach2, &mut self.close);
+        let mut n = 0;
+        for (p, (&(ga, gb), &r2)) in self.geo.near_pairs.iter().zip(reach2).enumerate() {
+            // Squared: most pairs are clear and need no square root.
+            close[n] = p;
+            n += usize::from((c[gb] - c[ga]).norm_squared() < r2);
+        }
+        n
     }
 
     /// Whether bodies `ba` and `bb` collide (recorded for `Scan::All`).

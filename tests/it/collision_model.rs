@@ -301,6 +301,9 @@ fn the_centre_check_agrees_with_brute_force_at_random_poses() {
                     }
                 }
                 let got = m.centre_check(&q).to_vec();
+                // The same check at frames computed apart.
+                let frames = m.frames(&q);
+                assert_eq!(m.centre_check_at(&frames), &got[..], "{file} min {min:?} at {q:?}");
                 assert_eq!(got.len(), expect.len(), "{file} min {min:?} at {q:?}: {got:?} vs {expect:?}");
                 for (c, (i, j, d)) in got.iter().zip(&expect) {
                     let Other::Module(b) = c.b else { panic!("a centre pair") };
