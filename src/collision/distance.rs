@@ -120,18 +120,22 @@ fn pretest(a: &Posed, b: &Posed, cutoff: f64) -> Pretest {
     let whole = cutoff == f64::INFINITY;
     let witness = (!boxes || whole) && a.margin() == 0.0 && b.margin() == 0.0;
     // A point inside both puts every axis gap below zero, so against a
-    // cutoff of zero or more the axes go first (most pairs they see are
-    // apart) and the answer is the same either way.
-    if witness && (whole || cutoff < 0.0) && overlap_witness(a, b) {
+    // cutoff of zero or more the answer is the same in any order: the
+    // centre line first (it ends most pairs, which are apart), then the
+    // spine points (deep overlaps), the other axes, the lines' stretches.
+    let interleave = witness && !whole && cutoff >= 0.0;
+    if witness && !interleave && overlap_witness(a, b) {
         return Pretest::Overlap;
     }
     if whole {
         return Pretest::Unknown;
     }
-    let (gap, u) = axis_gap(a, b, cutoff);
+    let Some((gap, u)) = axis_gap(a, b, cutoff, interleave) else {
+        return Pretest::Overlap;
+    };
     if gap >= cutoff {
         Pretest::Apart(Separation { distance: gap, pa: a.support(&u), pb: b.support(&-u) })
-    } else if (boxes && gap < -OVERLAP_PROOF) || (witness && cutoff >= 0.0 && overlap_witness(a, b)) {
+    } else if (boxes && gap < -OVERLAP_PROOF) || (interleave && inside_across(a, b)) {
         Pretest::Overlap
     } else {
         Pretest::Unknown
@@ -148,12 +152,33 @@ fn pretest(a: &Posed, b: &Posed, cutoff: f64) -> Pretest {
 /// proof of nothing.
 #[inline]
 fn overlap_witness(a: &Posed, b: &Posed) -> bool {
+    inside_at_spines(a, b) || inside_across(a, b)
+}
+
+/// The closest points of the spines of `a` and `b`.
+#[inline]
+fn spine_points(a: &Posed, b: &Posed) -> (Point3<f64>, Point3<f64>) {
     let ((p0, p1), (q0, q1)) = (a.spine(), b.spine());
-    let (pa, pb) = segment_segment(p0, p1, q0, q1);
-    let inside = |p: &Point3<f64>| a.contains(p, OVERLAP_PROOF) && b.contains(p, OVERLAP_PROOF);
-    if inside(&pa) || inside(&pb) || inside(&nalgebra::center(&pa, &pb)) {
-        return true;
-    }
+    segment_segment(p0, p1, q0, q1)
+}
+
+/// Whether a point deep inside both shapes may be at `p`.
+#[inline]
+fn inside_both(a: &Posed, b: &Posed, p: &Point3<f64>) -> bool {
+    a.contains(p, OVERLAP_PROOF) && b.contains(p, OVERLAP_PROOF)
+}
+
+/// [`overlap_witness`]'s spine points and their midpoint.
+#[inline]
+fn inside_at_spines(a: &Posed, b: &Posed) -> bool {
+    let (pa, pb) = spine_points(a, b);
+    inside_both(a, b, &pa) || inside_both(a, b, &pb) || inside_both(a, b, &nalgebra::center(&pa, &pb))
+}
+
+/// [`overlap_witness`]'s stretches along the two lines.
+#[inline]
+fn inside_across(a: &Posed, b: &Posed) -> bool {
+    let (pa, pb) = spine_points(a, b);
     let across = |pa: Point3<f64>, pb: Point3<f64>| {
         let d = pb - pa;
         let len = d.norm();
@@ -162,7 +187,7 @@ fn overlap_witness(a: &Posed, b: &Posed) -> bool {
         }
         let u = d / len;
         let (ea, eb) = (a.exit(&pa, &u), len - b.exit(&pb, &-u));
-        eb < ea && inside(&(pa + u * (0.5 * (ea + eb))))
+        eb < ea && inside_both(a, b, &(pa + u * (0.5 * (ea + eb))))
     };
     across(pa, pb) || across(a.centre(), b.centre())
 }
@@ -173,7 +198,10 @@ fn overlap_witness(a: &Posed, b: &Posed) -> bool {
 /// `enough`. Any gap is a lower bound of the distance; for two boxes the
 /// candidates include the 15 SAT axes, so a largest gap below zero means
 /// they overlap.
-fn axis_gap(a: &Posed, b: &Posed, enough: f64) -> (f64, Vector3<f64>) {
+///
+/// With `spines`, after the centre line it tries the spine points of
+/// [`overlap_witness`]: None if one is inside both.
+fn axis_gap(a: &Posed, b: &Posed, enough: f64, spines: bool) -> Option<(f64, Vector3<f64>)> {
     let t = b.centre() - a.centre();
     let (wa, wb) = (Widths::of(a), Widths::of(b));
     let mut best = (f64::NEG_INFINITY, Vector3::z());
@@ -187,7 +215,10 @@ fn axis_gap(a: &Posed, b: &Posed, enough: f64) -> (f64, Vector3<f64>) {
     };
     let len = t.norm();
     if len > 1e-9 && along(t / len) {
-        return best;
+        return Some(best);
+    }
+    if spines && inside_at_spines(a, b) {
+        return None;
     }
     let mut ax = [Vector3::zeros(); 3];
     let mut bx = [Vector3::zeros(); 3];
@@ -195,7 +226,7 @@ fn axis_gap(a: &Posed, b: &Posed, enough: f64) -> (f64, Vector3<f64>) {
     let nb = b.axes(&mut bx);
     for u in ax[..na].iter().chain(&bx[..nb]) {
         if along(*u) {
-            return best;
+            return Some(best);
         }
     }
     for u in &ax[..na] {
@@ -204,11 +235,11 @@ fn axis_gap(a: &Posed, b: &Posed, enough: f64) -> (f64, Vector3<f64>) {
             let n2 = c.norm_squared();
             // Parallel axes: the other candidates cover their plane.
             if n2 > 1e-12 && along(c / n2.sqrt()) {
-                return best;
+                return Some(best);
             }
         }
     }
-    best
+    Some(best)
 }
 
 /// A lower bound of the distance between `a` and `b`, at most `rel` (a
