@@ -6,6 +6,7 @@ use crate::scheme::Scheme;
 
 use super::dynamics::{fold, MassModel};
 use super::pose::{axis_frame, face_frame, quarter_turns_z, Iso};
+use super::segment::Segment;
 
 /// Why a scheme could not be compiled (validation reports these with
 /// locations; this is the library's last line of defence).
@@ -110,6 +111,8 @@ pub struct Chain {
     /// or along its local x.
     pub(crate) segs: Vec<Iso>,
     pub(crate) kinds: Vec<JointKind>,
+    /// `segs` in the form the tool-FK pass multiplies fastest.
+    pub(crate) path: Vec<Segment>,
     /// Link inertias and SI segments for the dynamics (dynamics.rs).
     pub(crate) mass: MassModel,
 }
@@ -219,7 +222,8 @@ impl Chain {
         }
         segs.push(acc * tool);
         let mass = fold(&modules, &types, &segs, scheme.tool.payload);
-        Ok(Chain { modules, joints, tool, centres, segs, kinds, mass })
+        let path = segs.iter().map(Segment::new).collect();
+        Ok(Chain { modules, joints, tool, centres, segs, kinds, path, mass })
     }
 
     /// Number of actuated joints.
@@ -257,8 +261,9 @@ impl Chain {
     pub fn with_tool(&self, extra: &Iso) -> Chain {
         let mut c = self.clone();
         c.tool *= extra;
-        if let Some(last) = c.segs.last_mut() {
+        if let (Some(last), Some(fast)) = (c.segs.last_mut(), c.path.last_mut()) {
             *last *= extra;
+            *fast = Segment::new(last);
         }
         c
     }

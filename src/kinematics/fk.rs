@@ -7,6 +7,8 @@ use crate::catalog::{JointKind, Part};
 
 use super::chain::Chain;
 use super::pose::{post_rotate_x, post_translate_x, Iso};
+use super::segment::Running;
+use super::trig::sin_cos;
 
 /// Every module's fixed (mounting) and moving frame, and the tool frame,
 /// in world coordinates. Index 0 is the base.
@@ -39,12 +41,13 @@ impl Chain {
     #[inline]
     pub fn fk_tool(&self, q: &[f64]) -> Iso {
         debug_assert_eq!(q.len(), self.kinds.len());
-        let mut t = self.segs[0];
-        for (i, kind) in self.kinds.iter().enumerate() {
-            apply_joint(&mut t, *kind, q[i]);
-            t *= self.segs[i + 1];
+        let (first, rest) = self.path.split_first().expect("a chain has a segment");
+        let mut t = Running::start(first);
+        for ((kind, v), seg) in self.kinds.iter().zip(q).zip(rest) {
+            t.joint(*kind, *v);
+            t.then(seg);
         }
-        t
+        t.to_iso()
     }
 
     /// Every module frame and the tool frame for joint values `q`.
@@ -63,7 +66,7 @@ impl Chain {
                     let p = link.axis.translation.vector;
                     match self.joints[j].kind {
                         JointKind::Revolute => {
-                            let (s, c) = q[j].sin_cos();
+                            let (s, c) = sin_cos(q[j]);
                             post_rotate_x(&mut m, s, c);
                             m.translation.vector += fixed.rotation * p - m.rotation * p;
                         }
@@ -93,11 +96,12 @@ impl Chain {
     }
 }
 
+/// Applies joint motion `v` about / along the local x of `t` (as FK does).
 #[inline]
 fn apply_joint(t: &mut Iso, kind: JointKind, v: f64) {
     match kind {
         JointKind::Revolute => {
-            let (s, c) = v.sin_cos();
+            let (s, c) = sin_cos(v);
             post_rotate_x(t, s, c);
         }
         JointKind::Prismatic => post_translate_x(t, v),

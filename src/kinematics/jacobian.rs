@@ -15,7 +15,8 @@ use nalgebra::{Matrix6xX, Vector3, Vector6};
 use crate::catalog::JointKind;
 
 use super::chain::Chain;
-use super::pose::{post_rotate_x, post_translate_x, Iso};
+use super::pose::Iso;
+use super::segment::Running;
 
 impl Chain {
     /// Tool pose and geometric Jacobian in one pass, written into the
@@ -25,16 +26,18 @@ impl Chain {
     pub fn fk_jacobian(&self, q: &[f64], cols: &mut [Vector6<f64>]) -> Iso {
         debug_assert_eq!(q.len(), self.kinds.len());
         debug_assert_eq!(cols.len(), self.kinds.len());
-        let mut t = self.segs[0];
-        for (i, kind) in self.kinds.iter().enumerate() {
+        let (first, rest) = self.path.split_first().expect("a chain has a segment");
+        let mut t = Running::start(first);
+        for (((kind, v), seg), col) in self.kinds.iter().zip(q).zip(rest).zip(cols.iter_mut()) {
             // The axis (local x) and its point; a rotation about x or a
             // slide along x leaves both unchanged, so order does not matter.
-            let r = t.rotation.matrix();
-            let p = t.translation.vector;
-            cols[i] = Vector6::new(p.x, p.y, p.z, r[(0, 0)], r[(1, 0)], r[(2, 0)]);
-            apply_joint(&mut t, *kind, q[i]);
-            t *= self.segs[i + 1];
+            let [ax, ay, az] = t.x_axis();
+            let [px, py, pz] = t.origin;
+            *col = Vector6::new(px, py, pz, ax, ay, az);
+            t.joint(*kind, *v);
+            t.then(seg);
         }
+        let t = t.to_iso();
         let tip = t.translation.vector;
         for (c, kind) in cols.iter_mut().zip(&self.kinds) {
             let a = Vector3::new(c[3], c[4], c[5]);
@@ -60,18 +63,6 @@ impl Chain {
         let mut cols = vec![Vector6::zeros(); self.dof()];
         self.fk_jacobian(q, &mut cols);
         Matrix6xX::from_columns(&cols)
-    }
-}
-
-/// Applies joint motion `v` about / along the local x of `t` (as FK does).
-#[inline]
-pub(crate) fn apply_joint(t: &mut Iso, kind: JointKind, v: f64) {
-    match kind {
-        JointKind::Revolute => {
-            let (s, c) = v.sin_cos();
-            post_rotate_x(t, s, c);
-        }
-        JointKind::Prismatic => post_translate_x(t, v),
     }
 }
 

@@ -4,6 +4,8 @@
 
 mod chain;
 mod fk;
+mod segment;
+pub mod trig;
 pub mod pose;
 
 pub mod cartesian;

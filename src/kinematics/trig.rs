@@ -1,0 +1,120 @@
+//! Sine and cosine of a joint angle in one reduction, without branches.
+//!
+//! `f64::sin_cos` is two libm calls (a sine and a cosine, each reducing the
+//! argument on its own) and was half of the tool FK's time. Joint angles are
+//! small (within a few turns), so one Cody-Waite reduction by pi/2 and the
+//! fdlibm/musl kernels (< 1 ulp on [-pi/4, pi/4]) give both, accurate to an
+//! ulp or so, in straight-line code the CPU overlaps with the matrix
+//! products. Pure arithmetic: the same bits on every machine and thread.
+
+/// Largest |x| reduced here; beyond it (never a joint angle) and for NaN or
+/// infinity, the standard library answers.
+const MAX_REDUCED: f64 = 1.0e5;
+
+const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
+/// pi/2 as two 33-bit parts and a tail (fdlibm's `__rem_pio2`): `n * PIO2_1`
+/// and `n * PIO2_2` are exact for |n| < 2^20.
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+/// 1.5 * 2^52: adding and subtracting it rounds to the nearest integer.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `(x.sin(), x.cos())`, within an ulp or so of the standard library's.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= MAX_REDUCED {
+        kernel(x)
+    } else {
+        x.sin_cos()
+    }
+}
+
+/// [`sin_cos`] for |x| <= [`MAX_REDUCED`].
+#[inline(always)]
+fn kernel(x: f64) -> (f64, f64) {
+    // x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4, with pi/2 to 119 bits
+    // (the second round of musl's `__rem_pio2`, always taken: for |n| <
+    // 2^17 no double comes close enough to a multiple of pi/2 to need the
+    // third). n mod 4 is read off the rounding sum's low bits.
+    let big = x * FRAC_2_PI + ROUND;
+    let n = big - ROUND;
+    let r1 = x - n * PIO2_1;
+    let w2 = n * PIO2_2;
+    let r2 = r1 - w2;
+    let w = n * PIO2_2T - ((r1 - r2) - w2);
+    let y0 = r2 - w;
+    let y1 = (r2 - y0) - w;
+
+    let z = y0 * y0;
+    let zz = z * z;
+    let v = z * y0;
+    let rs = S2 + z * (S3 + z * S4) + z * zz * (S5 + z * S6);
+    let sin = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * S1);
+    let rc = z * (C1 + z * (C2 + z * C3)) + zz * zz * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_hz = 1.0 - hz;
+    let cos = one_hz + (((1.0 - one_hz) - hz) + (z * rc - y0 * y1));
+
+    // Quadrant n mod 4 from a table of (sin, cos) of n pi/2: an angle sum
+    // with one term exactly zero, not branches (random angles mispredict)
+    // nor sign bits moved through integer registers.
+    let [s0, c0] = QUADRANTS[(big.to_bits() & 3) as usize];
+    (s0 * cos + c0 * sin, c0 * cos - s0 * sin)
+}
+
+/// (sin, cos) of n pi/2 by n mod 4.
+const QUADRANTS: [[f64; 2]; 4] = [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+    /// Distance in units of the last place of `want`.
+    fn ulps(got: f64, want: f64) -> f64 {
+        if got == want {
+            0.0
+        } else {
+            (got - want).abs() / (f64::EPSILON * want.abs()).max(f64::MIN_POSITIVE)
+        }
+    }
+
+    #[test]
+    fn within_an_ulp_of_the_standard_library() {
+        let mut rng = SmallRng::seed_from_u64(5);
+        let mut xs: Vec<f64> = (0..200_000).map(|_| rng.gen_range(-20.0..20.0)).collect();
+        // The doubles nearest every multiple of pi/2 in the reduced range
+        // (the worst cancellation), and whole degrees.
+        for k in -63_700..=63_700 {
+            let m = k as f64 * std::f64::consts::FRAC_PI_2;
+            xs.extend([m, m.next_up(), m.next_down(), m.next_up().next_up(), m.next_down().next_down()]);
+        }
+        xs.extend((-720..=720).map(|d| (d as f64).to_radians()));
+        xs.extend([0.0, 1e-300, -1e-300, MAX_REDUCED, -MAX_REDUCED, 3e5, -7e8]);
+        for x in xs {
+            let (s, c) = sin_cos(x);
+            let (es, ec) = x.sin_cos();
+            assert!(ulps(s, es) <= 1.0 && ulps(c, ec) <= 1.0, "{x}: ({s}, {c}) vs ({es}, {ec})");
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(bad);
+            assert!(s.is_nan() && c.is_nan());
+        }
+    }
+}
