@@ -4,9 +4,9 @@
 
 mod chain;
 mod fk;
+pub mod pose;
 mod segment;
 pub mod trig;
-pub mod pose;
 
 pub mod cartesian;
 pub mod dynamics;

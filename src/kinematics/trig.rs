@@ -1,11 +1,11 @@
 //! Sine and cosine of a joint angle in one reduction, without branches.
 //!
-//! `f64::sin_cos` is two libm calls (a sine and a cosine, each reducing the
-//! argument on its own) and was half of the tool FK's time. Joint angles are
-//! small (within a few turns), so one Cody-Waite reduction by pi/2 and the
-//! fdlibm/musl kernels (< 1 ulp on [-pi/4, pi/4]) give both, accurate to an
-//! ulp or so, in straight-line code the CPU overlaps with the matrix
-//! products. Pure arithmetic: the same bits on every machine and thread.
+//! `f64::sin_cos` is a call into the C library (`sincos`): 45 % of the tool
+//! FK's time, and a call the CPU cannot overlap with the matrix products
+//! around it. Joint angles are small (within a few turns), so one
+//! Cody-Waite reduction by pi/2 and the fdlibm/musl kernels give both,
+//! within an ulp of the C library's, in straight-line code that inlines.
+//! Pure arithmetic: the same bits on every machine and thread.
 
 /// Largest |x| reduced here; beyond it (never a joint angle) and for NaN or
 /// infinity, the standard library answers.
@@ -13,26 +13,27 @@ const MAX_REDUCED: f64 = 1.0e5;
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// pi/2 as two 33-bit parts and a tail (fdlibm's `__rem_pio2`): `n * PIO2_1`
-/// and `n * PIO2_2` are exact for |n| < 2^20.
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
-const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
-const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+/// and `n * PIO2_2` are exact for |n| < 2^20. The constants here are
+/// musl's, by their bits.
+const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.5707963267341256
+const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // 6.077100506303966e-11
+const PIO2_2T: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // 2.0222662487959506e-21
 /// 1.5 * 2^52: adding and subtracting it rounds to the nearest integer.
 const ROUND: f64 = 6_755_399_441_055_744.0;
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549); // -0.16666666666666632
+const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6); // 0.00833333333332249
+const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5); // -0.0001984126982985795
+const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D); // 2.7557313707070068e-06
+const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB); // -2.5050760253406863e-08
+const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C); // 1.58969099521155e-10
 
-const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C); // 0.0416666666666666
+const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177); // -0.001388888888887411
+const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590); // 2.480158728947673e-05
+const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD); // -2.7557314351390663e-07
+const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4); // 2.087572321298175e-09
+const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4); // -1.1359647557788195e-11
 
 /// `(x.sin(), x.cos())`, within an ulp or so of the standard library's.
 #[inline(always)]

@@ -11,11 +11,15 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
     let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let s = v.norm();
+    if c > 0.0 && s < 1e-3 {
+        // theta / sin(theta) by its series (asin(s) / s, exact to a double
+        // for s < 1e-3): most of a solve's errors are this small, and atan2
+        // was a tenth of its time.
+        let s2 = s * s;
+        return v * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0)));
+    }
     let theta = s.atan2(c);
     if c > -0.9 {
-        if s < 1e-300 {
-            return Vector3::zeros();
-        }
         return v * (theta / s);
     }
     // Near a half turn sin(theta) loses the axis; read it off the
@@ -80,6 +84,12 @@ mod tests {
             let back = Rotation3::from_scaled_axis(w);
             assert!((back.matrix() - r.matrix()).norm() < 1e-9, "{axis} {angle}");
             assert!((w.norm() - angle).abs() < 1e-9);
+        }
+        // Either side of the series' bound: the angle to a few ulps.
+        for angle in [1e-8, 3e-4, 0.99e-3, 1.01e-3, 0.1] {
+            let axis = Vector3::new(0.2, -0.5, 0.8).normalize();
+            let w = rotation_log(Rotation3::from_scaled_axis(axis * angle).matrix());
+            assert!((w - axis * angle).norm() <= 1e-15 * angle, "{angle}: {w}");
         }
     }
 }

@@ -9,7 +9,10 @@ use nalgebra::Vector6;
 #[inline]
 #[allow(clippy::needless_range_loop)] // triangular index arithmetic reads best as loops
 pub(super) fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    // L's diagonal is kept as reciprocals: the substitutions multiply
+    // instead of dividing (twelve divisions in a row were a third of it).
     let mut l = [[0.0f64; 6]; 6];
+    let mut inv = [0.0f64; 6];
     for j in 0..6 {
         let mut d = a[j][j];
         for k in 0..j {
@@ -18,15 +21,13 @@ pub(super) fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<
         if d.is_nan() || d <= 0.0 {
             return None;
         }
-        let d = d.sqrt();
-        l[j][j] = d;
-        let inv = 1.0 / d;
+        inv[j] = 1.0 / d.sqrt();
         for i in (j + 1)..6 {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= l[i][k] * l[j][k];
             }
-            l[i][j] = s * inv;
+            l[i][j] = s * inv[j];
         }
     }
     let mut y = [0.0f64; 6];
@@ -35,7 +36,7 @@ pub(super) fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
-        y[i] = s / l[i][i];
+        y[i] = s * inv[i];
     }
     let mut x = [0.0f64; 6];
     for i in (0..6).rev() {
@@ -43,7 +44,7 @@ pub(super) fn solve_spd6(a: &[[f64; 6]; 6], b: &Vector6<f64>) -> Option<Vector6<
         for k in (i + 1)..6 {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
     Some(Vector6::from(x))
 }

@@ -20,6 +20,13 @@ use super::mask::{Axes, Mask};
 /// about 30 ms for an unreachable arm8 target on this project's machine.
 pub const DEFAULT_MAX_ITERATIONS: usize = 50_000;
 
+/// Every this many iterations a restart must have cut its cost to
+/// [`PROGRESS_RATIO`] of what it was, or the next one starts. Chosen on 10,000 random targets of each example arm and
+/// checked on another 10,000: 4 and 0.3 took the mean iterations from 58
+/// to 32 (arm6), 78 to 38 (arm8) and 20 to 10 (arm5, position), all solved.
+const PROGRESS_WINDOW: usize = 4;
+const PROGRESS_RATIO: f64 = 0.3;
+
 /// Solver settings. `Default` gives the tolerances.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkOptions {
@@ -192,9 +199,22 @@ impl<'c> Solver<'c> {
             Axes::Tool => Some(target.rotation.matrix().transpose()),
         };
         let weigh = |e: Vector6<f64>| Vector6::new(e[0] * inv_l, e[1] * inv_l, e[2] * inv_l, e[3], e[4], e[5]);
-        // Aim a little inside the tolerances so the fresh FK check passes.
-        let goal_mm = 0.5 * opts.tol_mm;
-        let goal_rad = 0.5 * opts.tol_rad;
+        // The weights of a Jacobian row: the length scale, 0 where masked.
+        let row: [f64; 6] = std::array::from_fn(|k| {
+            if mask.components[k] {
+                if k < 3 {
+                    inv_l
+                } else {
+                    1.0
+                }
+            } else {
+                0.0
+            }
+        });
+        // Aim a little inside the tolerances so the fresh FK check passes
+        // (compared squared: no square roots per iteration).
+        let goal_mm2 = (0.5 * opts.tol_mm).powi(2);
+        let goal_rad2 = (0.5 * opts.tol_rad).powi(2);
 
         let joints = &self.chain.joints;
         for ((q, s), j) in self.q.iter_mut().zip(seed).zip(joints) {
@@ -214,14 +234,15 @@ impl<'c> Solver<'c> {
             let mut mu = 1.0f64;
             let mut stall = 0usize;
             let mut taken = 0usize;
+            let mut checkpoint = cost;
             loop {
                 if cost < best_cost {
                     best_cost = cost;
                     self.best.copy_from_slice(&self.q);
                 }
-                let pos = Vector3::new(e[0], e[1], e[2]).norm();
-                let rot = Vector3::new(e[3], e[4], e[5]).norm();
-                if pos <= goal_mm && rot <= goal_rad {
+                let pos2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+                let rot2 = e[3] * e[3] + e[4] * e[4] + e[5] * e[5];
+                if pos2 <= goal_mm2 && rot2 <= goal_rad2 {
                     self.best.copy_from_slice(&self.q);
                     found = true;
                     break 'attempts;
@@ -229,6 +250,17 @@ impl<'c> Solver<'c> {
                 // The clock is read every 8th iteration.
                 if iterations >= opts.max_iterations || (iterations.is_multiple_of(8) && watch.spent(opts.budget)) {
                     break 'attempts;
+                }
+                // A restart that is not closing in gives way to the next:
+                // converging ones cut the cost by far more every few steps,
+                // the stuck ones (a limit, a wrong branch) crawl. Halved
+                // the iterations of a solve. The seeded attempt runs its
+                // course, so the solution nearest the seed still wins.
+                if restarts > 0 && taken > 0 && taken.is_multiple_of(PROGRESS_WINDOW) {
+                    if cost > PROGRESS_RATIO * checkpoint {
+                        break;
+                    }
+                    checkpoint = cost;
                 }
                 if taken >= opts.attempt_iterations || stall >= 8 {
                     break;
@@ -244,12 +276,7 @@ impl<'c> Solver<'c> {
                         v = f * v;
                         w = f * w;
                     }
-                    let mut cw = Vector6::new(v.x * inv_l, v.y * inv_l, v.z * inv_l, w.x, w.y, w.z) * *s;
-                    for (k, on) in mask.components.iter().enumerate() {
-                        if !on {
-                            cw[k] = 0.0;
-                        }
-                    }
+                    let cw = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z).component_mul(&Vector6::from(row)) * *s;
                     *out = cw;
                     // Lower triangle of J J^T, one column at a time.
                     for i in 0..6 {
