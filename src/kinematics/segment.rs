@@ -1,11 +1,6 @@
 //! The tool-FK pass in plain arrays: the running transform, the joint
 //! motions about or along its local x, and the constant segments between
-//! joints stored in the form that is cheapest to multiply by.
-//!
-//! Modules bolt together in quarter turns, so almost every constant
-//! rotation of a chain is a signed permutation of the axes: multiplying by
-//! it only relabels (and negates) columns, with no arithmetic, and the
-//! result is bit for bit the full product's.
+//! joints, multiplied in nalgebra's order so the bits are the same.
 
 use nalgebra::{Matrix3, Rotation3, Translation3};
 
@@ -14,60 +9,12 @@ use crate::catalog::JointKind;
 use super::pose::Iso;
 use super::trig::sin_cos;
 
-/// The six orders of three columns, a `match` apart: indexing the columns
-/// by a number made the compiler spill them to memory and stall on the
-/// reload, a quarter of the tool FK's time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Order {
-    Abc,
-    Acb,
-    Bac,
-    Bca,
-    Cab,
-    Cba,
-}
-
-impl Order {
-    fn new(from: [usize; 3]) -> Option<Order> {
-        Some(match from {
-            [0, 1, 2] => Order::Abc,
-            [0, 2, 1] => Order::Acb,
-            [1, 0, 2] => Order::Bac,
-            [1, 2, 0] => Order::Bca,
-            [2, 0, 1] => Order::Cab,
-            [2, 1, 0] => Order::Cba,
-            _ => return None,
-        })
-    }
-
-    #[inline(always)]
-    fn pick<T>(self, [a, b, c]: [T; 3]) -> [T; 3] {
-        match self {
-            Order::Abc => [a, b, c],
-            Order::Acb => [a, c, b],
-            Order::Bac => [b, a, c],
-            Order::Bca => [b, c, a],
-            Order::Cab => [c, a, b],
-            Order::Cba => [c, b, a],
-        }
-    }
-}
-
-/// How a constant segment rotates.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Turn {
-    /// Column k of the product is column `order`[k], its sign bit flipped
-    /// by `flip[k]`.
-    Axes { order: Order, flip: [u64; 3] },
-    /// Any other rotation (a tool's roll-pitch-yaw), by columns.
-    General([[f64; 3]; 3]),
-}
-
 /// A constant transform between joints (one of [`super::Chain`]'s `segs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Segment {
     shift: [f64; 3],
-    turn: Turn,
+    /// The rotation by columns.
+    turn: [[f64; 3]; 3],
 }
 
 impl Segment {
@@ -75,27 +22,9 @@ impl Segment {
         let m = iso.rotation.matrix();
         let cols: [[f64; 3]; 3] = std::array::from_fn(|k| [m[(0, k)], m[(1, k)], m[(2, k)]]);
         let v = iso.translation.vector;
-        Segment { shift: [v.x, v.y, v.z], turn: axes(&cols).unwrap_or(Turn::General(cols)) }
+        Segment { shift: [v.x, v.y, v.z], turn: cols }
     }
 }
-
-/// The signed permutation `cols` is, if it is one (every column a unit
-/// axis, exactly).
-fn axes(cols: &[[f64; 3]; 3]) -> Option<Turn> {
-    let mut from = [0; 3];
-    let mut flip = [0; 3];
-    for (k, col) in cols.iter().enumerate() {
-        let row = col.iter().position(|x| x.abs() == 1.0)?;
-        if col.iter().enumerate().any(|(i, x)| i != row && *x != 0.0) {
-            return None;
-        }
-        from[k] = row;
-        flip[k] = col[row].to_bits() & SIGN;
-    }
-    Some(Turn::Axes { order: Order::new(from)?, flip })
-}
-
-const SIGN: u64 = 1 << 63;
 
 /// The running transform of a tool-FK pass: rotation columns and origin.
 #[derive(Debug, Clone, Copy)]
@@ -108,16 +37,7 @@ impl Running {
     /// The transform of the first segment (the base up to joint 1).
     #[inline]
     pub(crate) fn start(seg: &Segment) -> Running {
-        let cols = match &seg.turn {
-            Turn::Axes { order, flip } => {
-                let axes = order.pick([0, 1, 2]);
-                std::array::from_fn(|k| {
-                    std::array::from_fn(|i| if i == axes[k] { f64::from_bits(1f64.to_bits() | flip[k]) } else { 0.0 })
-                })
-            }
-            Turn::General(cols) => *cols,
-        };
-        Running { cols, origin: seg.shift }
+        Running { cols: seg.turn, origin: seg.shift }
     }
 
     /// `self * seg`.
@@ -128,18 +48,12 @@ impl Running {
         for i in 0..3 {
             self.origin[i] += a[i] * x + b[i] * y + c[i] * z;
         }
-        match &seg.turn {
-            Turn::Axes { order, flip } => {
-                let picked = order.pick([a, b, c]);
-                for ((col, src), f) in self.cols.iter_mut().zip(picked).zip(flip) {
-                    *col = src.map(|v| f64::from_bits(v.to_bits() ^ f));
-                }
-            }
-            Turn::General(m) => {
-                for (col, s) in self.cols.iter_mut().zip(m) {
-                    *col = std::array::from_fn(|i| a[i] * s[0] + b[i] * s[1] + c[i] * s[2]);
-                }
-            }
+        // Column by column in nalgebra's order (a x0 + b x1) + c x2: the
+        // same bits, signed zeros included (they decide whether a yaw
+        // prints as 180 or -180, so relabelling the columns of a quarter
+        // turn instead changed printed poses).
+        for (col, m) in self.cols.iter_mut().zip(&seg.turn) {
+            *col = std::array::from_fn(|i| a[i] * m[0] + b[i] * m[1] + c[i] * m[2]);
         }
     }
 
@@ -180,25 +94,20 @@ impl Running {
 mod tests {
     use super::*;
     use crate::kinematics::pose::{quarter_turns_z, Pose};
-    use nalgebra::Vector3;
 
     #[test]
-    fn quarter_turns_are_axes_and_products_match() {
-        let quarter = quarter_turns_z(1) * Iso::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
-        assert!(matches!(Segment::new(&quarter).turn, Turn::General(_)), "round-off is not an exact axis");
-        let exact = quarter_turns_z(1) * Iso::translation(1.0, 2.0, 3.0) * quarter_turns_z(2);
-        assert!(matches!(Segment::new(&exact).turn, Turn::Axes { .. }));
+    fn products_match_nalgebra_bit_for_bit() {
+        let quarter = quarter_turns_z(1) * Iso::translation(1.0, 2.0, 3.0) * quarter_turns_z(2);
         let tilted = Pose { xyz: [5.0, -6.0, 7.0], rpy: [10.0, 20.0, 30.0] }.to_iso();
         let base = Pose { xyz: [1.0, 2.0, 3.0], rpy: [-40.0, 50.0, 60.0] }.to_iso();
-        for seg in [exact, tilted, quarter] {
-            let mut r = Running::start(&Segment::new(&base));
-            r.then(&Segment::new(&seg));
-            let want = base * seg;
-            assert!((r.to_iso().to_homogeneous() - want.to_homogeneous()).norm() < 1e-12);
+        for start in [base, quarter] {
+            for seg in [quarter, tilted] {
+                let mut r = Running::start(&Segment::new(&start));
+                r.then(&Segment::new(&seg));
+                let (got, want) = (r.to_iso(), start * seg);
+                let bits = |m: &Iso| m.to_homogeneous().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want));
+            }
         }
-        // A signed permutation relabels exactly.
-        let mut r = Running::start(&Segment::new(&base));
-        r.then(&Segment::new(&exact));
-        assert_eq!(r.to_iso().rotation.matrix(), (base * exact).rotation.matrix());
     }
 }

@@ -78,8 +78,10 @@ fn kernel(x: f64) -> (f64, f64) {
     (s0 * cos + c0 * sin, c0 * cos - s0 * sin)
 }
 
-/// (sin, cos) of n pi/2 by n mod 4.
-const QUADRANTS: [[f64; 2]; 4] = [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]];
+/// (sin, cos) of n pi/2 by n mod 4; the zero sines are -0 so that
+/// `sin_cos(-0.0)` keeps the sign of zero, as the C library does (a -0 in
+/// a rotation matrix decides whether a yaw prints as 180 or -180).
+const QUADRANTS: [[f64; 2]; 4] = [[-0.0, 1.0], [1.0, 0.0], [-0.0, -1.0], [-1.0, 0.0]];
 
 #[cfg(test)]
 mod tests {
@@ -112,7 +114,10 @@ mod tests {
             let (es, ec) = x.sin_cos();
             assert!(ulps(s, es) <= 1.0 && ulps(c, ec) <= 1.0, "{x}: ({s}, {c}) vs ({es}, {ec})");
         }
-        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        for zero in [0.0f64, -0.0] {
+            let (s, c) = sin_cos(zero);
+            assert_eq!((s.to_bits(), c), (zero.to_bits(), 1.0));
+        }
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let (s, c) = sin_cos(bad);
             assert!(s.is_nan() && c.is_nan());
