@@ -5,6 +5,8 @@
 mod chain;
 mod fk;
 pub mod pose;
+mod segment;
+pub mod trig;
 
 pub mod cartesian;
 pub mod dynamics;

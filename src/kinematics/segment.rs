@@ -1,0 +1,113 @@
+//! The tool-FK pass in plain arrays: the running transform, the joint
+//! motions about or along its local x, and the constant segments between
+//! joints, multiplied in nalgebra's order so the bits are the same.
+
+use nalgebra::{Matrix3, Rotation3, Translation3};
+
+use crate::catalog::JointKind;
+
+use super::pose::Iso;
+use super::trig::sin_cos;
+
+/// A constant transform between joints (one of [`super::Chain`]'s `segs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Segment {
+    shift: [f64; 3],
+    /// The rotation by columns.
+    turn: [[f64; 3]; 3],
+}
+
+impl Segment {
+    pub(crate) fn new(iso: &Iso) -> Segment {
+        let m = iso.rotation.matrix();
+        let cols: [[f64; 3]; 3] = std::array::from_fn(|k| [m[(0, k)], m[(1, k)], m[(2, k)]]);
+        let v = iso.translation.vector;
+        Segment { shift: [v.x, v.y, v.z], turn: cols }
+    }
+}
+
+/// The running transform of a tool-FK pass: rotation columns and origin.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Running {
+    pub(crate) cols: [[f64; 3]; 3],
+    pub(crate) origin: [f64; 3],
+}
+
+impl Running {
+    /// The transform of the first segment (the base up to joint 1).
+    #[inline]
+    pub(crate) fn start(seg: &Segment) -> Running {
+        Running { cols: seg.turn, origin: seg.shift }
+    }
+
+    /// `self * seg`.
+    #[inline(always)]
+    pub(crate) fn then(&mut self, seg: &Segment) {
+        let [a, b, c] = self.cols;
+        let [x, y, z] = seg.shift;
+        for i in 0..3 {
+            self.origin[i] += a[i] * x + b[i] * y + c[i] * z;
+        }
+        // Column by column in nalgebra's order (a x0 + b x1) + c x2: the
+        // same bits, signed zeros included (they decide whether a yaw
+        // prints as 180 or -180, so relabelling the columns of a quarter
+        // turn instead changed printed poses).
+        for (col, m) in self.cols.iter_mut().zip(&seg.turn) {
+            *col = std::array::from_fn(|i| a[i] * m[0] + b[i] * m[1] + c[i] * m[2]);
+        }
+    }
+
+    /// `self * J(v)`: a turn by `v` rad about the local x, or a slide of
+    /// `v` mm along it.
+    #[inline(always)]
+    pub(crate) fn joint(&mut self, kind: JointKind, v: f64) {
+        match kind {
+            JointKind::Revolute => {
+                let (s, c) = sin_cos(v);
+                let [_, y, z] = self.cols;
+                self.cols[1] = std::array::from_fn(|i| c * y[i] + s * z[i]);
+                self.cols[2] = std::array::from_fn(|i| -s * y[i] + c * z[i]);
+            }
+            JointKind::Prismatic => {
+                let x = self.cols[0];
+                for (o, a) in self.origin.iter_mut().zip(x) {
+                    *o += a * v;
+                }
+            }
+        }
+    }
+
+    /// The local x (a joint's axis) in world axes.
+    #[inline(always)]
+    pub(crate) fn x_axis(&self) -> [f64; 3] {
+        self.cols[0]
+    }
+
+    pub(crate) fn to_iso(self) -> Iso {
+        let [a, b, c] = self.cols;
+        let m = Matrix3::new(a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2]);
+        Iso::from_parts(Translation3::from(self.origin), Rotation3::from_matrix_unchecked(m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::pose::{quarter_turns_z, Pose};
+
+    #[test]
+    fn products_match_nalgebra_bit_for_bit() {
+        let quarter = quarter_turns_z(1) * Iso::translation(1.0, 2.0, 3.0) * quarter_turns_z(2);
+        let tilted = Pose { xyz: [5.0, -6.0, 7.0], rpy: [10.0, 20.0, 30.0] }.to_iso();
+        let base = Pose { xyz: [1.0, 2.0, 3.0], rpy: [-40.0, 50.0, 60.0] }.to_iso();
+        for start in [base, quarter] {
+            for seg in [quarter, tilted] {
+                let mut r = Running::start(&Segment::new(&start));
+                r.then(&Segment::new(&seg));
+                let (got, want) = (r.to_iso(), start * seg);
+                let bits = |m: &Iso| m.to_homogeneous().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want));
+            }
+        }
+    }
+}
