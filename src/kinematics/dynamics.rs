@@ -148,6 +148,11 @@ pub struct DynamicsScratch {
     pos: Vec<Vector3<f64>>,
     force: Vec<Vector3<f64>>,
     moment: Vec<Vector3<f64>>,
+    /// The last joint value (its bits) each sine and cosine were taken
+    /// of: along a move most joints stand still, and the dry run
+    /// evaluates each move at a dozen states.
+    last_q: Vec<u64>,
+    last_sc: Vec<(f64, f64)>,
 }
 
 impl DynamicsScratch {
@@ -158,7 +163,20 @@ impl DynamicsScratch {
             pos: vec![Vector3::zeros(); n],
             force: vec![Vector3::zeros(); n],
             moment: vec![Vector3::zeros(); n],
+            // sin_cos(NaN) is (NaN, NaN): a true entry for its bits.
+            last_q: vec![f64::NAN.to_bits(); n],
+            last_sc: vec![(f64::NAN, f64::NAN); n],
         }
+    }
+
+    /// `q.sin_cos()` of joint `i`, remembered.
+    #[inline]
+    fn sin_cos(&mut self, i: usize, q: f64) -> (f64, f64) {
+        if self.last_q[i] != q.to_bits() {
+            self.last_q[i] = q.to_bits();
+            self.last_sc[i] = q.sin_cos();
+        }
+        self.last_sc[i]
     }
 }
 
@@ -188,16 +206,17 @@ impl Chain {
         let n = self.dof();
         debug_assert!(q.len() == n && qd.len() == n && qdd.len() == n && tau.len() == n);
         let segs = &self.mass.segs;
-        let ex = Vector3::x();
         // Base: at rest, accelerating upwards (gravity as an inertial force).
         let mut w = Vector3::zeros();
         let mut wd = Vector3::zeros();
         let mut a = Vector3::new(0.0, 0.0, GRAVITY);
         for i in 0..n {
             let s = &segs[i];
+            // Every joint turns about or slides along its frame's x: the
+            // products with that axis are written out (x only).
             let (rot, pos) = match self.kinds[i] {
                 JointKind::Revolute => {
-                    let (sn, c) = q[i].sin_cos();
+                    let (sn, c) = scratch.sin_cos(i, q[i]);
                     let mut r = s.rot;
                     // r * Rx(q): columns y, z turn.
                     let (y, z) = (r.column(1).into_owned(), r.column(2).into_owned());
@@ -213,15 +232,18 @@ impl Chain {
             let wd_p = rt * wd;
             match self.kinds[i] {
                 JointKind::Revolute => {
-                    w = w_p + ex * qd[i];
-                    wd = wd_p + ex * qdd[i] + w_p.cross(&(ex * qd[i]));
+                    let v = qd[i];
+                    // w = w_p + x v, wd = wd_p + x qdd + w_p × x v.
+                    w = Vector3::new(w_p.x + v, w_p.y, w_p.z);
+                    wd = Vector3::new(wd_p.x + qdd[i], wd_p.y + w_p.z * v, wd_p.z - w_p.y * v);
                     a = a_i;
                 }
                 JointKind::Prismatic => {
                     let (v, acc) = (qd[i] * 1e-3, qdd[i] * 1e-3);
                     w = w_p;
                     wd = wd_p;
-                    a = a_i + w.cross(&(ex * v)) * 2.0 + ex * acc;
+                    // a_i + 2 w × x v + x acc.
+                    a = Vector3::new(a_i.x + acc, a_i.y + (w.z * v) * 2.0, a_i.z - (w.y * v) * 2.0);
                 }
             }
             // The link's own wrench about the joint frame's origin.
@@ -267,5 +289,51 @@ impl Chain {
         let mut tau = vec![0.0; n];
         self.inverse_dynamics(q, &zero, &zero, payload, &mut DynamicsScratch::new(self), &mut tau);
         tau
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::random::random_q;
+    use crate::kinematics::testing::test_schemes;
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+    /// A scratch reused across states (its remembered sines and cosines
+    /// hit for the joints that stand still, miss for the others, NaN
+    /// included) gives the torques of a fresh one, bit for bit.
+    #[test]
+    fn a_reused_scratch_gives_a_fresh_ones_torques() {
+        let catalog = crate::catalog::default_catalog();
+        let mut rng = SmallRng::seed_from_u64(20);
+        for scheme in test_schemes() {
+            let chain = Chain::build(&catalog, &scheme).unwrap();
+            let n = chain.dof();
+            let mut reused = DynamicsScratch::new(&chain);
+            let mut q = random_q(&chain, &mut rng);
+            for k in 0..200 {
+                // Move a few joints, keep the others (and once a NaN).
+                for v in q.iter_mut() {
+                    if rng.gen_bool(0.3) {
+                        *v += rng.gen_range(-0.1..0.1);
+                    }
+                }
+                if k == 100 {
+                    q[0] = f64::NAN;
+                } else if k == 101 {
+                    q[0] = 0.0;
+                }
+                let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+                let qdd: Vec<f64> = (0..n).map(|_| rng.gen_range(-5.0..5.0)).collect();
+                let payload = Payload { mass: 0.3, com: [0.0, 0.0, 20.0] };
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                chain.inverse_dynamics(&q, &qd, &qdd, Some(&payload), &mut reused, &mut a);
+                chain.inverse_dynamics(&q, &qd, &qdd, Some(&payload), &mut DynamicsScratch::new(&chain), &mut b);
+                // Bit for bit, any NaN as any other.
+                let bits =
+                    |v: &[f64]| v.iter().map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() }).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{} at {q:?}", scheme.name);
+            }
+        }
     }
 }
