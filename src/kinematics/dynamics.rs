@@ -148,6 +148,8 @@ pub struct DynamicsScratch {
     pos: Vec<Vector3<f64>>,
     force: Vec<Vector3<f64>>,
     moment: Vec<Vector3<f64>>,
+    /// Whether to remember sines and cosines ([`DynamicsScratch::remembering`]).
+    remember: bool,
     /// The last joint value (its bits) each sine and cosine were taken
     /// of: along a move most joints stand still, and the dry run
     /// evaluates each move at a dozen states.
@@ -163,15 +165,26 @@ impl DynamicsScratch {
             pos: vec![Vector3::zeros(); n],
             force: vec![Vector3::zeros(); n],
             moment: vec![Vector3::zeros(); n],
+            remember: false,
             // sin_cos(NaN) is (NaN, NaN): a true entry for its bits.
             last_q: vec![f64::NAN.to_bits(); n],
             last_sc: vec![(f64::NAN, f64::NAN); n],
         }
     }
 
-    /// `q.sin_cos()` of joint `i`, remembered.
+    /// Buffers that also remember each joint's last sine and cosine: for
+    /// states where most joints stand still (a move's samples). At
+    /// unrelated states the memo only costs (~8 % at random ones).
+    pub fn remembering(chain: &Chain) -> DynamicsScratch {
+        DynamicsScratch { remember: true, ..DynamicsScratch::new(chain) }
+    }
+
+    /// `q.sin_cos()` of joint `i`, remembered when asked.
     #[inline]
     fn sin_cos(&mut self, i: usize, q: f64) -> (f64, f64) {
+        if !self.remember {
+            return q.sin_cos();
+        }
         if self.last_q[i] != q.to_bits() {
             self.last_q[i] = q.to_bits();
             self.last_sc[i] = q.sin_cos();
@@ -309,7 +322,7 @@ mod tests {
         for scheme in test_schemes() {
             let chain = Chain::build(&catalog, &scheme).unwrap();
             let n = chain.dof();
-            let mut reused = DynamicsScratch::new(&chain);
+            let mut reused = DynamicsScratch::remembering(&chain);
             let mut q = random_q(&chain, &mut rng);
             for k in 0..200 {
                 // Move a few joints, keep the others (and once a NaN).

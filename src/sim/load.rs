@@ -89,7 +89,7 @@ impl<'c> Loads<'c> {
         let n = chain.dof();
         Loads {
             chain,
-            scratch: DynamicsScratch::new(chain),
+            scratch: DynamicsScratch::remembering(chain),
             payload: chain.payload(),
             tau: vec![0.0; n],
             q: vec![0.0; n],
