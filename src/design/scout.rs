@@ -27,12 +27,14 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use crate::kinematics::Chain;
-use crate::scheme::ModuleRef;
-use crate::space::{Space, Visit};
+use std::sync::Arc;
+
+use crate::collision::Geometry;
+use crate::scheme::{ModuleRef, Scheme};
+use crate::space::Space;
 
 use super::result::Found;
-use super::search::{Assessment, Design, News};
+use super::search::{Design, Grade, News};
 
 /// Arms sampled at most (a task no arm does costs a bounded look).
 pub const SAMPLES: usize = 2048;
@@ -124,7 +126,7 @@ impl Design {
             let batch: Vec<Option<Graded>> =
                 (start..start + BATCH).into_par_iter().map(|i| self.sample(space, i, halt)).collect();
             let Some(top) = first_best(batch.into_iter().flatten().collect()) else { continue };
-            if top.found.is_none() && top.grade < 2 * self.targets_len() {
+            if top.found.is_none() && top.grade < Grade::InLimits as u32 * self.targets_len() {
                 continue;
             }
             climbs += 1;
@@ -168,35 +170,33 @@ impl Design {
         let mut rng = SmallRng::seed_from_u64(SCOUT_SEED ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut cols = Vec::with_capacity(space.modules());
         let mut nodes = DESCENT_NODES;
-        let mut walk = self.walker(space.modules());
-        self.descend(space, &mut cols, &mut rng, &mut nodes, &mut walk)?;
-        self.grade(space, cols, halt)
+        let (scheme, geometry) = self.descend(space, &mut cols, &mut rng, &mut nodes)?;
+        Some(self.graded(scheme, &geometry, halt))
     }
 
     /// A depth-first descent in random order to the first complete arm
-    /// (its columns left in `cols`), cut where the search cuts; None when
-    /// `nodes` run out first.
+    /// (checked, so canonical and realisable), cut where the search cuts;
+    /// None when `nodes` run out first.
     fn descend(
         &self,
         space: &Space,
         cols: &mut Vec<ModuleRef>,
         rng: &mut SmallRng,
         nodes: &mut usize,
-        walk: &mut super::search::Walk<'_>,
-    ) -> Option<()> {
+    ) -> Option<(Scheme, Arc<Geometry>)> {
         let mut next = space.next_columns(cols);
         next.shuffle(rng);
         for c in next {
             *nodes = nodes.checked_sub(1)?;
             cols.push(c);
             let complete = cols.len() == space.modules();
-            if complete && space.check(cols, true).is_some() {
-                return Some(());
-            }
-            if !complete {
-                if let Some((scheme, geometry)) = space.check(cols, false) {
-                    if walk.prefix(&scheme, &geometry) && self.descend(space, cols, rng, nodes, walk).is_some() {
-                        return Some(());
+            if let Some((scheme, geometry)) = space.check(cols, complete) {
+                if complete {
+                    return Some((scheme, geometry));
+                }
+                if self.may_reach(&scheme, space.modules() - cols.len()) {
+                    if let Some(arm) = self.descend(space, cols, rng, nodes) {
+                        return Some(arm);
                     }
                 }
             }
@@ -212,14 +212,20 @@ impl Design {
             return None;
         }
         let (scheme, geometry) = space.canonical(&cols)?;
-        let cols = scheme.modules.clone();
-        let a = match Chain::build(&self.catalog, &scheme) {
-            Ok(chain) if self.may_reach_chain(&chain, 0) && self.may_orient(&chain) => {
-                self.assess(&scheme, &chain, &geometry, Some(halt))
+        Some(self.graded(scheme, &geometry, halt))
+    }
+
+    /// A checked arm graded at every target (0 when the search's cuts
+    /// drop it).
+    fn graded(&self, scheme: Scheme, geometry: &Arc<Geometry>, halt: &AtomicBool) -> Graded {
+        let (grade, found) = match self.screen(&scheme) {
+            Ok(chain) => {
+                let a = self.assess(&scheme, &chain, geometry, Some(halt));
+                (a.grade, a.found)
             }
-            _ => Assessment::default(),
+            Err(_) => (0, None),
         };
-        Some(Graded { cols, grade: a.grade, found: a.found })
+        Graded { cols: scheme.modules, grade, found }
     }
 
     /// Hill climbing in `space` from `arm`: each step takes the best arm

@@ -288,15 +288,9 @@ impl Design {
         self.req.deadline.is_some_and(|d| std::time::Instant::now() >= d)
     }
 
-    /// A walk that tests complete arms of `modules` modules as the search
-    /// does (the scout's too).
-    pub(super) fn walker(&self, modules: usize) -> Walk<'_> {
-        Walk { design: Some(self), modules, ..Walk::default() }
-    }
-
     /// One root's subtree: the arms found in it.
     fn subtree(&self, space: &Space, root: &[ModuleRef]) -> Walk<'_> {
-        let mut w = self.walker(space.modules());
+        let mut w = Walk { design: Some(self), modules: space.modules(), ..Walk::default() };
         if root.len() == space.modules() {
             if let Some((scheme, geometry)) = space.check(root, true) {
                 w.scheme(scheme, geometry);
@@ -319,7 +313,7 @@ impl Design {
     }
 
     /// [`Design::may_reach`] of a prefix's built chain.
-    pub(super) fn may_reach_chain(&self, chain: &Chain, remaining: usize) -> bool {
+    fn may_reach_chain(&self, chain: &Chain, remaining: usize) -> bool {
         let grown = if remaining == 0 {
             crate::reach::bound_of(&self.catalog, chain, false)
         } else {
@@ -328,9 +322,23 @@ impl Design {
         grown >= self.far
     }
 
+    /// The cheap cuts of a complete arm, before any IK: its chain when it
+    /// builds, may reach the farthest target and may turn its tool to
+    /// every target's orientation (the exact search and the scout alike).
+    pub(super) fn screen(&self, scheme: &Scheme) -> Result<Chain, Cut> {
+        // An arm that does not build is cut, as a prefix that does not is.
+        let chain =
+            Chain::build(&self.catalog, scheme).ok().filter(|c| self.may_reach_chain(c, 0)).ok_or(Cut::Reach)?;
+        if self.may_orient(&chain) {
+            Ok(chain)
+        } else {
+            Err(Cut::Orientation)
+        }
+    }
+
     /// Whether the arm may turn its tool to every target's orientation
     /// (always, for positions only).
-    pub(super) fn may_orient(&self, chain: &Chain) -> bool {
+    fn may_orient(&self, chain: &Chain) -> bool {
         // Twice the IK's tolerance: a cut must never drop an arm IK
         // would accept.
         self.req.position_only || super::orient::may_orient(chain, &self.targets, 2.0 * TOL_RAD)
@@ -445,9 +453,16 @@ impl Design {
     }
 }
 
+/// Why [`Design::screen`] cut an arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Cut {
+    Reach,
+    Orientation,
+}
+
 /// How far the best start got at a target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Grade {
+pub(super) enum Grade {
     Unreached,
     /// IK's tolerances met, beyond a joint's limits.
     Reached,
@@ -500,10 +515,10 @@ fn added_reach(t: &ModuleType) -> f64 {
 
 /// One subtree's walk.
 #[derive(Default)]
-pub(super) struct Walk<'d> {
+struct Walk<'d> {
     design: Option<&'d Design>,
     modules: usize,
-    pub(super) found: Vec<Found>,
+    found: Vec<Found>,
     solved: u64,
     cut: u64,
     unturned: u64,
@@ -532,16 +547,17 @@ impl Visit for Walk<'_> {
         if d.late() {
             return;
         }
-        // One chain for every test of the arm (an arm that does not build
-        // is cut, as a prefix that does not is).
-        let Some(chain) = Chain::build(&d.catalog, &scheme).ok().filter(|c| d.may_reach_chain(c, 0)) else {
-            self.cut += 1;
-            return;
+        // One chain for every test of the arm.
+        let chain = match d.screen(&scheme) {
+            Ok(chain) => chain,
+            Err(cut) => {
+                match cut {
+                    Cut::Reach => self.cut += 1,
+                    Cut::Orientation => self.unturned += 1,
+                }
+                return;
+            }
         };
-        if !d.may_orient(&chain) {
-            self.unturned += 1;
-            return;
-        }
         self.solved += 1;
         if let Some(f) = d.evaluate_chain(&scheme, &chain, &geometry) {
             self.found.push(f);
