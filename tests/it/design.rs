@@ -114,17 +114,23 @@ fn the_arm6_targets_are_poses_arm6_reaches_holds_and_clears() {
     assert_eq!((found.modules(), found.joints), (8, 6));
 }
 
+/// Three targets of a 3-module arm with a link (rotation, extension,
+/// crossed rotation), made by [`fk_targets`] from its scheme in `dir`.
+fn r3_targets(dir: &tempfile::TempDir) -> String {
+    let scheme = write(
+        dir,
+        "r3.ron",
+        "Scheme(name: \"r3\", modules: [(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)])",
+    );
+    fk_targets(&scheme, 3, 5)
+}
+
 #[test]
 fn design_finds_a_known_reachable_arm_with_an_extension() {
     // Targets of a 3-module arm with a link (rotation, extension, crossed
     // rotation): the search of up to 3 modules finds an arm of at most 3.
     let dir = tempfile::tempdir().unwrap();
-    let scheme = write(
-        &dir,
-        "r3.ron",
-        "Scheme(name: \"r3\", modules: [(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)])",
-    );
-    let text = fk_targets(&scheme, 3, 5);
+    let text = r3_targets(&dir);
     let targets = write(&dir, "targets.txt", text.clone());
     let out = run(&[
         "design",
@@ -393,12 +399,7 @@ fn the_scout_finds_arms_the_exact_search_accepts_and_changes_no_result() {
     // test accepts as they are, the same on one thread as on two; and the
     // search's result is the same with the scout beside it as without.
     let dir = tempfile::tempdir().unwrap();
-    let scheme = write(
-        &dir,
-        "r3.ron",
-        "Scheme(name: \"r3\", modules: [(type: 1, place: 1, orientation: 1), (type: 2, place: 1, orientation: 1), (type: 1, place: 1, orientation: 2)])",
-    );
-    let text = fk_targets(&scheme, 3, 5);
+    let text = r3_targets(&dir);
     let targets = modarm::design::targets::read(&Source::new("t", text), false).unwrap();
     let req = |scout: bool| Request {
         targets: targets.clone(),
