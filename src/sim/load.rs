@@ -303,7 +303,7 @@ mod tests {
         let (mut passed, mut near) = (0, 0);
         for scheme in test_schemes() {
             let chain = Chain::build(&catalog, &scheme).unwrap();
-            if !chain.joints.iter().any(|j| j.rated_effort.is_some()) {
+            if !crate::sim::hold::rated(&chain) {
                 continue;
             }
             for _ in 0..150 {
