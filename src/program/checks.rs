@@ -285,6 +285,7 @@ impl Checker<'_, '_> {
                 self.body(body);
             }
             StmtKind::For { var, from, to, body } => {
+                self.free_name(var);
                 self.value(from, &numbers::FOR_BOUND);
                 self.value(to, &numbers::FOR_BOUND);
                 self.scope.push(var.key.clone());
@@ -535,18 +536,28 @@ impl Checker<'_, '_> {
         self.diags.push(d);
     }
 
+    /// A SET, HERE or FOR variable may not be named like a word of the
+    /// language or a joint; false (and E0535) when it is.
+    fn free_name(&mut self, name: &Name) -> bool {
+        let (what, label) = if super::parser::is_reserved(&name.text) {
+            ("a word of the language", "reserved word")
+        } else if super::parser::is_joint_name(&name.text) {
+            ("a joint's name", "names a joint")
+        } else {
+            return true;
+        };
+        self.diags.push(
+            Diagnostic::error(Code::E0535, format!("`{}` is {what}, not a variable to assign", name.text))
+                .at(name.span.clone())
+                .label(label)
+                .help(format!("give the variable a name of its own, e.g. `{}_value`", name.text.to_ascii_lowercase())),
+        );
+        false
+    }
+
     /// SET / HERE may not assign a POINT, a COORD or a FOR variable in scope.
     fn assignable(&mut self, name: &Name) {
-        if super::parser::is_reserved(&name.text) {
-            self.diags.push(
-                Diagnostic::error(
-                    Code::E0535,
-                    format!("`{}` is a word of the language, not a variable to assign", name.text),
-                )
-                .at(name.span.clone())
-                .label("reserved word")
-                .help(format!("give the variable a name of its own, e.g. `{}_value`", name.text.to_ascii_lowercase())),
-            );
+        if !self.free_name(name) {
             return;
         }
         let what = if self.scope.contains(&name.key) {

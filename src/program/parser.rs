@@ -35,6 +35,13 @@ pub fn is_reserved(name: &str) -> bool {
     COMMANDS.iter().chain(WORDS).copied().chain(callables()).any(|w| w.eq_ignore_ascii_case(name))
 }
 
+/// Whether `name` is a joint's name (`J1`, `j12`: J and digits, any case):
+/// a variable of that name would read like the joint in `MOVE JOINT J1 +J1`.
+pub fn is_joint_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    matches!(chars.next(), Some('J' | 'j')) && name.len() > 1 && chars.all(|c| c.is_ascii_digit())
+}
+
 /// The names that may be followed by `(` in an expression, for "did you mean".
 fn callables() -> impl Iterator<Item = &'static str> {
     ["J", "W"].into_iter().chain(Func::ALL.iter().map(|f| f.name()))

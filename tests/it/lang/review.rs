@@ -65,8 +65,23 @@ fn the_language_words_are_not_variable_names() {
         assert!(out.stderr.contains(&format!("`{word}` is a word of the language")), "{text}: {}", out.stderr);
         assert!(out.stderr.contains(&format!("q.prg:1:{col}")), "{text}: {}", out.stderr);
     }
-    // Names that only contain a word stay free.
-    let out = check("SET index = 1\nSET note = index + 1\nDELAY note / 10\n");
+    // A joint's name would read like the joint in `MOVE JOINT J1 +J1`;
+    // a FOR variable is held to the same names.
+    for (text, word, col, what) in [
+        ("SET J1 = 5\nMOVE JOINT J1 +J1\n", "J1", 5, "a joint's name"),
+        ("HERE j2\n", "j2", 6, "a joint's name"),
+        ("FOR J3 = 1 TO 2\n  DELAY 0.1\nEND\n", "J3", 5, "a joint's name"),
+        ("FOR speed = 1 TO 2\n  DELAY 0.1\nEND\n", "speed", 5, "a word of the language"),
+    ] {
+        let out = check(text);
+        assert_eq!(out.code, 1, "{text}");
+        assert!(out.stderr.contains("E0535"), "{text}: {}", out.stderr);
+        assert!(out.stderr.contains(&format!("`{word}` is {what}")), "{text}: {}", out.stderr);
+        assert!(out.stderr.contains(&format!("q.prg:1:{col}")), "{text}: {}", out.stderr);
+    }
+    // Names that only contain a word or start like a joint stay free.
+    let out =
+        check("SET index = 1\nSET note = index + 1\nSET joint2 = 2\nSET j2x = 1\nDELAY note / 10 + joint2 + j2x\n");
     assert_eq!(out.code, 0, "{}", out.stderr);
 }
 
