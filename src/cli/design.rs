@@ -38,8 +38,8 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
             let s = ctx.read(f)?;
             texts.push((s.name.clone(), s.text.to_string()));
         }
-        let found = crate::design::merge(&texts, a.top).map_err(Failure::Usage)?;
-        return finish(ctx, a, &found, true);
+        let (found, proved) = crate::design::merge(&texts, a.top).map_err(Failure::Usage)?;
+        return finish(ctx, a, &found, proved);
     }
     if let Some(kg) = a.payload {
         crate::design::check_payload(kg).map_err(failure)?;
@@ -171,12 +171,13 @@ fn utilisation(f: &Found) -> String {
 }
 
 /// Prints the ranked arms and writes their files; `searched` says the
-/// whole space was (not stopped by a time limit).
+/// whole space was (not stopped by a time limit; for a merge, no record
+/// says otherwise).
 fn finish(ctx: &Context, a: &DesignArgs, found: &[Found], searched: bool) -> Result<u8, Failure> {
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     if ctx.json() {
         for (i, f) in found.iter().enumerate() {
-            let _ = writeln!(out, "{}", f.record(i + 1));
+            let _ = writeln!(out, "{}", f.record(i + 1, searched));
         }
     } else if !found.is_empty() {
         let _ = writeln!(out, "rank modules joints  use of rated  cycle s  scheme");

@@ -84,10 +84,12 @@ impl Found {
             .then_with(|| self.name.cmp(&o.name))
     }
 
-    /// The `design` record of rank `rank` (1-based).
-    pub fn record(&self, rank: usize) -> Value {
+    /// The `design` record of rank `rank` (1-based); `proved` says the
+    /// search behind the ranking was whole (not stopped by a time limit),
+    /// so no arm of fewer modules does the task.
+    pub fn record(&self, rank: usize, proved: bool) -> Value {
         let doc = json!({
-            "ok": true, "rank": rank, "name": self.name, "modules": self.modules(), "joints": self.joints,
+            "ok": true, "rank": rank, "proved": proved, "name": self.name, "modules": self.modules(), "joints": self.joints,
             "matrix": self.matrix, "tool_place": self.tool_place, "utilisation_pct": self.utilisation_pct,
             "cycle_s": self.cycle_s, "payload_kg": self.payload_kg, "solutions": self.solutions,
         });
@@ -113,9 +115,12 @@ pub fn best(mut found: Vec<Found>, top: usize) -> Vec<Found> {
 }
 
 /// Merges shard outputs (their `design` records, one JSON a line; other
-/// lines are refused with their place) into the ranked best `top`.
-pub fn merge(files: &[(String, String)], top: usize) -> Result<Vec<Found>, String> {
+/// lines are refused with their place) into the ranked best `top`, and
+/// whether every record came from a whole search (records written before
+/// `proved` existed count as whole: only a time limit stops a search).
+pub fn merge(files: &[(String, String)], top: usize) -> Result<(Vec<Found>, bool), String> {
     let mut all = Vec::new();
+    let mut proved = true;
     for (name, text) in files {
         for (i, line) in text.lines().enumerate() {
             if line.trim().is_empty() {
@@ -123,9 +128,10 @@ pub fn merge(files: &[(String, String)], top: usize) -> Result<Vec<Found>, Strin
             }
             let v: Value = serde_json::from_str(line).map_err(|e| format!("{name}:{}: not a JSON line: {e}", i + 1))?;
             all.push(Found::from_record(&v).map_err(|e| format!("{name}:{}: {e}", i + 1))?);
+            proved &= v.get("proved").and_then(Value::as_bool).unwrap_or(true);
         }
     }
-    Ok(best(all, top))
+    Ok((best(all, top), proved))
 }
 
 #[cfg(test)]
@@ -161,9 +167,13 @@ mod tests {
     #[test]
     fn a_record_reads_back_as_itself() {
         let f = found("m-111", 1, None, 0.25);
-        let line = f.record(1).to_string();
+        let line = f.record(1, true).to_string();
         let merged = merge(&[("a".into(), line.clone()), ("b".into(), String::new())], 5).unwrap();
-        assert_eq!(merged, vec![f]);
+        assert_eq!(merged, (vec![f.clone()], true));
+        // One record of a stopped search leaves the whole merge unproved.
+        let g = found("m-112", 1, None, 0.5);
+        let merged = merge(&[("a".into(), line.clone()), ("b".into(), g.record(1, false).to_string())], 5).unwrap();
+        assert_eq!(merged, (vec![f, g], false));
         let err = merge(&[("s.jsonl".into(), format!("{line}\n{{\"type\":\"reach\"}}"))], 5).unwrap_err();
         assert!(err.starts_with("s.jsonl:2: not a `design` record"), "{err}");
     }

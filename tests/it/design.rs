@@ -232,6 +232,7 @@ fn the_merge_of_all_shards_equals_the_unsharded_run() {
     };
     let whole = search(&[]);
     assert!(json_lines(whole.as_bytes()).len() >= 2, "{whole}");
+    assert!(json_lines(whole.as_bytes()).iter().all(|r| r["proved"] == true), "{whole}");
     let mut parts = Vec::new();
     for k in 1..=3 {
         parts.push(write(&dir, &format!("part{k}.jsonl"), search(&["--shard", &format!("{k}/3")])));
@@ -462,6 +463,13 @@ fn a_time_limit_stops_the_search_with_the_best_seen() {
         assert!(out.stderr.contains("not proved the fewest"), "{}", out.stderr);
         let modules: Vec<u64> = records.iter().map(|r| r["modules"].as_u64().unwrap()).collect();
         assert!(!modules.is_empty() && modules.windows(2).all(|w| w[0] <= w[1]) && modules[0] <= 7, "{modules:?}");
+        // A script reads it too: every record says it is not proved, and
+        // a merge of them stays unproved.
+        assert!(records.iter().all(|r| r["proved"] == false), "{}", out.stdout);
+        let stopped = write(&dir, "stopped.jsonl", &out.stdout);
+        let merged = run(&["design", "--merge", &stopped, "--format", "json"]);
+        assert_eq!(merged.code, 0, "{}", merged.stderr);
+        assert!(json_lines(merged.stdout.as_bytes()).iter().all(|r| r["proved"] == false), "{}", merged.stdout);
     } else {
         assert_eq!(out.code, 1, "{}", out.stderr);
         assert!(out.stderr.contains("no arm found so far") && records.is_empty(), "{}", out.stderr);
