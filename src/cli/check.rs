@@ -231,6 +231,9 @@ fn write_report(
 fn failed_file(f: Failure, file: &str) -> (u8, FileResult) {
     let (code, findings) = match f {
         Failure::Usage(m) => (exit::USAGE, vec![Finding::error(crate::codes::Code::E0601, m, file)]),
+        Failure::Unreadable { file, message } => {
+            (exit::USAGE, vec![Finding::error(crate::codes::Code::E0601, message, &file)])
+        }
         Failure::Wrong(m) => (exit::INVALID, vec![Finding::error(crate::codes::Code::E0602, m, file)]),
         Failure::Invalid(r) => (exit::INVALID, Finding::from_report(&r)),
         Failure::UnreadableAt(r) => (exit::USAGE, Finding::from_report(&r)),

@@ -26,6 +26,16 @@ pub enum Failure {
     /// A file named in an input cannot be read: usage error (exit 2) with
     /// a located diagnostic at the place that names it.
     UnreadableAt(Box<Report>),
+    /// A file named on the command line cannot be read (exit 2): its JSON
+    /// record names the file.
+    Unreadable { file: String, message: String },
+}
+
+impl Failure {
+    /// `file` cannot be read for `e`.
+    pub fn unreadable(file: &str, e: impl std::fmt::Display) -> Failure {
+        Failure::Unreadable { file: file.to_string(), message: format!("cannot read {file}: {e}") }
+    }
 }
 
 pub struct Context {
@@ -55,10 +65,10 @@ impl Context {
         if name == "-" {
             let mut bytes = Vec::new();
             std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes)
-                .map_err(|e| Failure::Usage(format!("cannot read stdin: {e}")))?;
+                .map_err(|e| Failure::unreadable("<stdin>", e))?;
             return Source::from_bytes("<stdin>", bytes).map_err(Failure::Invalid);
         }
-        let bytes = std::fs::read(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let bytes = std::fs::read(path).map_err(|e| Failure::unreadable(&name, e))?;
         Source::from_bytes(name, bytes).map_err(Failure::Invalid)
     }
 
@@ -135,6 +145,14 @@ impl Context {
                 }
                 let _ = out.flush();
                 let _ = writeln!(err, "error: {m}");
+                exit::USAGE
+            }
+            Failure::Unreadable { file, message } => {
+                if self.json() {
+                    let _ = writeln!(out, "{}", record(crate::codes::Code::E0601, &message, Some(&file)).record());
+                }
+                let _ = out.flush();
+                let _ = writeln!(err, "error: {message}");
                 exit::USAGE
             }
             Failure::Invalid(r) => {

@@ -47,7 +47,7 @@ pub fn run(ctx: &Context, a: &DesignArgs) -> Result<u8, Failure> {
     let path = a.targets.as_ref().expect("clap requires --targets without --merge");
     let source = ctx.read(path).map_err(|f| match f {
         // An unreadable targets file has its own code.
-        Failure::Usage(m) => failure_at(&path.display().to_string(), m),
+        Failure::Unreadable { file, message } => failure_at(&file, message),
         other => other,
     })?;
     let targets = crate::design::targets::read(&source, a.position_only).map_err(|r| Failure::Invalid(Box::new(r)))?;

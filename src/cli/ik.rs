@@ -108,7 +108,7 @@ fn batch(ctx: &Context, chain: &Chain, opts: &IkOptions, seed: &[f64], path: &st
     let mut reader: Box<dyn BufRead> = if name == "-" {
         Box::new(std::io::BufReader::new(std::io::stdin()))
     } else {
-        let f = std::fs::File::open(path).map_err(|e| Failure::Usage(format!("cannot read {name}: {e}")))?;
+        let f = std::fs::File::open(path).map_err(|e| Failure::unreadable(&name, e))?;
         Box::new(std::io::BufReader::new(f))
     };
     Solver::new(chain, opts.clone()).map_err(|e| Failure::Wrong(e.to_string()))?;
@@ -122,7 +122,7 @@ fn batch(ctx: &Context, chain: &Chain, opts: &IkOptions, seed: &[f64], path: &st
             Ok(0) => return None,
             Ok(_) => {}
             Err(e) => {
-                read_error = Some(Failure::Usage(format!("cannot read {name}: {e}")));
+                read_error = Some(Failure::unreadable(&name, e));
                 return None;
             }
         }

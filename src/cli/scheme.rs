@@ -104,11 +104,10 @@ fn validate(ctx: &Context, files: &[std::path::PathBuf]) -> Result<u8, Failure> 
     for file in files {
         let source = match ctx.read(file) {
             Ok(s) => s,
-            Err(Failure::Usage(m)) => {
+            Err(Failure::Unreadable { file: name, message: m }) => {
                 if !ctx.format.is_ci() {
                     eprintln!("error: {m}");
                 }
-                let name = file.display().to_string();
                 let e =
                     crate::json::Error { file: Some(&name), ..crate::json::Error::new(crate::codes::Code::E0601, &m) };
                 record(json!({ "file": name, "ok": false, "diagnostics": [e.fields()] }));

@@ -141,6 +141,16 @@ fn every_command_prints_records_of_the_one_vocabulary() {
     // A wrong value and a usage error: the one error shape, with its code.
     assert_eq!(run(&["fk", "schemes/planar3.ron", "-j", "0 0 500"], 1)[0]["code"], "E0602");
     assert_eq!(run(&["fk", "schemes/planar3.ron", "-j", "0 0"], 2)[0]["code"], "E0601");
+    // A file that cannot be read is named in its record, as in the message.
+    for args in [
+        &["check", "schemes/arm6.ron", "no/such.prg"][..],
+        &["fk", "no/such.ron"],
+        &["ik", "schemes/arm6.ron", "--batch", "no/such.txt"],
+    ] {
+        let v = run(args, 2);
+        let file = args.iter().find(|a| a.starts_with("no/")).unwrap();
+        assert_eq!((v[0]["code"].as_str(), v[0]["file"].as_str()), (Some("E0601"), Some(*file)), "{args:?}");
+    }
     note(&run(&["ik", "schemes/planar3.ron", "--pose", "200 0 0 0 0 0", "--max-iterations", "200"], 1));
     note(&run(&["ik", "schemes/planar3.ron", "--bench", "3"], 0));
     note(&run(&["collide", "schemes/folding.ron", "--joints", "0 170 170 0"], 1));
