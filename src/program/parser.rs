@@ -378,13 +378,15 @@ impl LineParser<'_> {
 
     /// Expects one of `kws` (upper case); a near miss gets a suggestion.
     fn keyword(&mut self, kws: &[&'static str], help: &str) -> PResult<&'static str> {
-        let want = kws.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(" or ");
+        // Spelled out only for an error: most keywords are found.
+        let want = || kws.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(" or ");
         match self.peek() {
             Some(Token { kind: TokenKind::Ident(s), span }) => {
                 if let Some(k) = kws.iter().find(|k| s.eq_ignore_ascii_case(k)) {
                     self.pos += 1;
                     return Ok(k);
                 }
+                let want = want();
                 let mut d = Diagnostic::error(Code::E0504, format!("expected {want}, found `{s}`"))
                     .at(span.clone())
                     .label(format!("expected {want}"));
@@ -394,7 +396,7 @@ impl LineParser<'_> {
                 };
                 Err(d)
             }
-            _ => Err(self.error(&want, help)),
+            _ => Err(self.error(&want(), help)),
         }
     }
 
