@@ -228,7 +228,18 @@ impl<'a> Machine<'a> {
 
     /// The active tool point's pose at joint values `q`.
     pub(super) fn tool_pose(&self, q: &[f64]) -> Iso {
-        self.chain.fk_tool(q) * self.tool
+        let mut last = self.last_fk.borrow_mut();
+        let (bits, fk) = &mut *last;
+        let same = bits.len() == q.len() && bits.iter().zip(q).all(|(b, v)| *b == v.to_bits());
+        let fk = match fk {
+            Some(fk) if same => *fk,
+            _ => {
+                bits.clear();
+                bits.extend(q.iter().map(|v| v.to_bits()));
+                *fk.insert(self.chain.fk_tool(q))
+            }
+        };
+        fk * self.tool
     }
 
     /// A name: a FOR variable, a SET / HERE variable, a POINT.
