@@ -150,6 +150,11 @@ impl LineIndex {
 
     /// Characters between char boundaries `a <= b`.
     fn chars(&self, text: &str, a: usize, b: usize) -> usize {
+        // A short span (a column on its line, mostly) is counted itself:
+        // fewer bytes than the two block prefixes.
+        if b - a <= BLOCK {
+            return b - a - text.as_bytes()[a..b].iter().filter(|c| is_cont(**c)).count();
+        }
         self.chars_before(text, b) - self.chars_before(text, a)
     }
 
