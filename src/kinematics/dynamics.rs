@@ -259,6 +259,28 @@ impl Chain {
         scratch: &mut DynamicsScratch,
         tau: &mut [f64],
     ) {
+        // At rest (a move's ends, a hold) every angular velocity is zero:
+        // the terms in it are zeros and are skipped. The torques are the
+        // same bits (only a zero's sign may differ: nothing divides).
+        if qd.iter().all(|v| *v == 0.0) {
+            self.rnea::<false>(q, qd, qdd, payload, scratch, tau);
+        } else {
+            self.rnea::<true>(q, qd, qdd, payload, scratch, tau);
+        }
+    }
+
+    /// [`Chain::inverse_dynamics`], with the angular velocity's terms when
+    /// `MOVING`.
+    #[inline(always)]
+    fn rnea<const MOVING: bool>(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        payload: Option<&Payload>,
+        scratch: &mut DynamicsScratch,
+        tau: &mut [f64],
+    ) {
         let n = self.dof();
         // Every slice cut to n up front: the loops index without checks.
         let (q, qd, qdd, tau) = (&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
@@ -293,35 +315,58 @@ impl Chain {
                 };
             }
             let (r, p) = (&rot[i], pos[i]);
-            let a_i = mul_t(r, add(add(a, cross(wd, p)), cross(w, cross(w, p))));
-            let w_p = mul_t(r, w);
-            let wd_p = mul_t(r, wd);
-            match kinds[i] {
-                JointKind::Revolute => {
-                    let v = qd[i];
-                    // w = w_p + x v, wd = wd_p + x qdd + w_p × x v.
-                    w = [w_p[0] + v, w_p[1], w_p[2]];
-                    wd = [wd_p[0] + qdd[i], wd_p[1] + w_p[2] * v, wd_p[2] - w_p[1] * v];
-                    a = a_i;
+            // a + wd × p + w × (w × p): the acceleration of a point at p.
+            let accel = |a: V3, w: V3, wd: V3, p: V3| {
+                let linear = add(a, cross(wd, p));
+                if MOVING {
+                    add(linear, cross(w, cross(w, p)))
+                } else {
+                    linear
                 }
-                JointKind::Prismatic => {
-                    let (v, acc) = (qd[i] * 1e-3, qdd[i] * 1e-3);
-                    w = w_p;
-                    wd = wd_p;
-                    // a_i + 2 w × x v + x acc.
-                    a = [a_i[0] + acc, a_i[1] + (w[2] * v) * 2.0, a_i[2] - (w[1] * v) * 2.0];
+            };
+            let a_i = mul_t(r, accel(a, w, wd, p));
+            let wd_p = mul_t(r, wd);
+            if MOVING {
+                let w_p = mul_t(r, w);
+                match kinds[i] {
+                    JointKind::Revolute => {
+                        let v = qd[i];
+                        // w = w_p + x v, wd = wd_p + x qdd + w_p × x v.
+                        w = [w_p[0] + v, w_p[1], w_p[2]];
+                        wd = [wd_p[0] + qdd[i], wd_p[1] + w_p[2] * v, wd_p[2] - w_p[1] * v];
+                        a = a_i;
+                    }
+                    JointKind::Prismatic => {
+                        let (v, acc) = (qd[i] * 1e-3, qdd[i] * 1e-3);
+                        w = w_p;
+                        wd = wd_p;
+                        // a_i + 2 w × x v + x acc.
+                        a = [a_i[0] + acc, a_i[1] + (w[2] * v) * 2.0, a_i[2] - (w[1] * v) * 2.0];
+                    }
+                }
+            } else {
+                match kinds[i] {
+                    JointKind::Revolute => {
+                        wd = [wd_p[0] + qdd[i], wd_p[1], wd_p[2]];
+                        a = a_i;
+                    }
+                    JointKind::Prismatic => {
+                        wd = wd_p;
+                        a = [a_i[0] + qdd[i] * 1e-3, a_i[1], a_i[2]];
+                    }
                 }
             }
             // The link's own wrench about the joint frame's origin.
             let l = &bodies[i];
-            let ac = add(add(a, cross(wd, l.com)), cross(w, cross(w, l.com)));
-            let mut f = scale(ac, l.mass);
-            let mut m = add(add(mul(&l.inertia, wd), cross(w, mul(&l.inertia, w))), cross(l.com, f));
+            let mut f = scale(accel(a, w, wd, l.com), l.mass);
+            let spin = mul(&l.inertia, wd);
+            let spin = if MOVING { add(spin, cross(w, mul(&l.inertia, w))) } else { spin };
+            let mut m = add(spin, cross(l.com, f));
             if i + 1 == n {
                 if let Some(p) = payload.filter(|p| p.mass > 0.0) {
                     let tool = &segs[n];
                     let c = add(tool.pos, mul(&tool.rot, scale(p.com, 1e-3)));
-                    let fp = scale(add(add(a, cross(wd, c)), cross(w, cross(w, c))), p.mass);
+                    let fp = scale(accel(a, w, wd, c), p.mass);
                     f = add(f, fp);
                     m = add(m, cross(c, fp));
                 }
@@ -397,6 +442,35 @@ mod tests {
                 let bits =
                     |v: &[f64]| v.iter().map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() }).collect::<Vec<_>>();
                 assert_eq!(bits(&a), bits(&b), "{} at {q:?}", scheme.name);
+            }
+        }
+    }
+
+    /// At rest the terms skipped were zeros: the general pass's torques,
+    /// by value (a zero's sign aside), NaN where it has NaN.
+    #[test]
+    fn at_rest_the_torques_are_the_general_passes() {
+        let catalog = crate::catalog::default_catalog();
+        let mut rng = SmallRng::seed_from_u64(21);
+        for scheme in test_schemes() {
+            let chain = Chain::build(&catalog, &scheme).unwrap();
+            let n = chain.dof();
+            let mut scratch = DynamicsScratch::new(&chain);
+            for k in 0..200 {
+                let mut q = random_q(&chain, &mut rng);
+                if k % 20 == 0 {
+                    q[k / 20 % n] = f64::NAN;
+                }
+                // Signed zeros are zeros too.
+                let qd: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.0 } else { -0.0 }).collect();
+                let qdd: Vec<f64> = (0..n).map(|_| if k % 3 == 0 { 0.0 } else { rng.gen_range(-5.0..5.0) }).collect();
+                let payload = Payload { mass: 0.3, com: [0.0, 0.0, 20.0] };
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                chain.rnea::<false>(&q, &qd, &qdd, Some(&payload), &mut scratch, &mut a);
+                chain.rnea::<true>(&q, &qd, &qdd, Some(&payload), &mut scratch, &mut b);
+                for (x, y) in a.iter().zip(&b) {
+                    assert!(x == y || (x.is_nan() && y.is_nan()), "{} at {q:?}: {a:?} / {b:?}", scheme.name);
+                }
             }
         }
     }
