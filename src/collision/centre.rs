@@ -68,15 +68,13 @@ pub(crate) struct PosedCentres {
 /// Two blocks `a <= b` screened against each other: the 16 pairs are
 /// four turns of b's lanes against a's, lane l of turn r pairing centre
 /// `4a + l` with `4b + (l + r) % 4`. `limits[r]`: the squared limits of
-/// turn r's lanes, 0 where the pair is not checked; `turns[..active]`:
-/// the turns with a lane checked.
+/// turn r's lanes, 0 where the pair is not checked (a turn without a
+/// checked lane is screened all the same: no lane passes a limit of 0).
 #[derive(Debug, Clone, Copy)]
 struct Tile {
     a: usize,
     b: usize,
     limits: [f32x4; LANES],
-    turns: [usize; LANES],
-    active: usize,
 }
 
 /// Four centres in single precision, aligned for SIMD loads.
@@ -200,14 +198,8 @@ impl Centres {
                         }
                     }
                 }
-                let mut turns = [0; LANES];
-                let mut active = 0;
-                for r in (0..LANES).filter(|&r| limits[r].iter().any(|&v| v > 0.0)) {
-                    turns[active] = r;
-                    active += 1;
-                }
-                if active > 0 {
-                    tiles.push(Tile { a, b, limits: limits.map(f32x4::new), turns, active });
+                if limits.iter().flatten().any(|&v| v > 0.0) {
+                    tiles.push(Tile { a, b, limits: limits.map(f32x4::new) });
                 }
             }
         }
@@ -274,21 +266,20 @@ impl Centres {
             }
         }
         for t in &self.tiles {
-            let a = &blocks[t.a];
+            let (a, turns) = (&blocks[t.a], &turned[t.b]);
             let (ax, ay, az) = (f32x4::new(a.x), f32x4::new(a.y), f32x4::new(a.z));
             let near = |r: usize| {
-                let b = &turned[t.b][r];
+                let b = &turns[r];
                 let (dx, dy, dz) = (f32x4::new(b.x) - ax, f32x4::new(b.y) - ay, f32x4::new(b.z) - az);
                 (dx * dx + dy * dy + dz * dz).cmp_lt(t.limits[r])
             };
-            let mut any = f32x4::ZERO;
-            for &r in &t.turns[..t.active] {
-                any |= near(r);
-            }
+            // All four turns, unrolled: a loop over only the turns with a
+            // checked lane cost more in its bookkeeping than it skipped.
+            let any = near(0) | near(1) | near(2) | near(3);
             // Almost always no lane: one branch per tile the predictor
             // learns, and the lanes found again only when there is one.
             if any.move_mask() != 0 {
-                for &r in &t.turns[..t.active] {
+                for r in 0..LANES {
                     let mut lanes = near(r).move_mask();
                     while lanes != 0 {
                         let (i, j) = tile_pair(t.a, t.b, r, lanes.trailing_zeros() as usize);
