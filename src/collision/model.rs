@@ -438,7 +438,8 @@ impl Checker {
     }
 
     /// World centre of body `b`'s bounding sphere for the current frames.
-    #[inline]
+    /// Always inlined: as a call it was 6 % of arm8's full check.
+    #[inline(always)]
     pub(crate) fn body_centre(&mut self, b: usize) -> Point3<f64> {
         if self.body_c_gen[b] != self.generation {
             let body = &self.geo.bodies[b];
