@@ -171,7 +171,7 @@ codes! {
         E0532 => "type mismatch: a pose where a number is expected, or a number where a pose is",
         E0533 => "a variable assigned a number in one place and a pose in another",
         E0534 => "a variable used before any assignment (on every path to the use)",
-        E0535 => "SET or HERE of a POINT, a COORD array or a FOR variable in scope; SET, HERE or FOR of a word of the language or a joint's name (J1, J2, ...)",
+        E0535 => "SET or HERE of a POINT, a COORD array, a FOR variable in scope or a word of the language; SET, HERE or FOR of a joint's name (J1, J2, ...)",
         E0540 => "BLEND radius out of range or not a number: valid 0..=1000 mm",
         E0541 => "MOVEC: two of its points (start, via, target) coincide",
         E0542 => "MOVEC: start, via and target on one line: no arc",

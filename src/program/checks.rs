@@ -285,7 +285,7 @@ impl Checker<'_, '_> {
                 self.body(body);
             }
             StmtKind::For { var, from, to, body } => {
-                self.free_name(var);
+                self.free_name(var, false);
                 self.value(from, &numbers::FOR_BOUND);
                 self.value(to, &numbers::FOR_BOUND);
                 self.scope.push(var.key.clone());
@@ -536,10 +536,11 @@ impl Checker<'_, '_> {
         self.diags.push(d);
     }
 
-    /// A SET, HERE or FOR variable may not be named like a word of the
-    /// language or a joint; false (and E0535) when it is.
-    fn free_name(&mut self, name: &Name) -> bool {
-        let (what, label) = if super::parser::is_reserved(&name.text) {
+    /// A SET or HERE variable may not be named like a word of the
+    /// language, nor any variable like a joint (a FOR variable may: `FOR j`
+    /// reads as a count, never as `J(...)`); false (and E0535) when it is.
+    fn free_name(&mut self, name: &Name, words: bool) -> bool {
+        let (what, label) = if words && super::parser::is_reserved(&name.text) {
             ("a word of the language", "reserved word")
         } else if super::parser::is_joint_name(&name.text) {
             ("a joint's name", "names a joint")
@@ -557,7 +558,7 @@ impl Checker<'_, '_> {
 
     /// SET / HERE may not assign a POINT, a COORD or a FOR variable in scope.
     fn assignable(&mut self, name: &Name) {
-        if !self.free_name(name) {
+        if !self.free_name(name, true) {
             return;
         }
         let what = if self.scope.contains(&name.key) {

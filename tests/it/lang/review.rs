@@ -65,13 +65,12 @@ fn the_language_words_are_not_variable_names() {
         assert!(out.stderr.contains(&format!("`{word}` is a word of the language")), "{text}: {}", out.stderr);
         assert!(out.stderr.contains(&format!("q.prg:1:{col}")), "{text}: {}", out.stderr);
     }
-    // A joint's name would read like the joint in `MOVE JOINT J1 +J1`;
-    // a FOR variable is held to the same names.
+    // A joint's name would read like the joint in `MOVE JOINT J1 +J1`,
+    // for a FOR variable too (which may be `j`: it never reads as `J(...)`).
     for (text, word, col, what) in [
         ("SET J1 = 5\nMOVE JOINT J1 +J1\n", "J1", 5, "a joint's name"),
         ("HERE j2\n", "j2", 6, "a joint's name"),
         ("FOR J3 = 1 TO 2\n  DELAY 0.1\nEND\n", "J3", 5, "a joint's name"),
-        ("FOR speed = 1 TO 2\n  DELAY 0.1\nEND\n", "speed", 5, "a word of the language"),
     ] {
         let out = check(text);
         assert_eq!(out.code, 1, "{text}");
