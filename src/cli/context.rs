@@ -147,14 +147,8 @@ impl Context {
                 let _ = writeln!(err, "error: {m}");
                 exit::USAGE
             }
-            Failure::Unreadable { file, message } => {
-                if self.json() {
-                    let _ = writeln!(out, "{}", record(crate::codes::Code::E0601, &message, Some(&file)).record());
-                }
-                let _ = out.flush();
-                let _ = writeln!(err, "error: {message}");
-                exit::USAGE
-            }
+            // A usage error that names its own file.
+            Failure::Unreadable { file, message } => self.write_failure(Failure::Usage(message), Some(&file), out, err),
             Failure::Invalid(r) => {
                 self.write_report(&r, out, err);
                 exit::INVALID
