@@ -21,13 +21,12 @@
 //! number of threads.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use rand::rngs::SmallRng;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rayon::prelude::*;
-
-use std::sync::Arc;
 
 use crate::collision::Geometry;
 use crate::scheme::{ModuleRef, Scheme};

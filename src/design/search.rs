@@ -550,11 +550,12 @@ impl Visit for Walk<'_> {
         // One chain for every test of the arm.
         let chain = match d.screen(&scheme) {
             Ok(chain) => chain,
-            Err(cut) => {
-                match cut {
-                    Cut::Reach => self.cut += 1,
-                    Cut::Orientation => self.unturned += 1,
-                }
+            Err(Cut::Reach) => {
+                self.cut += 1;
+                return;
+            }
+            Err(Cut::Orientation) => {
+                self.unturned += 1;
                 return;
             }
         };
