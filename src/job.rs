@@ -26,8 +26,9 @@ pub enum JobError {
     /// The positions file the program's `USES` names cannot be read: a
     /// diagnostic (E0523) at that line (exit 2, an unreadable file).
     UnreadableAt(Box<Report>),
-    /// A file named on the command line cannot be read (exit 2).
-    Unreadable(String),
+    /// A file named on the command line cannot be read (exit 2): the file
+    /// and the message.
+    Unreadable { file: String, message: String },
 }
 
 /// A program on a cell, with everything its dry run reads. See the module
@@ -169,7 +170,7 @@ pub fn load_positions(cell: &Cell, path: &Path, named_at: Option<(&Source, Span)
                 .help("check the file name (relative to the program's directory), or give --positions FILE");
             JobError::UnreadableAt(Box::new(Report::new(program.clone(), vec![d])))
         }
-        (LoadError::Unreadable(m), None) => JobError::Unreadable(m),
+        (LoadError::Unreadable(m), None) => JobError::Unreadable { file: path.display().to_string(), message: m },
     })
 }
 

@@ -243,7 +243,7 @@ pub fn job_failure(e: JobError) -> Failure {
     match e {
         JobError::Invalid(r) => Failure::Invalid(r),
         JobError::UnreadableAt(r) => Failure::UnreadableAt(r),
-        JobError::Unreadable(m) => Failure::Usage(m),
+        JobError::Unreadable { file, message } => Failure::Unreadable { file, message },
     }
 }
 

@@ -144,6 +144,7 @@ fn every_command_prints_records_of_the_one_vocabulary() {
     // A file that cannot be read is named in its record, as in the message.
     for args in [
         &["check", "schemes/arm6.ron", "no/such.prg"][..],
+        &["check", "schemes/arm6.ron", "programs/pick_place.prg", "--positions", "no/such.ron"],
         &["fk", "no/such.ron"],
         &["ik", "schemes/arm6.ron", "--batch", "no/such.txt"],
     ] {
