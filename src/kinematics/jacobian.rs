@@ -32,7 +32,7 @@ impl Chain {
             // The axis (local x) and its point; a rotation about x or a
             // slide along x leaves both unchanged, so order does not matter.
             let [ax, ay, az] = t.x_axis();
-            let [px, py, pz] = t.origin;
+            let [px, py, pz] = t.origin();
             *col = Vector6::new(px, py, pz, ax, ay, az);
             t.joint(*kind, *v);
             t.then(seg);
