@@ -7,7 +7,7 @@ use crate::catalog::{JointKind, Part};
 
 use super::chain::Chain;
 use super::pose::{post_rotate_x, post_translate_x, Iso};
-use super::segment::Running;
+use super::segment::walk;
 use super::trig::sin_cos;
 
 /// Every module's fixed (mounting) and moving frame, and the tool frame,
@@ -41,13 +41,7 @@ impl Chain {
     #[inline]
     pub fn fk_tool(&self, q: &[f64]) -> Iso {
         debug_assert_eq!(q.len(), self.kinds.len());
-        let (first, rest) = self.path.split_first().expect("a chain has a segment");
-        let mut t = Running::start(first);
-        for ((kind, v), seg) in self.kinds.iter().zip(q).zip(rest) {
-            t.joint(*kind, *v);
-            t.then(seg);
-        }
-        t.to_iso()
+        walk(&self.path, &self.kinds, q, |_, _| {}).to_iso()
     }
 
     /// Every module frame and the tool frame for joint values `q`.

@@ -16,7 +16,7 @@ use crate::catalog::JointKind;
 
 use super::chain::Chain;
 use super::pose::Iso;
-use super::segment::Running;
+use super::segment::walk;
 
 impl Chain {
     /// Tool pose and geometric Jacobian in one pass, written into the
@@ -26,18 +26,14 @@ impl Chain {
     pub fn fk_jacobian(&self, q: &[f64], cols: &mut [Vector6<f64>]) -> Iso {
         debug_assert_eq!(q.len(), self.kinds.len());
         debug_assert_eq!(cols.len(), self.kinds.len());
-        let (first, rest) = self.path.split_first().expect("a chain has a segment");
-        let mut t = Running::start(first);
-        for (((kind, v), seg), col) in self.kinds.iter().zip(q).zip(rest).zip(cols.iter_mut()) {
-            // The axis (local x) and its point; a rotation about x or a
-            // slide along x leaves both unchanged, so order does not matter.
+        // Each joint's axis (local x) and a point on it; a rotation about x
+        // or a slide along x leaves both unchanged, so order does not matter.
+        let t = walk(&self.path, &self.kinds, q, |i, t| {
             let [ax, ay, az] = t.x_axis();
             let [px, py, pz] = t.origin();
-            *col = Vector6::new(px, py, pz, ax, ay, az);
-            t.joint(*kind, *v);
-            t.then(seg);
-        }
-        let t = t.to_iso();
+            cols[i] = Vector6::new(px, py, pz, ax, ay, az);
+        })
+        .to_iso();
         let tip = t.translation.vector;
         for (c, kind) in cols.iter_mut().zip(&self.kinds) {
             let a = Vector3::new(c[3], c[4], c[5]);

@@ -8,7 +8,7 @@ use wide::f64x4;
 use crate::catalog::JointKind;
 
 use super::pose::Iso;
-use super::trig::sin_cos;
+use super::trig::sin_cos4;
 
 /// A constant transform between joints (one of [`super::Chain`]'s `segs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,13 +74,12 @@ impl Running {
         }
     }
 
-    /// `self * J(v)`: a turn by `v` rad about the local x, or a slide of
-    /// `v` mm along it.
+    /// `self * J(v)`: a turn by `v` rad about the local x (whose sine and
+    /// cosine are `sc`), or a slide of `v` mm along it.
     #[inline(always)]
-    pub(crate) fn joint(&mut self, kind: JointKind, v: f64) {
+    pub(crate) fn joint(&mut self, kind: JointKind, v: f64, (s, c): (f64, f64)) {
         match kind {
             JointKind::Revolute => {
-                let (s, c) = sin_cos(v);
                 let (s, c) = (f64x4::splat(s), f64x4::splat(c));
                 let [_, y, z] = self.cols;
                 self.cols[1] = c * y + s * z;
@@ -107,6 +106,28 @@ impl Running {
         let m = Matrix3::new(a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2]);
         Iso::from_parts(Translation3::from(self.origin()), Rotation3::from_matrix_unchecked(m))
     }
+}
+
+/// The tool-FK pass over `path` = segs[0] J(q0) segs[1] ... segs[n], with
+/// `visit` called before each joint moves (the Jacobian reads the axis
+/// there). Sines and cosines are taken four joints at a time.
+#[inline(always)]
+pub(crate) fn walk(path: &[Segment], kinds: &[JointKind], q: &[f64], mut visit: impl FnMut(usize, &Running)) -> Running {
+    let (first, rest) = path.split_first().expect("a chain has a segment");
+    let mut t = Running::start(first);
+    let mut i = 0;
+    for ((kinds, q), rest) in kinds.chunks(4).zip(q.chunks(4)).zip(rest.chunks(4)) {
+        let mut x = [0.0; 4];
+        x[..q.len()].copy_from_slice(q);
+        let (s, c) = sin_cos4(x);
+        for (k, (kind, seg)) in kinds.iter().zip(rest).enumerate() {
+            visit(i, &t);
+            t.joint(*kind, q[k], (s[k], c[k]));
+            t.then(seg);
+            i += 1;
+        }
+    }
+    t
 }
 
 #[cfg(test)]

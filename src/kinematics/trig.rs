@@ -7,6 +7,10 @@
 //! within an ulp of the C library's, in straight-line code that inlines.
 //! Pure arithmetic: the same bits on every machine and thread.
 
+use std::ops::{Add, Mul, Sub};
+
+use wide::f64x4;
+
 /// Largest |x| reduced here; beyond it (never a joint angle) and for NaN or
 /// infinity, the standard library answers.
 const MAX_REDUCED: f64 = 1.0e5;
@@ -39,42 +43,92 @@ const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4); // -1.1359647557788195e-1
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= MAX_REDUCED {
-        kernel(x)
+        let (big, sin, cos) = kernel(x);
+        turn(quadrant(big), sin, cos)
     } else {
         x.sin_cos()
     }
 }
 
-/// [`sin_cos`] for |x| <= [`MAX_REDUCED`].
+/// [`sin_cos`] of four angles at once, lane by lane the same operations
+/// in the same order, so the same bits as four calls.
 #[inline(always)]
-fn kernel(x: f64) -> (f64, f64) {
+pub fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let (big, sin, cos) = kernel(f64x4::new(x));
+    let [q0, q1, q2, q3] = big.to_array().map(quadrant);
+    let s0 = f64x4::new([q0[0], q1[0], q2[0], q3[0]]);
+    let c0 = f64x4::new([q0[1], q1[1], q2[1], q3[1]]);
+    let (mut s, mut c) = turn([s0, c0], sin, cos);
+    if !x.iter().all(|v| v.abs() <= MAX_REDUCED) {
+        let (mut s4, mut c4) = (s.to_array(), c.to_array());
+        for ((v, s), c) in x.iter().zip(&mut s4).zip(&mut c4) {
+            (*s, *c) = sin_cos(*v);
+        }
+        (s, c) = (f64x4::new(s4), f64x4::new(c4));
+    }
+    (s.to_array(), c.to_array())
+}
+
+/// What the kernel computes with: one angle or four in lanes.
+trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+    fn splat(c: f64) -> Self;
+}
+
+impl Lanes for f64 {
+    #[inline(always)]
+    fn splat(c: f64) -> f64 {
+        c
+    }
+}
+
+impl Lanes for f64x4 {
+    #[inline(always)]
+    fn splat(c: f64) -> f64x4 {
+        f64x4::splat(c)
+    }
+}
+
+/// For |x| <= [`MAX_REDUCED`]: the rounding sum that holds the quadrant,
+/// and sin and cos of the reduced angle.
+#[inline(always)]
+fn kernel<T: Lanes>(x: T) -> (T, T, T) {
+    let k = T::splat;
     // x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4, with pi/2 to 119 bits
     // (the second round of musl's `__rem_pio2`, always taken: for |n| <
     // 2^17 no double comes close enough to a multiple of pi/2 to need the
     // third). n mod 4 is read off the rounding sum's low bits.
-    let big = x * FRAC_2_PI + ROUND;
-    let n = big - ROUND;
-    let r1 = x - n * PIO2_1;
-    let w2 = n * PIO2_2;
+    let big = x * k(FRAC_2_PI) + k(ROUND);
+    let n = big - k(ROUND);
+    let r1 = x - n * k(PIO2_1);
+    let w2 = n * k(PIO2_2);
     let r2 = r1 - w2;
-    let w = n * PIO2_2T - ((r1 - r2) - w2);
+    let w = n * k(PIO2_2T) - ((r1 - r2) - w2);
     let y0 = r2 - w;
     let y1 = (r2 - y0) - w;
 
     let z = y0 * y0;
     let zz = z * z;
     let v = z * y0;
-    let rs = S2 + z * (S3 + z * S4) + z * zz * (S5 + z * S6);
-    let sin = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * S1);
-    let rc = z * (C1 + z * (C2 + z * C3)) + zz * zz * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let one_hz = 1.0 - hz;
-    let cos = one_hz + (((1.0 - one_hz) - hz) + (z * rc - y0 * y1));
+    let rs = k(S2) + z * (k(S3) + z * k(S4)) + z * zz * (k(S5) + z * k(S6));
+    let sin = y0 - ((z * (k(0.5) * y1 - v * rs) - y1) - v * k(S1));
+    let rc = z * (k(C1) + z * (k(C2) + z * k(C3))) + zz * zz * (k(C4) + z * (k(C5) + z * k(C6)));
+    let hz = k(0.5) * z;
+    let one_hz = k(1.0) - hz;
+    let cos = one_hz + (((k(1.0) - one_hz) - hz) + (z * rc - y0 * y1));
+    (big, sin, cos)
+}
 
-    // Quadrant n mod 4 from a table of (sin, cos) of n pi/2: an angle sum
-    // with one term exactly zero, not branches (random angles mispredict)
-    // nor sign bits moved through integer registers.
-    let [s0, c0] = QUADRANTS[(big.to_bits() & 3) as usize];
+/// Quadrant n mod 4 from a table of (sin, cos) of n pi/2: an angle sum
+/// with one term exactly zero, not branches (random angles mispredict)
+/// nor sign bits moved through integer registers.
+#[inline(always)]
+fn quadrant(big: f64) -> [f64; 2] {
+    QUADRANTS[(big.to_bits() & 3) as usize]
+}
+
+/// (sin, cos) of the quadrant's angle plus the reduced one.
+#[inline(always)]
+fn turn<T: Lanes>([s0, c0]: [T; 2], sin: T, cos: T) -> (T, T) {
     (s0 * cos + c0 * sin, c0 * cos - s0 * sin)
 }
 
@@ -109,10 +163,20 @@ mod tests {
         }
         xs.extend((-720..=720).map(|d| (d as f64).to_radians()));
         xs.extend([0.0, 1e-300, -1e-300, MAX_REDUCED, -MAX_REDUCED, 3e5, -7e8]);
-        for x in xs {
+        for &x in &xs {
             let (s, c) = sin_cos(x);
             let (es, ec) = x.sin_cos();
             assert!(ulps(s, es) <= 1.0 && ulps(c, ec) <= 1.0, "{x}: ({s}, {c}) vs ({es}, {ec})");
+        }
+        // Four at a time: the same bits, the fallback lanes included.
+        let odd = [f64::NAN, 1.0, f64::INFINITY, -0.0, 0.5, -3e5, 2.0, f64::NEG_INFINITY];
+        for x in odd.chunks_exact(4).chain(xs.chunks_exact(4)) {
+            let x: [f64; 4] = x.try_into().unwrap();
+            let (s4, c4) = sin_cos4(x);
+            for (k, v) in x.iter().enumerate() {
+                let (s, c) = sin_cos(*v);
+                assert_eq!((s4[k].to_bits(), c4[k].to_bits()), (s.to_bits(), c.to_bits()), "{v}");
+            }
         }
         for zero in [0.0f64, -0.0] {
             let (s, c) = sin_cos(zero);
