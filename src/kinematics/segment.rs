@@ -112,7 +112,12 @@ impl Running {
 /// `visit` called before each joint moves (the Jacobian reads the axis
 /// there). Sines and cosines are taken four joints at a time.
 #[inline(always)]
-pub(crate) fn walk(path: &[Segment], kinds: &[JointKind], q: &[f64], mut visit: impl FnMut(usize, &Running)) -> Running {
+pub(crate) fn walk(
+    path: &[Segment],
+    kinds: &[JointKind],
+    q: &[f64],
+    mut visit: impl FnMut(usize, &Running),
+) -> Running {
     let (first, rest) = path.split_first().expect("a chain has a segment");
     let mut t = Running::start(first);
     let mut i = 0;
