@@ -41,7 +41,7 @@ impl Chain {
     #[inline]
     pub fn fk_tool(&self, q: &[f64]) -> Iso {
         debug_assert_eq!(q.len(), self.kinds.len());
-        walk(&self.path, &self.kinds, q, |_, _| {}).to_iso()
+        walk(&self.path, &self.kinds, q, |_| {}).to_iso()
     }
 
     /// Every module frame and the tool frame for joint values `q`.

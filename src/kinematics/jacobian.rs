@@ -28,10 +28,13 @@ impl Chain {
         debug_assert_eq!(cols.len(), self.kinds.len());
         // Each joint's axis (local x) and a point on it; a rotation about x
         // or a slide along x leaves both unchanged, so order does not matter.
-        let t = walk(&self.path, &self.kinds, q, |i, t| {
+        let mut out = cols.iter_mut();
+        let t = walk(&self.path, &self.kinds, q, |t| {
             let [ax, ay, az] = t.x_axis();
             let [px, py, pz] = t.origin();
-            cols[i] = Vector6::new(px, py, pz, ax, ay, az);
+            if let Some(col) = out.next() {
+                *col = Vector6::new(px, py, pz, ax, ay, az);
+            }
         })
         .to_iso();
         let tip = t.translation.vector;

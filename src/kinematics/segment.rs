@@ -30,8 +30,7 @@ impl Segment {
 /// The running transform of a tool-FK pass: rotation columns and origin,
 /// each one four-wide register (the fourth lane is unused). One lane per
 /// row does the same operations in the same order as the scalar product,
-/// so the bits are nalgebra's, in about half the instructions (arm8 tool
-/// FK 153 -> 146 ns side by side).
+/// so the bits are nalgebra's, in about half the instructions.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Running {
     cols: [f64x4; 3],
@@ -110,26 +109,20 @@ impl Running {
 
 /// The tool-FK pass over `path` = segs[0] J(q0) segs[1] ... segs[n], with
 /// `visit` called before each joint moves (the Jacobian reads the axis
-/// there). Sines and cosines are taken four joints at a time.
+/// there). Sines and cosines are taken four joints at a time, in one
+/// kernel's worth of vector operations.
 #[inline(always)]
-pub(crate) fn walk(
-    path: &[Segment],
-    kinds: &[JointKind],
-    q: &[f64],
-    mut visit: impl FnMut(usize, &Running),
-) -> Running {
+pub(crate) fn walk(path: &[Segment], kinds: &[JointKind], q: &[f64], mut visit: impl FnMut(&Running)) -> Running {
     let (first, rest) = path.split_first().expect("a chain has a segment");
     let mut t = Running::start(first);
-    let mut i = 0;
     for ((kinds, q), rest) in kinds.chunks(4).zip(q.chunks(4)).zip(rest.chunks(4)) {
         let mut x = [0.0; 4];
         x[..q.len()].copy_from_slice(q);
         let (s, c) = sin_cos4(x);
         for (k, (kind, seg)) in kinds.iter().zip(rest).enumerate() {
-            visit(i, &t);
+            visit(&t);
             t.joint(*kind, q[k], (s[k], c[k]));
             t.then(seg);
-            i += 1;
         }
     }
     t
