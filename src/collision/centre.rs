@@ -2,9 +2,9 @@
 //! module pairs (parent and child excluded, as they always touch; and the
 //! scheme's allowed pairs) against the minimum centre distance.
 //!
-//! Centres are kept in module order as three coordinate arrays, so that
-//! the distances from one centre to every later non-adjacent one form a
-//! contiguous loop. The check at a pose (most poses are clear) first
+//! Centres are kept in module order (the screen's blocks by coordinate),
+//! so that the distances from one centre to every later non-adjacent one
+//! form a contiguous loop. The check at a pose (most poses are clear) first
 //! screens every pair at once in single precision, four centres to a
 //! SIMD lane group and two groups to a tile, with the minimum widened far
 //! beyond the rounding error; only the pairs the screen flags are posed
@@ -51,14 +51,13 @@ pub(crate) struct Centres {
     carried: Vec<Carried>,
 }
 
-/// A checker's posed centres: world coordinates structure-of-arrays
-/// (exact, for sweeps and listings), single-precision blocks of four for
-/// the screen, and the pairs the screen flagged.
+/// A checker's posed centres: world points (exact, for sweeps and
+/// listings; a sweep reads two points per pair, one bounds check each),
+/// single-precision blocks of four for the screen, and the pairs the
+/// screen flagged.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PosedCentres {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
+    pub at: Vec<Point3<f64>>,
     blocks: Vec<Block>,
     /// Per block its four turns (see `Tile`), made once per pose.
     turned: Vec<[Block; LANES]>,
@@ -223,9 +222,7 @@ impl Centres {
     pub(crate) fn posed(&self) -> PosedCentres {
         let n = self.len();
         PosedCentres {
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            z: vec![0.0; n],
+            at: vec![Point3::origin(); n],
             blocks: self.blocks.clone(),
             turned: self.blocks.iter().map(|b| [*b; LANES]).collect(),
             flagged: Vec::with_capacity(self.pairs.len()),
@@ -319,10 +316,9 @@ impl Checker {
 
     /// World positions of the centres for the current frames.
     pub(crate) fn pose_centres(&mut self) {
-        let c = &mut self.centre_at;
+        let c = &mut self.centre_at.at;
         for (k, (anchor, at)) in self.geo.centre_local.iter().enumerate() {
-            let p = self.joint[*anchor] * at;
-            (c.x[k], c.y[k], c.z[k]) = (p.x, p.y, p.z);
+            c[k] = self.joint[*anchor] * at;
         }
     }
 
@@ -335,7 +331,7 @@ impl Checker {
     /// `pose_centres` ran.
     pub(crate) fn all_centre_distances(&self, out: &mut Vec<Contact>) {
         let (c, at) = (&self.centres, &self.centre_at);
-        let point = |k: usize| [at.x[k], at.y[k], at.z[k]];
+        let point = |k: usize| at.at[k].into();
         for i in 0..c.len() {
             for j in c.start[i]..c.len() {
                 if !c.allowed.contains(&(i, j)) {

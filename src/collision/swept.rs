@@ -260,8 +260,9 @@ impl Checker {
         let mut q = q0.to_vec();
         let mut clean = 0.0f64;
         let mut s = 0.0f64;
-        // The frames of the start pose are in place (the check above).
-        let (mut last, mut capped) = (0.0f64, false);
+        // The start pose is in place, its group centres and the bodies
+        // the check above looked at posed (`collides` began the pose).
+        let (mut last, mut capped, mut begun) = (0.0f64, false, true);
         let hit = loop {
             // Asking for little more than the last step keeps every cutoff
             // tight (few items to bound, square roots and distances): steps
@@ -270,7 +271,7 @@ impl Checker {
             let grow = if capped { 2.0 } else { STEP_GROWTH };
             let cap = if last > 0.0 { (grow * last).max(min_step) } else { 1.0 };
             let ask = (1.0 - s).min(cap);
-            let step = match self.advance(&mv, ask) {
+            let step = match self.advance(&mv, ask, begun) {
                 None => break Some(s),
                 Some(step) => step,
             };
@@ -283,6 +284,7 @@ impl Checker {
             last = s - clean;
             lerp(q0, q1, s, &mut q);
             self.fk(&q);
+            begun = false;
             samples += 1;
         };
         let result = hit.map(|s| {
@@ -351,17 +353,20 @@ impl Checker {
     /// spheres, then distance bounds), the smallest first, so that few
     /// distances are computed. An item that might limit the step by its
     /// all-configuration rate is given its pose-local rate (see the
-    /// module notes) before it counts.
-    fn advance(&mut self, mv: &Moving, horizon: f64) -> Option<f64> {
-        self.begin();
+    /// module notes) before it counts. `begun`: the pose of the last FK
+    /// is begun already (as the check of the start pose leaves it), and
+    /// what that posed is reused.
+    fn advance(&mut self, mv: &Moving, horizon: f64, begun: bool) -> Option<f64> {
+        if !begun {
+            self.begin();
+        }
         self.pose_axes();
         let mut best = horizon;
         self.pose_centres();
         let min = self.geo.min_centre_distance;
         for &(i, j, r) in &mv.centres {
-            let c = &self.centre_at;
-            let (dx, dy, dz) = (c.x[j] - c.x[i], c.y[j] - c.y[i], c.z[j] - c.z[i]);
-            let d2 = dx * dx + dy * dy + dz * dz;
+            let (pi, pj) = (self.centre_at.at[i], self.centre_at.at[j]);
+            let d2 = (pj - pi).norm_squared();
             let reach = min + r * best;
             if d2 < reach * reach {
                 let d = d2.sqrt();
@@ -369,7 +374,6 @@ impl Checker {
                     return None;
                 }
                 let (gi, gj) = (self.geo.groups.len() + i, self.geo.groups.len() + j);
-                let (pi, pj) = (Point3::new(c.x[i], c.y[i], c.z[i]), Point3::new(c.x[j], c.y[j], c.z[j]));
                 let rate = r.min(self.relative_rate(mv, (gi, pi, 0.0), (gj, pj, 0.0)));
                 best = best.min((d - min) / rate);
             }
@@ -493,6 +497,7 @@ impl Checker {
     /// The pose-local rate of item `a` or `b` (item, world centre now,
     /// radius) relative to the other: the one farther out, moved by the
     /// joints between (see [`Rates::rel`] and the module notes).
+    #[inline]
     fn relative_rate(&mut self, mv: &Moving, a: (usize, Point3<f64>, f64), b: (usize, Point3<f64>, f64)) -> f64 {
         let (ka, kb) = (self.geo.reach.last[a.0], self.geo.reach.last[b.0]);
         if ka <= kb {
@@ -640,8 +645,7 @@ mod tests {
         m.fk(&q);
         m.begin();
         m.pose_centres();
-        let c = &m.centre_at;
-        (0..c.x.len()).map(|k| Point3::new(c.x[k], c.y[k], c.z[k])).collect()
+        m.centre_at.at.clone()
     }
 
     #[test]
