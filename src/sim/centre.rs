@@ -80,15 +80,19 @@ impl<'a> CentreCheck<'a> {
     }
 }
 
+/// One step of a joint: 1 deg (revolute) or 2 mm (prismatic).
+pub fn step(kind: crate::catalog::JointKind) -> f64 {
+    match kind {
+        crate::catalog::JointKind::Revolute => 1f64.to_radians(),
+        crate::catalog::JointKind::Prismatic => 2.0,
+    }
+}
+
 /// Steps needed so that no joint moves more than 1 deg / 2 mm per step.
 pub fn steps(chain: &Chain, from: &[f64], to: &[f64]) -> usize {
     let mut n: f64 = 1.0;
     for (i, j) in chain.joints.iter().enumerate() {
-        let step = match j.kind {
-            crate::catalog::JointKind::Revolute => 1f64.to_radians(),
-            crate::catalog::JointKind::Prismatic => 2.0,
-        };
-        n = n.max(((to[i] - from[i]).abs() / step).ceil());
+        n = n.max(((to[i] - from[i]).abs() / step(j.kind)).ceil());
     }
     n.min(1e6) as usize
 }

@@ -6,7 +6,7 @@
 use crate::kinematics::{Chain, DynamicsScratch};
 use crate::scheme::Payload;
 
-use super::centre::steps;
+use super::centre::{step, steps};
 use super::profile::Profile;
 use super::timing::Timed;
 
@@ -65,13 +65,26 @@ pub struct Loads<'c> {
 const JOINT_MOVE_SAMPLES: usize = 48;
 
 /// How far below every rated load a short move's screen must stay to
-/// skip the full sampling. Between two nodes (every joint within 1 deg)
-/// a smooth load can rise above the larger node value by at most its
-/// curvature along the path times h^2 / 8: with h the nodes' joint step
-/// summed over 8 joints (0.14 rad), 0.25 % of the gravity moment's scale:
+/// skip the full sampling. Between two nodes a smooth load can rise
+/// above the larger node value by at most its curvature along the path
+/// times h^2 / 8: with h the nodes' joint step summed over the joints, at
+/// most [`SCREEN_SPAN`] (0.14 rad), 0.25 % of the gravity moment's scale:
 /// under 1.7 % of rated on the shipped arms, whose worst static load
 /// (`torque --worst`) is at most 6.5x rated (arm8's J2).
 const SCREEN_MARGIN: f64 = 0.02;
+
+/// The screen's node spacing: the joints' steps (1 deg / 2 mm) between
+/// two nodes, summed over the joints, stay within this many (8 deg).
+/// Summed, not each joint's: a move of 3 joints of 8 is screened at as
+/// many nodes as its travel needs, not as 8 joints moving would.
+const SCREEN_SPAN: f64 = 8.0;
+
+/// The screen's node intervals for a move `from` -> `to` (at least one).
+fn screen_nodes(chain: &Chain, from: &[f64], to: &[f64]) -> usize {
+    let summed: f64 =
+        chain.joints.iter().zip(from.iter().zip(to)).map(|(j, (a, b))| (b - a).abs() / step(j.kind)).sum();
+    (summed / SCREEN_SPAN).ceil().max(1.0) as usize
+}
 
 /// Both sides of a profile's phase changes (where the acceleration
 /// jumps), within the move; `end`: also just before its end.
@@ -168,20 +181,21 @@ impl<'c> Loads<'c> {
     /// A synchronised joint move `from` -> `goal` timed by `profile`
     /// (times since its start), and the hold at `goal`: the worst excess.
     ///
-    /// A short move (under [`JOINT_MOVE_SAMPLES`] steps of the joint line,
-    /// no joint moving more than 1 deg / 2 mm between two) is screened
-    /// first at its nodes and both sides of its phase changes: within a
-    /// phase the acceleration is constant and the speed monotone, so only
-    /// the joints' travel between nodes moves the torque away from the
-    /// samples, by far less than [`SCREEN_MARGIN`]. A move whose screen
+    /// A short move (under [`JOINT_MOVE_SAMPLES`] steps of the joint line)
+    /// is screened first at its nodes ([`SCREEN_SPAN`] apart) and both
+    /// sides of its phase changes: within a phase the acceleration is
+    /// constant and the speed monotone, so only the joints' travel between
+    /// nodes moves the torque away from the samples, by far less than
+    /// [`SCREEN_MARGIN`]. A move whose screen
     /// stays under that margin below every rated value exceeds nothing;
     /// any other (and every one whose states are recorded) is sampled in
     /// full, so what is reported is unchanged.
     pub fn joint_move(&mut self, from: &[f64], goal: &[f64], profile: &Profile) -> Option<Excess> {
         let big_t = profile.duration;
         if big_t > 0.0 && self.recorded.is_none() {
-            let nodes = steps(self.chain, from, goal);
-            if nodes < JOINT_MOVE_SAMPLES && self.screen(from, goal, profile, nodes) {
+            if steps(self.chain, from, goal) < JOINT_MOVE_SAMPLES
+                && self.screen(from, goal, profile, screen_nodes(self.chain, from, goal))
+            {
                 return None;
             }
         }
@@ -224,7 +238,11 @@ impl<'c> Loads<'c> {
         let mut top = std::mem::take(&mut self.screened);
         top.fill(0.0);
         let at_nodes = (0..=nodes).map(|k| profile.time_at(k as f64 / nodes as f64));
-        let mut states = at_nodes.chain(phase_sides(profile, false)).map(Some).chain([None]);
+        // A triangle's two phase changes are one instant: its sides once
+        // (the full sampling keeps both, its recorded states are plotted).
+        let sides =
+            phase_sides(profile, false).take(if profile.duration - profile.ramp == profile.ramp { 2 } else { 4 });
+        let mut states = at_nodes.chain(sides).map(Some).chain([None]);
         let clear = states.all(|t| {
             let (q, qd, qdd) = match t {
                 Some(t) => self.move_state(from, goal, profile, t),
@@ -295,7 +313,9 @@ mod tests {
 
     /// The short-move screen never passes a move that the full sampling
     /// finds over a rated or maximum load: random short moves of every
-    /// test scheme, with payloads that put many of them near the ratings.
+    /// test scheme, half of them of one to three joints (whose nodes
+    /// [`SCREEN_SPAN`] spaces widest), with payloads that put many of them
+    /// near the ratings.
     #[test]
     fn the_screen_never_passes_a_move_the_full_sampling_finds_over() {
         let catalog = crate::catalog::default_catalog();
@@ -309,12 +329,24 @@ mod tests {
             for _ in 0..150 {
                 let from = random_q(&chain, &mut rng);
                 // Up to 20 deg (or 20 mm) a joint: under the screen's 48 steps.
+                let few = rng.gen_bool(0.5).then(|| rng.gen_range(1..=3.min(chain.dof())));
+                let moving: Vec<bool> = match few {
+                    Some(k) => {
+                        let mut m = vec![false; chain.dof()];
+                        for _ in 0..k {
+                            m[rng.gen_range(0..chain.dof())] = true;
+                        }
+                        m
+                    }
+                    None => vec![true; chain.dof()],
+                };
                 let goal: Vec<f64> = from
                     .iter()
                     .zip(&chain.joints)
-                    .map(|(q, j)| {
-                        q + rng.gen_range(-1.0..1.0)
-                            * if j.kind == crate::catalog::JointKind::Prismatic { 20.0 } else { 0.349 }
+                    .zip(&moving)
+                    .map(|((q, j), m)| {
+                        let reach = if j.kind == crate::catalog::JointKind::Prismatic { 20.0 } else { 0.349 };
+                        q + if *m { rng.gen_range(-1.0..1.0) * reach } else { 0.0 }
                     })
                     .collect();
                 let dist: Vec<f64> = goal.iter().zip(&from).map(|(g, f)| g - f).collect();
