@@ -26,6 +26,10 @@ pub struct KinematicCartesian<'a> {
     /// cannot be taken off a target at the target's orientation (the arm
     /// reaches another): the chain with its tool point moved there.
     tooled: Option<Chain>,
+    /// The last two joint vectors (their bits) proven away from a
+    /// singularity: a program going back and forth between two points
+    /// asks again at the same bits (the proof does not depend on the tool).
+    regular: [Vec<u64>; 2],
 }
 
 impl<'a> KinematicCartesian<'a> {
@@ -45,6 +49,7 @@ impl<'a> KinematicCartesian<'a> {
             opts,
             tool: Iso::identity(),
             tooled: None,
+            regular: Default::default(),
         })
     }
 }
@@ -78,9 +83,16 @@ impl Cartesian for KinematicCartesian<'_> {
             return None;
         }
         let threshold = self.line.singular_threshold;
+        let bits = || q.iter().map(|v| v.to_bits());
+        if self.regular.iter().any(|r| r.iter().copied().eq(bits())) {
+            return None;
+        }
         // Most poses are far from one: a Cholesky proves it, the SVD
         // measures only the others.
         if self.chain.surely_regular(q, self.length_scale, threshold) {
+            self.regular.swap(0, 1);
+            self.regular[0].clear();
+            self.regular[0].extend(bits());
             return None;
         }
         let s = self.chain.sigma_min(q, &Mask::FULL, self.length_scale);
