@@ -192,12 +192,9 @@ impl<'c> Loads<'c> {
     /// full, so what is reported is unchanged.
     pub fn joint_move(&mut self, from: &[f64], goal: &[f64], profile: &Profile) -> Option<Excess> {
         let big_t = profile.duration;
-        if big_t > 0.0 && self.recorded.is_none() {
-            if steps(self.chain, from, goal) < JOINT_MOVE_SAMPLES
-                && self.screen(from, goal, profile, screen_nodes(self.chain, from, goal))
-            {
-                return None;
-            }
+        let short = big_t > 0.0 && self.recorded.is_none() && steps(self.chain, from, goal) < JOINT_MOVE_SAMPLES;
+        if short && self.screen(from, goal, profile, screen_nodes(self.chain, from, goal)) {
+            return None;
         }
         let mut worst = None;
         if big_t > 0.0 {
