@@ -137,6 +137,18 @@ fn break_stops_exactly_at_the_target_before_it() {
 }
 
 #[test]
+fn a_blend_too_small_for_three_decimals_is_not_shown_as_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let prg = dir.path().join("b.prg");
+    std::fs::write(&prg, "BLEND 0.0001\nBLEND 0.0005\nBLEND 0\nDEPARTS 5\n").unwrap();
+    let out = modarm().args(["check", BENT]).arg(&prg).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let shown: Vec<&str> =
+        text.lines().filter_map(|l| l.find("blend ").and_then(|i| l[i..].split("  ").next())).collect();
+    assert_eq!(shown, ["blend 1e-4 mm", "blend 0.001 mm", "blend off (exact stops)"], "{text}");
+}
+
+#[test]
 fn blend_radius_bounds_are_located_errors() {
     for (text, col) in [("BLEND -1\n", 7), ("BLEND 1001\n", 7), ("SET r = 2000\nBLEND r\n", 7)] {
         let dir = tempfile::tempdir().unwrap();

@@ -180,8 +180,12 @@ impl<'a> Machine<'a> {
         match self.value(e, &crate::program::numbers::BLEND, cmd, sink) {
             Some(r) => {
                 self.blend = r;
-                if r > 0.0 {
+                if r >= 0.0005 {
                     format!("blend {} mm", crate::diag::Dec(r))
+                } else if r > 0.0 {
+                    // Under what three decimals show: not "blend 0 mm",
+                    // which reads as off.
+                    format!("blend {r:e} mm")
                 } else {
                     "blend off (exact stops)".into()
                 }
