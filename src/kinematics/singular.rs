@@ -3,7 +3,7 @@
 //! singular value every caller (Cartesian lines, differential steps, the
 //! pendant's warning, the dry run) reads.
 
-use nalgebra::{Matrix6, Matrix6xX};
+use nalgebra::{Matrix6, Matrix6xX, Vector6};
 
 use crate::catalog::JointKind;
 
@@ -52,13 +52,44 @@ impl Chain {
     /// factor (all its eigenvalues, the squared singular values, are
     /// over it). Several times cheaper than the SVD, so a caller asks
     /// [`Chain::sigma_min`] only when this says false.
+    ///
+    /// J·Jᵀ is summed column by column into a fixed 6x6 (the weighted
+    /// Jacobian of [`Chain::weighted_jacobian`] never built): its last
+    /// bits differ from a matrix product's, by far less than the hair
+    /// (0.2 % of threshold²), so a pose this clears is over the
+    /// threshold either way, and one it does not goes to the SVD.
     pub fn surely_regular(&self, q: &[f64], length_scale: f64, threshold: f64) -> bool {
-        if self.dof() < 6 {
+        let n = self.dof();
+        if n < 6 {
             return false;
         }
-        let j = self.weighted_jacobian(q, &Mask::FULL, length_scale);
+        // Up to 16 joints on the stack: the dry run asks after every move.
+        let mut stack = [Vector6::zeros(); 16];
+        let mut heap = Vec::new();
+        let cols = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, Vector6::zeros());
+            &mut heap[..]
+        };
+        self.fk_jacobian(q, cols);
         let floor = (threshold * 1.001).powi(2);
-        let a: Matrix6<f64> = &j * j.transpose() - Matrix6::identity() * floor;
+        let mut a = Matrix6::identity() * -floor;
+        for (c, joint) in cols.iter().zip(&self.joints) {
+            // The weights of `weighted_jacobian` (full mask).
+            let (lin, ang) = match joint.kind {
+                JointKind::Prismatic => (1.0, length_scale),
+                JointKind::Revolute => (1.0 / length_scale, 1.0),
+            };
+            let v = Vector6::new(c[0] * lin, c[1] * lin, c[2] * lin, c[3] * ang, c[4] * ang, c[5] * ang);
+            for r in 0..6 {
+                for k in 0..=r {
+                    a[(r, k)] += v[r] * v[k];
+                }
+            }
+        }
+        // The Cholesky reads the lower triangle.
+        a.fill_upper_triangle_with_lower_triangle();
         a.cholesky().is_some()
     }
 
