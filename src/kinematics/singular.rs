@@ -141,6 +141,29 @@ mod tests {
         assert!(arm5.sigma_min(&arm5.home(), &Mask::POSITION, 200.0) > 1e-3);
     }
 
+    /// The screen decides as the Cholesky of the weighted Jacobian's
+    /// matrix product J·Jᵀ did, at thresholds within 1 % and 0.1 % of
+    /// where its answer turns: summing the columns moves only the last bits.
+    #[test]
+    fn the_screen_decides_as_the_matrix_product_did() {
+        let catalog = default_catalog();
+        for scheme in example_schemes() {
+            let chain = Chain::build(&catalog, &scheme).unwrap();
+            if chain.dof() < 6 {
+                continue;
+            }
+            for q in crate::kinematics::random::random_poses(&chain, 50, 11) {
+                let j = chain.weighted_jacobian(&q, &Mask::FULL, 200.0);
+                let turn = chain.sigma_min(&q, &Mask::FULL, 200.0) / 1.001;
+                for threshold in [0.99, 0.999, 1.001, 1.01].map(|f| turn * f) {
+                    let floor = (threshold * 1.001).powi(2);
+                    let product = (&j * j.transpose() - Matrix6::identity() * floor).cholesky().is_some();
+                    assert_eq!(chain.surely_regular(&q, 200.0, threshold), product, "{} at {threshold}", scheme.name);
+                }
+            }
+        }
+    }
+
     /// The Cholesky screen never clears a pose the SVD finds under the
     /// threshold, and clears every pose clearly over it.
     #[test]
