@@ -22,6 +22,16 @@ pub fn sigma_at_rank(singular_values: &[f64], rank: usize) -> f64 {
     v.get(rank - 1).copied().unwrap_or(0.0)
 }
 
+/// A Jacobian column's weights (linear rows, angular rows) that make its
+/// entries comparable: a revolute joint's mm per rad over `length_scale`
+/// (mm), a prismatic joint's rad per mm times it.
+fn weights(kind: JointKind, length_scale: f64) -> (f64, f64) {
+    match kind {
+        JointKind::Prismatic => (1.0, length_scale),
+        JointKind::Revolute => (1.0 / length_scale, 1.0),
+    }
+}
+
 impl Chain {
     /// The Jacobian at `q` weighted so that 1 rad and `length_scale` mm
     /// weigh alike (position rows divided by it, prismatic columns
@@ -29,9 +39,9 @@ impl Chain {
     pub fn weighted_jacobian(&self, q: &[f64], mask: &Mask, length_scale: f64) -> Matrix6xX<f64> {
         let mut j = self.jacobian(q);
         for (c, joint) in self.joints.iter().enumerate() {
-            let s = if joint.kind == JointKind::Prismatic { length_scale } else { 1.0 };
+            let (lin, ang) = weights(joint.kind, length_scale);
             for r in 0..6 {
-                let w = if r < 3 { s / length_scale } else { s };
+                let w = if r < 3 { lin } else { ang };
                 j[(r, c)] *= if mask.components[r] { w } else { 0.0 };
             }
         }
@@ -76,11 +86,7 @@ impl Chain {
         let floor = (threshold * 1.001).powi(2);
         let mut a = Matrix6::identity() * -floor;
         for (c, joint) in cols.iter().zip(&self.joints) {
-            // The weights of `weighted_jacobian` (full mask).
-            let (lin, ang) = match joint.kind {
-                JointKind::Prismatic => (1.0, length_scale),
-                JointKind::Revolute => (1.0 / length_scale, 1.0),
-            };
+            let (lin, ang) = weights(joint.kind, length_scale);
             let v = Vector6::new(c[0] * lin, c[1] * lin, c[2] * lin, c[3] * ang, c[4] * ang, c[5] * ang);
             for r in 0..6 {
                 for k in 0..=r {
