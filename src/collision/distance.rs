@@ -579,6 +579,18 @@ fn depth(a: &Posed, b: &Posed) -> Separation {
         if len < 1e-9 {
             return;
         }
+        // The overlap along u times its length, without dividing: an axis
+        // whose overlap is beyond the best by far more than round-off
+        // cannot replace it (most cannot), so the exact one below, and
+        // with it the result, is the same as over every axis.
+        if best.is_finite() {
+            let ((oa, sa), (ob, sb)) =
+                (wa.along_scaled(&u, len, u.norm_squared()), wb.along_scaled(&u, len, u.norm_squared()));
+            let (w, s) = (oa + ob, t.dot(&u).abs());
+            if w - s - 1e-9 * (w + s) - sa - sb > best * len {
+                return;
+            }
+        }
         let u = u / len;
         let (widths, spread) = (wa.along(&u) + wb.along(&u), t.dot(&u));
         for (o, u) in [(widths - spread, u), (widths + spread, -u)] {
@@ -676,5 +688,57 @@ mod tests {
             assert_eq!(distance(&a, &b).distance, exact.distance, "{a:?} / {b:?}");
         }
         assert!(apart > 2_000 && overlap > 1_000 && near > 1_000, "{apart} apart, {overlap} overlapping, {near} near");
+    }
+
+    /// `depth` as it was before it passed over axes: every candidate
+    /// axis measured, in the same order.
+    fn every_axis_depth(a: &Posed, b: &Posed) -> Separation {
+        let mut ax = [Vector3::zeros(); 3];
+        let mut bx = [Vector3::zeros(); 3];
+        let (na, nb) = (a.axes(&mut ax), b.axes(&mut bx));
+        let (t, wa, wb) = (b.centre() - a.centre(), Widths::of(a), Widths::of(b));
+        let mut axes: Vec<Vector3<f64>> = ax[..na].iter().chain(&bx[..nb]).copied().collect();
+        axes.extend(ax[..na].iter().flat_map(|u| bx[..nb].iter().map(move |w| u.cross(w))));
+        axes.push(t);
+        axes.extend(ax[..na].iter().chain(&bx[..nb]).map(|u| t - u * u.dot(&t)));
+        let (mut best, mut best_u) = (f64::INFINITY, Vector3::z());
+        for u in axes.into_iter().filter(|u| u.norm() >= 1e-9) {
+            let u = u / u.norm();
+            let (widths, spread) = (wa.along(&u) + wb.along(&u), t.dot(&u));
+            for (o, u) in [(widths - spread, u), (widths + spread, -u)] {
+                if o < best {
+                    (best, best_u) = (o, u);
+                }
+            }
+        }
+        let best = if best.is_finite() { best } else { 0.0 };
+        Separation { distance: -best.max(0.0), pa: a.support(&best_u), pb: b.support(&-best_u) }
+    }
+
+    #[test]
+    fn depth_passes_over_axes_without_changing_a_bit() {
+        // Against every axis measured; half the pairs are a shape and a
+        // copy turned by a hair (near-parallel axes, where a cylinder's
+        // disc term is most sensitive to round-off).
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(21);
+        let mut overlapping = 0;
+        for k in 0..40_000 {
+            let a = shape(&mut rng);
+            let b = if k % 2 == 0 {
+                shape(&mut rng)
+            } else {
+                let e = 10f64.powf(rng.gen_range(-12.0..-3.0));
+                let nudge = Iso::from_parts(
+                    Translation3::new(rng.gen_range(-20.0..20.0), rng.gen_range(-20.0..20.0), 0.0),
+                    Rotation3::from_euler_angles(e, -e, 0.5 * e),
+                );
+                a.transformed(&nudge)
+            };
+            let (bounded, every) = (depth(&a, &b), every_axis_depth(&a, &b));
+            assert_eq!(bounded.distance.to_bits(), every.distance.to_bits(), "{a:?} / {b:?}");
+            assert_eq!((bounded.pa, bounded.pb), (every.pa, every.pb), "{a:?} / {b:?}");
+            overlapping += usize::from(distance(&a, &b).distance < 0.0);
+        }
+        assert!(overlapping > 10_000, "{overlapping} overlapping");
     }
 }

@@ -360,4 +360,22 @@ impl Widths {
         }
         w
     }
+
+    /// [`Widths::along`] of `u / len` times `len` up to round-off, for any
+    /// `u` of length `len` and squared length `n2`, without a division;
+    /// and how far round-off of a cylinder's disc may move it.
+    #[inline]
+    pub fn along_scaled(&self, u: &Vector3<f64>, len: f64, n2: f64) -> (f64, f64) {
+        let mut w = self.v[0].dot(u).abs() + self.v[1].dot(u).abs() + self.v[2].dot(u).abs() + self.round * len;
+        // The disc's term is a square root near 0 for an axis almost along
+        // the cylinder's: round-off of 1 - c * c moves it by up to
+        // radial * 1e-8, far more than the rest.
+        let mut slack = 0.0;
+        if self.radial > 0.0 {
+            let c = self.axis.dot(u);
+            w += self.radial * (n2 - c * c).max(0.0).sqrt();
+            slack = self.radial * len * 1e-6;
+        }
+        (w, slack)
+    }
 }
