@@ -260,9 +260,10 @@ impl Checker {
         let mut q = q0.to_vec();
         let mut clean = 0.0f64;
         let mut s = 0.0f64;
-        // The start pose is in place, its group centres and the bodies
-        // the check above looked at posed (`collides` began the pose).
-        let (mut last, mut capped, mut begun) = (0.0f64, false, true);
+        // The start pose is in place and begun, its group centres and the
+        // bodies the check above looked at posed (`collides` began it):
+        // the first step reuses them.
+        let (mut last, mut capped) = (0.0f64, false);
         let hit = loop {
             // Asking for little more than the last step keeps every cutoff
             // tight (few items to bound, square roots and distances): steps
@@ -271,7 +272,7 @@ impl Checker {
             let grow = if capped { 2.0 } else { STEP_GROWTH };
             let cap = if last > 0.0 { (grow * last).max(min_step) } else { 1.0 };
             let ask = (1.0 - s).min(cap);
-            let step = match self.advance(&mv, ask, begun) {
+            let step = match self.advance(&mv, ask) {
                 None => break Some(s),
                 Some(step) => step,
             };
@@ -284,7 +285,7 @@ impl Checker {
             last = s - clean;
             lerp(q0, q1, s, &mut q);
             self.fk(&q);
-            begun = false;
+            self.begin();
             samples += 1;
         };
         let result = hit.map(|s| {
@@ -353,13 +354,8 @@ impl Checker {
     /// spheres, then distance bounds), the smallest first, so that few
     /// distances are computed. An item that might limit the step by its
     /// all-configuration rate is given its pose-local rate (see the
-    /// module notes) before it counts. `begun`: the pose of the last FK
-    /// is begun already (as the check of the start pose leaves it), and
-    /// what that posed is reused.
-    fn advance(&mut self, mv: &Moving, horizon: f64, begun: bool) -> Option<f64> {
-        if !begun {
-            self.begin();
-        }
+    /// module notes) before it counts. The pose is the last FK's, begun.
+    fn advance(&mut self, mv: &Moving, horizon: f64) -> Option<f64> {
         self.pose_axes();
         let mut best = horizon;
         self.pose_centres();
