@@ -575,7 +575,8 @@ fn depth(a: &Posed, b: &Posed) -> Separation {
     // The overlap along u is a's support along u less b's along -u: both
     // half widths less the centres' spread (no support points needed).
     let mut consider = |u: Vector3<f64>| {
-        let len = u.norm();
+        let n2 = u.norm_squared();
+        let len = n2.sqrt(); // u.norm(), the same bits
         if len < 1e-9 {
             return;
         }
@@ -584,8 +585,7 @@ fn depth(a: &Posed, b: &Posed) -> Separation {
         // cannot replace it (most cannot), so the exact one below, and
         // with it the result, is the same as over every axis.
         if best.is_finite() {
-            let ((oa, sa), (ob, sb)) =
-                (wa.along_scaled(&u, len, u.norm_squared()), wb.along_scaled(&u, len, u.norm_squared()));
+            let ((oa, sa), (ob, sb)) = (wa.along_scaled(&u, len, n2), wb.along_scaled(&u, len, n2));
             let (w, s) = (oa + ob, t.dot(&u).abs());
             if w - s - 1e-9 * (w + s) - sa - sb > best * len {
                 return;
