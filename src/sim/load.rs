@@ -87,13 +87,16 @@ fn screen_nodes(chain: &Chain, from: &[f64], to: &[f64]) -> usize {
 }
 
 /// Both sides of a profile's phase changes (where the acceleration
-/// jumps), within the move; `end`: also just before its end.
-fn phase_sides(profile: &Profile, end: bool) -> impl Iterator<Item = f64> {
+/// jumps), within the move; `end`: also just before its end. `once`: a
+/// triangle's two phase changes, one instant, give their sides once (the
+/// full sampling keeps both: its recorded states are plotted).
+fn phase_sides(profile: &Profile, end: bool, once: bool) -> impl Iterator<Item = f64> {
     let (big_t, r) = (profile.duration, profile.ramp);
     let eps = 1e-9 * big_t;
     let sides = [r - eps, r + eps, big_t - r - eps, big_t - r + eps];
+    let changes = if once && big_t - r == r { 1 } else { 2 };
     let end = end.then_some(big_t - eps);
-    sides.into_iter().chain(end).filter(move |t| (0.0..=big_t).contains(t))
+    sides.into_iter().take(2 * changes).chain(end).filter(move |t| (0.0..=big_t).contains(t))
 }
 
 impl<'c> Loads<'c> {
@@ -199,7 +202,7 @@ impl<'c> Loads<'c> {
         let mut worst = None;
         if big_t > 0.0 {
             let uniform = (0..=JOINT_MOVE_SAMPLES).map(|k| big_t * k as f64 / JOINT_MOVE_SAMPLES as f64);
-            for t in uniform.chain(phase_sides(profile, true)) {
+            for t in uniform.chain(phase_sides(profile, true, false)) {
                 let (q, qd, qdd) = self.move_state(from, goal, profile, t);
                 let e = self.state(&q, &qd, &qdd, profile.progress(t), t);
                 (self.q, self.qd, self.qdd) = (q, qd, qdd);
@@ -235,11 +238,7 @@ impl<'c> Loads<'c> {
         let mut top = std::mem::take(&mut self.screened);
         top.fill(0.0);
         let at_nodes = (0..=nodes).map(|k| profile.time_at(k as f64 / nodes as f64));
-        // A triangle's two phase changes are one instant: its sides once
-        // (the full sampling keeps both, its recorded states are plotted).
-        let sides =
-            phase_sides(profile, false).take(if profile.duration - profile.ramp == profile.ramp { 2 } else { 4 });
-        let mut states = at_nodes.chain(sides).map(Some).chain([None]);
+        let mut states = at_nodes.chain(phase_sides(profile, false, true)).map(Some).chain([None]);
         let clear = states.all(|t| {
             let (q, qd, qdd) = match t {
                 Some(t) => self.move_state(from, goal, profile, t),
