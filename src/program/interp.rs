@@ -226,10 +226,10 @@ pub struct Machine<'a> {
     part: Option<blend::Part>,
     /// HERE commands executed so far.
     heres: usize,
-    /// The last tool FK (of the chain's tool point) and the joint values'
-    /// bits it is of: a motion starts where the last one's end pose was
-    /// taken ([`Machine::tool_pose`]).
-    last_fk: std::cell::RefCell<(Vec<u64>, Option<crate::kinematics::Iso>)>,
+    /// The last tool FK (of the chain's tool point) and the joint values
+    /// it is of: a motion starts where the last one's end pose was taken
+    /// ([`Machine::tool_pose`]).
+    last_fk: std::cell::RefCell<(crate::kinematics::JointBits, Option<crate::kinematics::Iso>)>,
 }
 
 /// What a run needs besides the program.

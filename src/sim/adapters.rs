@@ -9,7 +9,7 @@ use crate::codes::ProblemKind;
 use crate::collision::{self, Checker, Geometry, DEFAULT_RESOLUTION};
 use crate::kinematics::cartesian::{LineOptions, LineStop};
 use crate::kinematics::ik::{IkOptions, Mask, Solver};
-use crate::kinematics::{Chain, Iso};
+use crate::kinematics::{Chain, Iso, JointBits};
 
 use super::plan::{Cartesian, Collision, Contact, LineFailure, Miss, Other};
 
@@ -29,7 +29,7 @@ pub struct KinematicCartesian<'a> {
     /// The last two joint vectors (their bits) proven away from a
     /// singularity: a program going back and forth between two points
     /// asks again at the same bits (the proof does not depend on the tool).
-    regular: [Vec<u64>; 2],
+    regular: [JointBits; 2],
 }
 
 impl<'a> KinematicCartesian<'a> {
@@ -83,16 +83,14 @@ impl Cartesian for KinematicCartesian<'_> {
             return None;
         }
         let threshold = self.line.singular_threshold;
-        let bits = || q.iter().map(|v| v.to_bits());
-        if self.regular.iter().any(|r| r.iter().copied().eq(bits())) {
+        if self.regular.iter().any(|r| r.is(q)) {
             return None;
         }
         // Most poses are far from one: a Cholesky proves it, the SVD
         // measures only the others.
         if self.chain.surely_regular(q, self.length_scale, threshold) {
             self.regular.swap(0, 1);
-            self.regular[0].clear();
-            self.regular[0].extend(bits());
+            self.regular[0].set(q);
             return None;
         }
         let s = self.chain.sigma_min(q, &Mask::FULL, self.length_scale);

@@ -229,13 +229,11 @@ impl<'a> Machine<'a> {
     /// The active tool point's pose at joint values `q`.
     pub(super) fn tool_pose(&self, q: &[f64]) -> Iso {
         let mut last = self.last_fk.borrow_mut();
-        let (bits, fk) = &mut *last;
-        let same = bits.len() == q.len() && bits.iter().zip(q).all(|(b, v)| *b == v.to_bits());
+        let (key, fk) = &mut *last;
         let fk = match fk {
-            Some(fk) if same => *fk,
+            Some(fk) if key.is(q) => *fk,
             _ => {
-                bits.clear();
-                bits.extend(q.iter().map(|v| v.to_bits()));
+                key.set(q);
                 *fk.insert(self.chain.fk_tool(q))
             }
         };
