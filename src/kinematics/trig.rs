@@ -5,7 +5,9 @@
 //! around it. Joint angles are small (within a few turns), so one
 //! Cody-Waite reduction by pi/2 and the fdlibm/musl kernels give both,
 //! within an ulp of the C library's, in straight-line code that inlines.
-//! Pure arithmetic: the same bits on every machine and thread.
+//! Pure arithmetic: the same bits on every machine and thread. One kernel,
+//! generic over lanes, gives one angle or four at once (`sin_cos4`, the
+//! tool-FK pass's), the same bits either way.
 
 use std::ops::{Add, Mul, Sub};
 
